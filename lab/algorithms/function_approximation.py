@@ -1,0 +1,26 @@
+"""Fit several approximators to the same samples of a function and compare them.
+
+For each approximator f̂: fit on the training points (x_s, f(x_s)), then report
+the validation error MSE = (1/|G|) Σ_{x ∈ G} (f̂(x) − f(x))² on a grid G.
+Linear ones are fitted by least squares, θ = argmin Σ_s (φ(x_s)ᵀθ − f(x_s))².
+Source: Buşoniu, lecture notes on approximate RL, Part II (the Rosenbrock example).
+"""
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from lab.algorithms.iterate import Iterate
+
+
+def run(target: Callable, models: dict[str, Callable[[], object]], x_train: np.ndarray,
+        x_valid: np.ndarray) -> Iterator[Iterate]:
+    """Yield one iterate per approximator: delta = its validation MSE, values = f̂ on the validation grid."""
+    y_train, y_valid = target(x_train), target(x_valid)
+    for k, (name, make) in enumerate(models.items(), start=1):
+        model = make().fit(x_train, y_train)
+        values = model(x_valid)
+        mse = float(np.mean((values - y_valid) ** 2))
+        train = float(np.mean((model(x_train) - y_train) ** 2))
+        yield Iterate(k=k, delta=mse, theta=getattr(model, "theta", None), label=name, values=values,
+                      diagnostics={"validation_mse": mse, "training_mse": train})

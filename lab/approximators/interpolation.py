@@ -1,0 +1,43 @@
+"""Multilinear interpolation on an N-D grid: the pyramidal ("fuzzy") basis.
+
+φ_i(x) = ∏_d max(0, 1 − |x_d − c_{i,d}| / Δ_d),  with Σ_i φ_i(x) = 1 and φ_i(c_j) = δ_ij.
+
+Each x has at most 2^d non-zero features, so features are a scipy.sparse CSR matrix.
+Outside the box, x is clipped to it. Source: Buşoniu et al. (2010), Sec. 4.2 (fuzzy Q-iteration).
+"""
+
+from itertools import product
+
+import numpy as np
+import scipy.sparse as sp
+
+from lab.approximators.grid import Grid
+
+
+class Interpolation:
+    kind = "interpolation"
+
+    def __init__(self, grid: Grid):
+        self.grid = grid
+        self.n_features = grid.size
+        self.centers = grid.centers
+        d = len(grid.shape)
+        self._corners = np.array(list(product((0, 1), repeat=d)))  # (2^d, d)
+
+    def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Indices (N, 2^d) of the corners of the cell holding each x, and their weights φ."""
+        i, t = self.grid.cell(np.atleast_2d(x))  # (N, d)
+        idx = i[:, None, :] + self._corners[None]  # (N, 2^d, d)
+        w = np.where(self._corners[None], t[:, None, :], 1.0 - t[:, None, :]).prod(axis=2)
+        cols = np.ravel_multi_index(tuple(np.moveaxis(idx, 2, 0)), self.grid.shape)
+        return cols, w
+
+    def features(self, x: np.ndarray) -> sp.csr_matrix:
+        cols, w = self.weights(x)
+        n, c = cols.shape
+        return sp.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, n * c + 1, c)), shape=(n, self.n_features))
+
+    def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """φ(x)ᵀθ by gathering the 2^d corner rows of θ (no sparse matrix)."""
+        cols, w = self.weights(x)
+        return np.einsum("nc,nc...->n...", w, theta[cols])

@@ -1,0 +1,33 @@
+"""Normalized Gaussian radial basis functions on a grid of centers.
+
+φ_i(x) = exp(−Σ_d (x_d − c_{i,d})² / σ_d²) / Σ_j exp(−Σ_d (x_d − c_{j,d})² / σ_d²),
+σ_d = width · Δ_d (Δ_d the grid spacing). Normalized RBFs sum to 1 at every x.
+Source: Buşoniu et al. (2010), Sec. 3.3 and the LSPI pendulum example, Sec. 5.6.
+"""
+
+import numpy as np
+
+from lab.approximators.grid import Grid
+
+
+class RBF:
+    kind = "rbf"
+
+    def __init__(self, grid: Grid, width: float = 1.0):
+        self.grid = grid
+        self.width = float(width)
+        self.sigma = self.width * grid.spacing
+        self.n_features = grid.size
+        self.centers = grid.centers
+
+    def features(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(x)
+        # Gaussians are separable: build the product over axes as an outer product per row.
+        phi = np.ones((x.shape[0], 1))
+        for d, c in enumerate(self.grid.axes):
+            g = np.exp(-(((x[:, d : d + 1] - c[None, :]) / self.sigma[d]) ** 2))
+            phi = (phi[:, :, None] * g[:, None, :]).reshape(x.shape[0], -1)
+        return phi / phi.sum(axis=1, keepdims=True)
+
+    def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        return self.features(x) @ theta

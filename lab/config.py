@@ -1,0 +1,171 @@
+"""Experiment configuration: the one source of parameter names, bounds, defaults and help texts.
+
+The CLI's `--set` keys are the dotted paths of these fields; the page builds its sliders
+and tooltips from the same `Field(description=..., ge=..., le=...)` declarations.
+"""
+
+import difflib
+import json
+import math
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from lab.systems import SYSTEMS
+
+SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock"]
+AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation"]
+ApproximatorType = Literal["tabular", "interpolation", "rbf", "llr", "mlp"]
+
+MAX_GRID_POINTS = 250_000
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class AlgorithmConfig(Strict):
+    name: AlgorithmName = Field(description="algorithm to run")
+    tol: float = Field(1e-5, ge=0, le=1e6, description="stop when the algorithm's delta is at most this")
+    max_iter: int = Field(1000, ge=1, le=1_000_000, description="stop after this many iterates")
+    ridge: float = Field(1e-6, ge=0, le=1e3, description="ridge term λ of the least-squares fits (fitted Q-iteration)")
+    compare: list[ApproximatorType] = Field(
+        ["tabular", "interpolation", "rbf", "mlp", "llr"],
+        min_length=1,
+        description="approximators compared side by side (function_approximation)",
+    )
+
+
+class ApproximatorConfig(Strict):
+    type: ApproximatorType = Field("interpolation", description="basis of the Q-function (or of the fit)")
+    grid: list[int] = Field(
+        [41, 21], min_length=1, max_length=6, description="number of centers per state axis (at least 2 each)"
+    )
+    width: float = Field(1.0, gt=0, le=10, description="RBF width σ as a multiple of the grid spacing")
+    k: int = Field(5, ge=1, le=200, description="neighbours of local linear regression")
+    hidden: int = Field(10, ge=1, le=200, description="tanh neurons of the MLP's hidden layer")
+    epochs: int = Field(500, ge=1, le=100_000, description="MLP training epochs (Levenberg–Marquardt steps)")
+
+    @field_validator("grid")
+    @classmethod
+    def _grid_points(cls, grid):
+        if min(grid) < 2:
+            raise ValueError(f"needs at least 2 points per axis, got {grid}")
+        if math.prod(grid) > MAX_GRID_POINTS:
+            raise ValueError(f"{grid} has {math.prod(grid)} points; at most {MAX_GRID_POINTS} are allowed")
+        return grid
+
+
+class RewardConfig(Strict):
+    type: str = Field("quadratic", description="named reward of the plant")
+    q: list[float] = Field([5.0, 0.1], description="diagonal of the state weight Q (quadratic reward)")
+    r: float = Field(1.0, ge=0, le=1e6, description="input weight R (quadratic reward)")
+
+    @field_validator("q")
+    @classmethod
+    def _nonnegative(cls, q):
+        if any(w < 0 for w in q):
+            raise ValueError(f"weights must be >= 0, got {q}")
+        return q
+
+
+class EvaluationConfig(Strict):
+    initial_state: list[float] = Field([-3.141592653589793, 0.0], description="start of the greedy rollout")
+    duration_s: float = Field(3.0, gt=0, le=600, description="length of the greedy rollout, s")
+    goal_center: list[float] = Field([0.0, 0.0], description="center of the goal region")
+    goal_radius: list[float] = Field([0.3, 3.0], description="half-widths of the goal box around its center")
+    hold_s: float = Field(0.5, ge=0, le=600, description="success = inside the goal for the whole last hold_s")
+
+
+class ExperimentConfig(Strict):
+    system: SystemName = Field(description="plant (or target function)")
+    gamma: float = Field(0.98, ge=0, lt=1, description="discount factor γ, in [0, 1)")
+    actions: list[float] = Field([-3, -1, 0, 1, 3], min_length=1, max_length=101, description="discrete actions")
+    samples: int = Field(7500, ge=1, le=2_000_000, description="transitions (or training points) drawn at random")
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of every random draw")
+    algorithm: AlgorithmConfig
+    approximator: ApproximatorConfig = ApproximatorConfig()
+    reward: RewardConfig = RewardConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+
+    @model_validator(mode="after")
+    def _fits_the_system(self):
+        system = SYSTEMS[self.system]()
+        n = len(system.x_low)
+        if self.approximator.type in ("tabular", "interpolation", "rbf") and len(self.approximator.grid) != n:
+            raise ValueError(f"approximator.grid needs {n} sizes for {self.system}, got {self.approximator.grid}")
+        if hasattr(system, "u_low"):
+            lo, hi = float(system.u_low[0]), float(system.u_high[0])
+            bad = [a for a in self.actions if not lo <= a <= hi]
+            if bad:
+                raise ValueError(f"actions must lie in [{lo:g}, {hi:g}] for {self.system}, got {bad}")
+            if len(set(self.actions)) != len(self.actions):
+                raise ValueError(f"actions must be distinct, got {self.actions}")
+            for name in ("initial_state", "goal_center", "goal_radius"):
+                if len(getattr(self.evaluation, name)) != n:
+                    raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
+        if system.rewards and self.reward.type not in system.rewards:
+            raise ValueError(f"reward.type {self.reward.type!r} unknown for {self.system}; allowed: {list(system.rewards)}")
+        if self.reward.type == "quadratic" and len(self.reward.q) != n:
+            raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
+        return self
+
+
+class ConfigError(ValueError):
+    """A user error in a lesson file or a --set value: one line naming the field and what is allowed."""
+
+
+def field_paths(model: type[BaseModel] = ExperimentConfig, prefix: str = "") -> dict[str, Any]:
+    """Every settable dotted key, mapped to its pydantic FieldInfo."""
+    out = {}
+    for name, info in model.model_fields.items():
+        key = prefix + name
+        ann = info.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            out.update(field_paths(ann, key + "."))
+        else:
+            out[key] = info
+    return out
+
+
+def parse_value(text: str) -> Any:
+    """A --set value: JSON if it parses (numbers, lists, true/false), else the plain string."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError:
+        return text
+
+
+def apply_overrides(data: dict, overrides: dict[str, Any]) -> dict:
+    """Return a copy of the config dict with dotted keys set; unknown keys raise ConfigError."""
+    keys = field_paths()
+    out = json.loads(json.dumps(data))
+    for key, value in overrides.items():
+        if key not in keys:
+            close = [k for k in keys if k.split(".")[-1] == key.split(".")[-1]]
+            close = close or difflib.get_close_matches(key, keys, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise ConfigError(f"unknown key {key!r}{hint}; known keys: {', '.join(sorted(keys))}")
+        node = out
+        *parents, leaf = key.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return out
+
+
+def describe_error(err: ValidationError) -> str:
+    """The first problem of a pydantic error as one line: 'field: what is allowed (got value)'."""
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"])
+    msg = e["msg"].removeprefix("Value error, ")
+    got = e.get("input")
+    shown = "" if isinstance(got, dict) or got is None or "got" in msg else f" (got {json.dumps(got, default=str)})"
+    return f"{loc}: {msg}{shown}" if loc else msg
+
+
+def make_config(data: dict, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
+    try:
+        return ExperimentConfig.model_validate(apply_overrides(data, overrides or {}))
+    except ValidationError as err:
+        raise ConfigError(describe_error(err)) from None

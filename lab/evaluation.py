@@ -1,0 +1,66 @@
+"""Closed-loop rollouts of a policy on the numpy model: return, success and time to goal."""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class GoalRegion:
+    """|x − center| ≤ radius component-wise (angles compared wrapped when `angular` says so)."""
+
+    center: np.ndarray
+    radius: np.ndarray
+    angular: tuple[bool, ...] = ()
+
+    def contains(self, x: np.ndarray) -> np.ndarray:
+        d = np.atleast_2d(x) - self.center
+        for i, is_angle in enumerate(self.angular):
+            if is_angle:
+                d[:, i] = (d[:, i] + np.pi) % (2 * np.pi) - np.pi
+        return np.all(np.abs(d) <= self.radius, axis=-1)
+
+
+@dataclass(frozen=True)
+class Rollout:
+    t: np.ndarray  # (T+1,) times of the states
+    x: np.ndarray  # (T+1, n)
+    u: np.ndarray  # (T, n_u)
+    r: np.ndarray  # (T,)
+    discounted_return: float
+    success: bool
+    time_to_goal_s: float | None
+
+
+def rollout(system, policy: Callable[[np.ndarray], np.ndarray], reward, x0, duration_s: float, gamma: float) -> tuple:
+    """Simulate x_{k+1} = f(x_k, h(x_k)) from x0 for duration_s; returns (t, x, u, r)."""
+    steps = int(round(duration_s / system.dt))
+    x = np.empty((steps + 1, len(x0)))
+    x[0] = x0
+    us, rs = [], []
+    for k in range(steps):
+        xk = x[k : k + 1]
+        uk = np.atleast_2d(policy(xk))
+        x[k + 1] = system.step(xk, uk)[0]
+        us.append(uk[0])
+        rs.append(reward(xk, uk, x[k + 1 : k + 2])[0])
+    return np.arange(steps + 1) * system.dt, x, np.array(us), np.array(rs)
+
+
+def time_to_goal(t: np.ndarray, inside: np.ndarray) -> float | None:
+    """Earliest time after which the trajectory stays in the goal region to the end (None if it ends outside)."""
+    if not inside[-1]:
+        return None
+    outside = np.flatnonzero(~inside)
+    return float(t[0] if outside.size == 0 else t[outside[-1] + 1])
+
+
+def evaluate(system, policy, reward, x0, duration_s: float, gamma: float, goal: GoalRegion, hold_s: float) -> Rollout:
+    """Roll the policy out; success = inside the goal region for the whole last hold_s seconds."""
+    t, x, u, r = rollout(system, policy, reward, np.asarray(x0, float), duration_s, gamma)
+    inside = goal.contains(x)
+    ttg = time_to_goal(t, inside)
+    success = ttg is not None and ttg <= t[-1] - hold_s + 1e-9
+    ret = float(np.sum(gamma ** np.arange(len(r)) * r))
+    return Rollout(t, x, u, r, ret, bool(success), ttg)

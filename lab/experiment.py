@@ -1,0 +1,119 @@
+"""From a validated ExperimentConfig to the pure objects that run it (plant, problem, basis, algorithm).
+
+Shared by the headless runner and the browser sessions, so both run exactly the same thing.
+"""
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from lab.algorithms import ALGORITHMS, function_approximation
+from lab.algorithms.iterate import Iterate
+from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction
+from lab.config import ExperimentConfig
+from lab.evaluation import GoalRegion, Rollout, evaluate
+from lab.problem import Problem
+from lab.systems import SYSTEMS
+
+MODEL_BASED = ("q_iteration", "fuzzy_q_iteration")
+FROM_SAMPLES = ("fitted_q_iteration", "lspi")
+
+
+@dataclass(eq=False)
+class Experiment:
+    config: ExperimentConfig
+
+    @cached_property
+    def system(self):
+        return SYSTEMS[self.config.system]()
+
+    @cached_property
+    def reward(self):
+        r = self.config.reward
+        return self.system.reward(r.type, q=r.q, r=r.r)
+
+    @cached_property
+    def problem(self) -> Problem:
+        actions = np.array(self.config.actions, float)[:, None]
+        return Problem(self.system, self.reward, self.config.gamma, actions)
+
+    @cached_property
+    def grid(self) -> Grid:
+        return Grid(self.system.x_low, self.system.x_high, tuple(self.config.approximator.grid))
+
+    def make_basis(self, kind: str):
+        a = self.config.approximator
+        if kind == "rbf":
+            return GRID_BASES[kind](self.grid, a.width)
+        if kind in GRID_BASES:
+            return GRID_BASES[kind](self.grid)
+        raise ValueError(f"approximator.type {kind!r} is not a linear basis; use tabular, interpolation or rbf")
+
+    @cached_property
+    def basis(self):
+        return self.make_basis(self.config.approximator.type)
+
+    @property
+    def is_control(self) -> bool:
+        return self.config.algorithm.name != "function_approximation"
+
+    def iterates(self) -> Iterator[Iterate]:
+        """A fresh generator of the configured algorithm's iterates."""
+        cfg = self.config
+        rng = np.random.default_rng(cfg.seed)
+        name = cfg.algorithm.name
+        if name == "function_approximation":
+            return self._compare_approximators(rng)
+        if name == "q_iteration" and cfg.approximator.type != "tabular":
+            raise ValueError("q_iteration needs approximator.type = 'tabular'")
+        run = ALGORITHMS[name]
+        if name in MODEL_BASED:
+            return run(self.problem, self.basis)
+        data = self.problem.sample_transitions(cfg.samples, rng)
+        if name == "fitted_q_iteration":
+            return run(self.problem, self.basis, data, ridge=cfg.algorithm.ridge)
+        return run(self.problem, self.basis, data)
+
+    def _compare_approximators(self, rng: np.random.Generator) -> Iterator[Iterate]:
+        cfg, s = self.config, self.system
+        a = cfg.approximator
+        makers = {
+            "llr": lambda: LocalLinearRegression(s.x_low, s.x_high, a.k),
+            "mlp": lambda: MLP(s.x_low, s.x_high, a.hidden, a.epochs, cfg.seed),
+        }
+        models = {kind: makers.get(kind, lambda kind=kind: LinearModel(self.make_basis(kind)))
+                  for kind in cfg.algorithm.compare}
+        x_train = rng.uniform(s.x_low, s.x_high, size=(cfg.samples, len(s.x_low)))
+        return function_approximation.run(s, models, x_train, self.validation_points)
+
+    @cached_property
+    def validation_points(self) -> np.ndarray:
+        return self.system.validation_grid(31)
+
+    def done(self, it: Iterate) -> bool:
+        """The consumer's stopping rule: delta ≤ tol, or max_iter iterates."""
+        a = self.config.algorithm
+        return (self.is_control and it.delta <= a.tol) or it.k >= a.max_iter
+
+    def q_function(self, theta: np.ndarray) -> QFunction:
+        return QFunction(self.basis, theta, self.problem.actions)
+
+    @cached_property
+    def goal(self) -> GoalRegion:
+        e = self.config.evaluation
+        angular = tuple(unit == "rad" for unit in self.system.state_units)
+        return GoalRegion(np.array(e.goal_center), np.array(e.goal_radius), angular)
+
+    def evaluate(self, theta: np.ndarray, x0=None) -> Rollout:
+        """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
+        e = self.config.evaluation
+        x0 = e.initial_state if x0 is None else x0
+        return evaluate(self.system, self.q_function(theta).policy, self.reward, x0, e.duration_s,
+                        self.config.gamma, self.goal, e.hold_s)
+
+    def surfaces(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """V = max_u Q and the greedy action index on the basis grid, as (grid.shape) arrays."""
+        q = self.q_function(theta)(self.grid.centers)
+        return q.max(axis=1).reshape(self.grid.shape), q.argmax(axis=1).reshape(self.grid.shape)

@@ -1,0 +1,160 @@
+"""Rerun recordings of runs: the ONLY module that imports rerun.
+
+One `.rrd` per run. Properties `config` and `versions` hold the resolved config and
+package versions; scalars per iterate go to the `iteration` timeline (buffered, sent
+with `send_columns`); V and the greedy policy as images every few iterates; the
+final rollout on the `sim_time` timeline. `close()` flushes and finalizes the file;
+use the recorder as a context manager so that this also happens on exceptions and Ctrl-C.
+"""
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from lab.colors import action_colors, image_of, to_uint8, viridis
+
+FLUSH_EVERY_S = 0.25
+
+
+def flatten(d: dict, prefix: str = "") -> dict[str, object]:
+    """Nested config as dotted keys; lists become JSON text (one value per property)."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        elif isinstance(v, (list, tuple)):
+            out[key] = json.dumps(v)
+        else:
+            out[key] = v
+    return out
+
+
+def default_blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/convergence", name="convergence (delta, return)"),
+                rrb.TimeSeriesView(origin="/rollout/signals", name="greedy rollout"),
+            ),
+            rrb.Vertical(
+                rrb.Spatial2DView(origin="/surfaces/V", name="V = max_u Q"),
+                rrb.Spatial2DView(origin="/surfaces/policy", name="greedy policy"),
+            ),
+            rrb.Spatial3DView(origin="/rollout/plant", name="plant"),
+        ),
+        collapse_panels=True,
+    )
+
+
+class RunRecorder:
+    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str]):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.rec = rr.RecordingStream("bellman-lab", recording_id=f"{name}-{time.time_ns()}")
+        self.rec.save(str(self.path), default_blueprint=default_blueprint())
+        self.rec.send_recording_name(name)
+        self.rec.send_property("config", rr.AnyValues(**flatten(config)))
+        self.rec.send_property("versions", rr.AnyValues(**versions))
+        self._series: dict[str, tuple[list[int], list[float]]] = {}
+        self._last_flush = time.monotonic()
+        self.closed = False
+
+    # -- per-iterate scalars --------------------------------------------------------
+    def scalar(self, name: str, k: int, value: float) -> None:
+        ks, vs = self._series.setdefault(name, ([], []))
+        ks.append(int(k))
+        vs.append(float(value))
+        if time.monotonic() - self._last_flush > FLUSH_EVERY_S:
+            self.flush()
+
+    def log_iterate(self, it) -> None:
+        self.scalar("convergence/delta", it.k, it.delta)
+        for name, value in it.diagnostics.items():
+            self.scalar(f"diagnostics/{name}", it.k, value)
+
+    def flush(self) -> None:
+        for name, (ks, vs) in self._series.items():
+            if ks:
+                self.rec.send_columns(name, indexes=[rr.TimeColumn("iteration", sequence=ks)],
+                                      columns=rr.Scalars.columns(scalars=vs))
+                ks.clear()
+                vs.clear()
+        self._last_flush = time.monotonic()
+
+    # -- surfaces -------------------------------------------------------------------
+    def log_surfaces(self, k: int, V: np.ndarray, policy: np.ndarray, actions: np.ndarray) -> None:
+        """V (n0, n1) and greedy action indices over a 2-D grid, as color images."""
+        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.log("surfaces/V", rr.Image(to_uint8(viridis(image_of(V)))))
+        self.rec.log("surfaces/V/values", rr.Tensor(image_of(V), dim_names=["state 1", "state 0"]))
+        self.rec.log("surfaces/policy", rr.Image(to_uint8(action_colors(actions)[image_of(policy)])))
+        self.rec.reset_time()
+
+    def log_table(self, k: int, entity: str, table: np.ndarray, dim_names: list[str]) -> None:
+        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))
+        self.rec.reset_time()
+
+    def log_approximation(self, k: int, label: str, values: np.ndarray, shape: tuple[int, int], mse: float) -> None:
+        """One approximator's fitted surface on the validation grid (function-approximation lesson)."""
+        self.rec.log(f"approximation/{label}", rr.Image(to_uint8(viridis(image_of(values.reshape(shape))))), static=True)
+        self.rec.log(f"approximation/{label}/mse", rr.TextDocument(f"validation MSE = {mse:.6g}"), static=True)
+
+    # -- rollouts -------------------------------------------------------------------
+    def log_rollout(self, rollout, state_names, input_names, system_name: str) -> None:
+        times = [rr.TimeColumn("sim_time", duration=rollout.t)]
+        for i, name in enumerate(state_names):
+            self.rec.send_columns(f"rollout/signals/{name}", indexes=times, columns=rr.Scalars.columns(scalars=rollout.x[:, i]))
+        t_u = [rr.TimeColumn("sim_time", duration=rollout.t[:-1])]
+        for i, name in enumerate(input_names):
+            self.rec.send_columns(f"rollout/signals/{name}", indexes=t_u, columns=rr.Scalars.columns(scalars=rollout.u[:, i]))
+        self.rec.send_columns("rollout/signals/reward", indexes=t_u, columns=rr.Scalars.columns(scalars=rollout.r))
+        self._log_plant(rollout, system_name, times)
+
+    def _log_plant(self, rollout, system_name: str, times) -> None:
+        if system_name == "pendulum":
+            alpha = rollout.x[:, 0]  # rotation about the hinge (y axis), 0 = upright
+            quat = np.stack([np.zeros_like(alpha), np.sin(alpha / 2), np.zeros_like(alpha), np.cos(alpha / 2)], axis=1)
+            self.rec.log("rollout/plant/pendulum/rod", rr.LineStrips3D([[[0, 0, 0], [0, 0, 0.042]]], radii=0.002), static=True)
+            self.rec.log("rollout/plant/pendulum/mass", rr.Points3D([[0, 0, 0.042]], radii=0.006), static=True)
+            self.rec.send_columns("rollout/plant/pendulum", indexes=times, columns=rr.Transform3D.columns(quaternion=quat))
+        elif system_name == "cleaning_robot":
+            pos = np.stack([rollout.x[:, 0], np.zeros(len(rollout.t)), np.zeros(len(rollout.t))], axis=1)
+            cells = [[[i - 0.5, -0.5, 0], [i + 0.5, 0.5, 0]] for i in range(6)]
+            self.rec.log("rollout/plant/cells", rr.Boxes3D(mins=[c[0] for c in cells], sizes=[[1, 1, 0.01]] * 6), static=True)
+            self.rec.log("rollout/plant/robot/body", rr.Points3D([[0, 0, 0.2]], radii=0.25), static=True)
+            self.rec.send_columns("rollout/plant/robot", indexes=times, columns=rr.Transform3D.columns(translation=pos))
+
+    def log_evaluation(self, k: int, rollout) -> None:
+        self.scalar("convergence/return", k, rollout.discounted_return)
+
+    # -- lifetime -------------------------------------------------------------------
+    def close(self) -> None:
+        if self.closed:
+            return
+        self.flush()
+        self.rec.flush()
+        self.rec.disconnect()
+        self.closed = True
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+def read_recording(path: Path) -> dict[str, list]:
+    """Entity path → list of pyarrow RecordBatches, read with Rerun's own reader (for tests and grading)."""
+    from rerun.chunk import RrdReader
+
+    out: dict[str, list] = {}
+    for chunk in RrdReader(str(path)).stream().to_chunks():
+        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
+    return out

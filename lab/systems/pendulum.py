@@ -1,0 +1,117 @@
+"""DC-motor inverted pendulum, swing-up.
+
+Description
+-----------
+A mass on a light rod, driven by a DC motor at the pivot. The motor is too weak
+to lift the pendulum straight up from hanging down: a good policy swings it back
+and forth to gather energy first, then catches it at the top.
+
+    J α̈ = m g l sin α − b α̇ − (K²/R) α̇ + (K/R) u
+
+State
+-----
+| index | name        | unit  | bounds               |
+|-------|-------------|-------|----------------------|
+| 0     | `alpha`     | rad   | [−π, π), 0 = upright (wrapped) |
+| 1     | `alpha_dot` | rad/s | [−15π, 15π] (saturated) |
+
+Input
+-----
+| index | name | unit | bounds  |
+|-------|------|------|---------|
+| 0     | `u`  | V    | [−3, 3] |
+
+Rewards
+-------
+`quadratic`: ρ(x, u) = −xᵀ Q x − R u², Q = diag(5, 0.1), R = 1 by default.
+
+Parameters
+----------
+J = 1.91·10⁻⁴ kg m², m = 0.055 kg, g = 9.81 m/s², l = 0.042 m,
+b = 3·10⁻⁶ N m s/rad, K = 0.0536 N m/A, R = 9.5 Ω; sampling time Ts = 0.005 s,
+one fixed RK4 step per sample.
+
+References
+----------
+L. Buşoniu, R. Babuška, B. De Schutter, D. Ernst, *Reinforcement Learning and
+Dynamic Programming Using Function Approximators*, CRC Press, 2010, Sec. 3.4.5.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab.systems.integrators import rk4, wrap_angle
+from lab.systems.rewards import quadratic_reward
+
+
+@dataclass(frozen=True)
+class Pendulum:
+    J: float = 1.91e-4
+    m: float = 0.055
+    g: float = 9.81
+    l: float = 0.042
+    b: float = 3e-6
+    K: float = 0.0536
+    R: float = 9.5
+    dt: float = 0.005
+    max_speed: float = 15 * np.pi
+    max_voltage: float = 3.0
+
+    name = "pendulum"
+    state_names = ("alpha", "alpha_dot")
+    state_units = ("rad", "rad/s")
+    input_names = ("u",)
+    rewards = ("quadratic",)
+    upright = np.array([0.0, 0.0])
+
+    @property
+    def x_low(self) -> np.ndarray:
+        return np.array([-np.pi, -self.max_speed])
+
+    @property
+    def x_high(self) -> np.ndarray:
+        return np.array([np.pi, self.max_speed])
+
+    @property
+    def u_low(self) -> np.ndarray:
+        return np.array([-self.max_voltage])
+
+    @property
+    def u_high(self) -> np.ndarray:
+        return np.array([self.max_voltage])
+
+    def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Continuous-time vector field f(x, u), batched over rows."""
+        alpha, alpha_dot = x.T
+        alpha_ddot = (
+            self.m * self.g * self.l * np.sin(alpha)
+            - self.b * alpha_dot
+            - self.K**2 / self.R * alpha_dot
+            + self.K / self.R * u[:, 0]
+        ) / self.J
+        return np.stack([alpha_dot, alpha_ddot], axis=1)
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """x_{k+1} = f̄(x_k, u_k): one RK4 step of Ts, angle wrapped, speed saturated."""
+        u = np.clip(u, self.u_low, self.u_high)
+        x_next = rk4(self.dynamics, x, u, self.dt)
+        return self.wrap(x_next)
+
+    def wrap(self, x: np.ndarray) -> np.ndarray:
+        alpha, alpha_dot = x.T
+        return np.stack([wrap_angle(alpha), np.clip(alpha_dot, -self.max_speed, self.max_speed)], axis=1)
+
+    def linearize(self, x0=upright, u0=(0.0,)) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous-time Jacobians A = ∂f/∂x, B = ∂f/∂u at (x0, u0)."""
+        alpha0 = float(np.asarray(x0)[0])
+        damping = self.b + self.K**2 / self.R
+        A = np.array([[0.0, 1.0], [self.m * self.g * self.l * np.cos(alpha0) / self.J, -damping / self.J]])
+        B = np.array([[0.0], [self.K / (self.R * self.J)]])
+        return A, B
+
+    def reward(self, kind: str, q=(5.0, 0.1), r=1.0):
+        """The named reward ρ(x, u, x_next) as a batched function."""
+        if kind != "quadratic":
+            raise ValueError(f"pendulum has no reward {kind!r}; allowed: {list(self.rewards)}")
+        return quadratic_reward(np.diag(q), np.atleast_2d(r))

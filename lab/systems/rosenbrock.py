@@ -1,0 +1,43 @@
+"""Rosenbrock "banana" function: the target of the function-approximation lesson.
+
+Description
+-----------
+Not a plant: a static function of two variables with a curved, narrow valley,
+hard for coarse approximators.
+
+    f(x) = (1 − x₁)² + 100 [(x₂ + 1.5) − x₁²]²
+
+State
+-----
+| index | name | bounds  |
+|-------|------|---------|
+| 0     | `x1` | [−2, 2] |
+| 1     | `x2` | [−1, 3] |
+
+References
+----------
+L. Buşoniu, lecture notes on approximate RL, Part II (function approximation).
+The domain is not stated there; this one reproduces the notes' error sizes.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Rosenbrock:
+    name = "rosenbrock"
+    state_names = ("x1", "x2")
+    state_units = ("", "")
+    rewards = ()
+    x_low = np.array([-2.0, -1.0])
+    x_high = np.array([2.0, 3.0])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        x1, x2 = x.T
+        return (1 - x1) ** 2 + 100 * ((x2 + 1.5) - x1**2) ** 2
+
+    def validation_grid(self, n: int = 31) -> np.ndarray:
+        axes = [np.linspace(lo, hi, n) for lo, hi in zip(self.x_low, self.x_high)]
+        return np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)

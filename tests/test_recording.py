@@ -1,0 +1,89 @@
+"""Recordings are read back with Rerun's own reader: complete after a normal end, an exception and Ctrl-C."""
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from lab.lessons import resolve
+from lab.recording import read_recording
+from lab.runner import run_lesson
+
+
+def scalar_column(batches, timeline="iteration"):
+    """(time, value) of a scalar series; durations come back in nanoseconds."""
+    ks = np.concatenate([b.column(timeline).cast("int64").to_numpy() for b in batches])
+    vs = np.concatenate([b.column("Scalars:scalars").flatten().to_numpy() for b in batches])
+    order = np.argsort(ks, kind="stable")
+    return ks[order], vs[order]
+
+
+def test_recording_holds_one_delta_per_iterate_and_the_config(tmp_path):
+    config = resolve("pendulum-fuzzy-q-iteration").experiment_config({"gamma": 0.9, "approximator.grid": [21, 11]})
+    result = run_lesson("pendulum-fuzzy-q-iteration", config, tmp_path, show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    ks, deltas = scalar_column(data["/convergence/delta"])
+    history = result.summary["history"]
+    np.testing.assert_array_equal(ks, [h["k"] for h in history])
+    np.testing.assert_allclose(deltas, [h["delta"] for h in history])
+    props = data["/__properties/config"][0].to_pydict()
+    assert props["gamma"] == [[0.9]]
+    assert props["approximator.grid"] == [["[21, 11]"]]
+    assert data["/__properties/versions"][0].to_pydict()["rerun-sdk"] == [["0.41.0"]]
+    # surfaces and the final rollout are there too
+    assert "/surfaces/V" in data and "/surfaces/policy" in data
+    t, alpha = scalar_column(data["/rollout/signals/alpha"], timeline="sim_time")
+    assert len(alpha) == 601 and alpha[0] == pytest.approx(-np.pi)
+
+
+def test_recording_is_finalized_when_the_algorithm_raises(tmp_path, monkeypatch):
+    from lab import experiment
+
+    real = experiment.Experiment.iterates
+
+    def failing(self):
+        for it in real(self):
+            if it.k == 5:
+                raise RuntimeError("boom")
+            yield it
+
+    monkeypatch.setattr(experiment.Experiment, "iterates", failing)
+    config = resolve("pendulum-fuzzy-q-iteration").experiment_config()
+    with pytest.raises(RuntimeError, match="boom"):
+        run_lesson("pendulum-fuzzy-q-iteration", config, tmp_path, show_progress=False)
+    ks, _ = scalar_column(read_recording(tmp_path / "run.rrd")["/convergence/delta"])
+    np.testing.assert_array_equal(ks, [1, 2, 3, 4])
+
+
+@pytest.mark.slow
+def test_sigint_mid_run_leaves_a_readable_file_with_the_iterates_so_far(tmp_path):
+    out = tmp_path / "run"
+    # A run that would take minutes: γ close to 1, tolerance 0 on a fine grid.
+    cmd = [sys.executable, "-m", "lab", "run", "pendulum-fuzzy-q-iteration", "--out", str(out),
+           "--set", "gamma=0.9999", "--set", "algorithm.tol=0", "--set", "algorithm.max_iter=1000000",
+           "--set", "approximator.grid=[201,101]"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    seen = 0
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:  # wait for the progress line to report a few iterates
+        found = re.search(r": iteration (\d+)", proc.stderr.readline())
+        if found:
+            seen = int(found.group(1))
+            if seen >= 3:
+                break
+    assert seen >= 3, "the run never reported progress"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted after" in err and "Traceback" not in err
+    ks, deltas = scalar_column(read_recording(out / "run.rrd")["/convergence/delta"])
+    assert len(ks) >= seen and np.array_equal(ks, np.arange(1, len(ks) + 1))
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["interrupted"] and summary["iterations"] == len(ks)
