@@ -62,7 +62,7 @@ def cmd_run(args) -> int:
     try:
         result = run_lesson(lesson.id, config, out, show_progress=not args.quiet)
     except Interrupted as stop:
-        s = stop.result.summary
+        s = stop.summary
         print(f"lab: interrupted after {s['iterations']} iterations; partial run in {out}", file=sys.stderr)
         return 130
     if not args.quiet:

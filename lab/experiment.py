@@ -88,9 +88,11 @@ class Experiment:
         x_train = rng.uniform(s.x_low, s.x_high, size=(cfg.samples, len(s.x_low)))
         return function_approximation.run(s, models, x_train, self.validation_points)
 
+    validation_shape = (31, 31)
+
     @cached_property
     def validation_points(self) -> np.ndarray:
-        return self.system.validation_grid(31)
+        return self.system.validation_grid(self.validation_shape[0])
 
     def done(self, it: Iterate) -> bool:
         """The consumer's stopping rule: delta ≤ tol, or max_iter iterates."""

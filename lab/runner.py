@@ -1,9 +1,12 @@
-"""Headless runs: lesson config → iterate loop → recording → summary.json and params.npz."""
+"""Runs: lesson config → iterates → recording → summary.json and params.npz.
+
+`Run` advances one iterate at a time, so that the headless CLI (as fast as it can) and a
+browser session (paced, paused, stepped) drive the same code. `run_lesson` is the headless loop.
+"""
 
 import json
 import platform
 import time
-from dataclasses import dataclass, field
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -11,6 +14,7 @@ import numpy as np
 
 from lab import __version__
 from lab.algorithms.iterate import Iterate
+from lab.evaluation import Rollout
 from lab.experiment import Experiment
 from lab.progress import Progress
 from lab.recording import RunRecorder
@@ -30,121 +34,158 @@ def versions() -> dict[str, str]:
 
 def snapshot_schedule(k: int) -> bool:
     """Iterates at which V, the policy and the greedy return are recorded: 1, 2, 3, 4, 6, 9, 13, ... (×1.4)."""
-    if k <= 4:
-        return True
-    m = 4
+    m = 1
     while m < k:
-        m = int(np.ceil(m * 1.4))
+        m = m + 1 if m < 4 else int(np.ceil(m * 1.4))
     return m == k
 
 
-@dataclass
-class RunResult:
-    summary: dict
-    last: Iterate | None
-    history: list[dict] = field(default_factory=list)
+def default_out_dir(lesson_id: str, runs_dir: Path = Path("runs"), tag: str = "") -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    return runs_dir / f"{stamp}-{lesson_id}{'-' + tag if tag else ''}"
+
+
+class Run:
+    """One run of a lesson's algorithm, recorded to out_dir/run.rrd, finished into summary.json + params.npz."""
+
+    def __init__(self, lesson_id: str, config, out_dir: Path):
+        self.lesson_id, self.config = lesson_id, config
+        self.exp = Experiment(config)
+        self.out_dir = Path(out_dir)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.history: list[dict] = []
+        self.last: Iterate | None = None
+        self.rollout: Rollout | None = None  # the greedy rollout at the last snapshot
+        self.stopped = self.converged = self.interrupted = False
+        self.summary: dict | None = None
+        self.t0 = time.perf_counter()
+        self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id,
+                                    config=config.model_dump(mode="json"), versions=versions())
+        try:
+            self._iterates = self.exp.iterates()
+        except Exception:
+            self.recorder.close()
+            raise
+
+    @property
+    def recording(self) -> Path:
+        return self.recorder.path
+
+    def step(self) -> Iterate | None:
+        """Advance one iterate, record it; None once the stopping rule (or the algorithm) has ended the run."""
+        if self.stopped:
+            return None
+        it = next(self._iterates, None)
+        if it is None:
+            self.stopped = self.converged = True  # the algorithm ran to its own end
+            return None
+        self.last = it
+        entry = {"k": it.k, "delta": it.delta, **it.diagnostics}
+        if it.label:
+            entry["label"] = it.label
+        self.history.append(entry)
+        self.recorder.log_iterate(it)
+        self._snapshot(it)
+        if self.exp.done(it):
+            self.stopped = True
+            self.converged = self.exp.is_control and it.delta <= self.config.algorithm.tol
+        return it
+
+    def _snapshot(self, it: Iterate, force: bool = False) -> None:
+        """V, policy and the greedy return at the scheduled iterates (and at the end)."""
+        exp, rec = self.exp, self.recorder
+        if not exp.is_control:
+            rec.log_approximation(it.k, it.label, it.values, exp.validation_shape, it.delta)
+            return
+        if not (force or snapshot_schedule(it.k)):
+            return
+        if len(exp.grid.shape) == 2:
+            V, h = exp.surfaces(it.theta)
+            rec.log_surfaces(it.k, V, h, exp.problem.actions)
+        else:
+            rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
+        self.rollout = exp.evaluate(it.theta)
+        rec.log_evaluation(it.k, self.rollout)
+        self.history[-1]["return"] = self.rollout.discounted_return
+
+    def finish(self, interrupted: bool = False) -> dict:
+        """Evaluate the last iterate, write summary.json and params.npz, close the recording. Idempotent."""
+        if self.summary is not None:
+            return self.summary
+        exp, cfg, last = self.exp, self.config, self.last
+        self.interrupted = interrupted
+        try:
+            evaluation = {"return": None, "success": None, "time_to_goal_s": None,
+                          "initial_state": cfg.evaluation.initial_state if exp.is_control else None}
+            if exp.is_control and last is not None and not interrupted:
+                if self.history[-1].get("return") is None:
+                    self._snapshot(last, force=True)
+                ro = self.rollout
+                self.recorder.log_rollout(ro, exp.system.state_names, exp.system.input_names, exp.system.name)
+                evaluation.update({"return": ro.discounted_return, "success": ro.success,
+                                   "time_to_goal_s": ro.time_to_goal_s})
+            if not exp.is_control:
+                evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
+            self.summary = {
+                "lesson": self.lesson_id,
+                "algorithm": cfg.algorithm.name,
+                "config": cfg.model_dump(mode="json"),
+                "seed": cfg.seed,
+                "iterations": last.k if last else 0,
+                "converged": bool(self.converged),
+                "interrupted": interrupted,
+                "history": self.history,
+                "evaluation": evaluation,
+                "wall_time_s": time.perf_counter() - self.t0,
+                "versions": versions(),
+                "recording": str(self.recording),
+            }
+            (self.out_dir / "summary.json").write_text(json.dumps(self.summary, indent=2))
+            self._save_params(self.out_dir / "params.npz")
+        finally:
+            self.recorder.close()
+        return self.summary
+
+    def close(self) -> None:
+        """Abandon the run (e.g. a new slider value): finalize what was recorded so far."""
+        if self.summary is None:
+            self.finish(interrupted=True)
+
+    def _save_params(self, path: Path) -> None:
+        exp, last = self.exp, self.last
+        arrays = {}
+        if last is not None and last.theta is not None:
+            arrays["theta"] = last.theta
+        if exp.is_control:
+            if hasattr(exp.basis, "centers"):
+                arrays["centers"] = exp.basis.centers
+            arrays["actions"] = exp.problem.actions
+        else:
+            arrays["validation_points"] = exp.validation_points
+        np.savez(path, **arrays)
 
 
 class Interrupted(Exception):
-    """Ctrl-C during a run; carries the partial result (its files are written)."""
+    """Ctrl-C during a headless run; its files are written and hold every iterate so far."""
 
-    def __init__(self, result: RunResult):
+    def __init__(self, summary: dict):
         super().__init__("interrupted")
-        self.result = result
+        self.summary = summary
 
 
-def default_out_dir(lesson_id: str) -> Path:
-    return Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{lesson_id}"
-
-
-def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True) -> RunResult:
-    """Run the configured algorithm until it stops; write run.rrd, summary.json and params.npz into out_dir."""
-    exp = Experiment(config)
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    cfg = config.model_dump(mode="json")
-    history: list[dict] = []
-    last: Iterate | None = None
-    converged = interrupted = False
-    t0 = time.perf_counter()
+def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True) -> Run:
+    """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C."""
+    run = Run(lesson_id, config, out_dir)
     progress = Progress(lesson_id, enabled=show_progress)
-    with RunRecorder(out_dir / "run.rrd", name=lesson_id, config=cfg, versions=versions()) as rec:
-        try:
-            iterates = exp.iterates()
-            for it in iterates:
-                last = it
-                history.append({"k": it.k, "delta": it.delta, **it.diagnostics, **({"label": it.label} if it.label else {})})
-                rec.log_iterate(it)
-                record_snapshot(exp, rec, it, history)
-                progress.update(it.k, it.delta)
-                if exp.done(it):
-                    converged = exp.is_control and it.delta <= config.algorithm.tol
-                    break
-            else:
-                converged = True  # the algorithm ran to its own end (e.g. every approximator fitted)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            progress.close()
-        wall = time.perf_counter() - t0
-        evaluation = {"return": None, "success": None, "time_to_goal_s": None,
-                      "initial_state": config.evaluation.initial_state if exp.is_control else None}
-        if exp.is_control and last is not None and not interrupted:
-            rollout = exp.evaluate(last.theta)
-            rec.log_rollout(rollout, exp.system.state_names, exp.system.input_names, exp.system.name)
-            record_snapshot(exp, rec, last, history, force=True, rollout=rollout)
-            evaluation.update({"return": rollout.discounted_return, "success": rollout.success,
-                               "time_to_goal_s": rollout.time_to_goal_s})
-        if not exp.is_control:
-            evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in history}
-    summary = {
-        "lesson": lesson_id,
-        "algorithm": config.algorithm.name,
-        "config": cfg,
-        "seed": config.seed,
-        "iterations": last.k if last else 0,
-        "converged": bool(converged),
-        "interrupted": interrupted,
-        "history": history,
-        "evaluation": evaluation,
-        "wall_time_s": wall,
-        "versions": versions(),
-        "recording": str(out_dir / "run.rrd"),
-    }
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
-    save_params(exp, last, out_dir / "params.npz")
-    result = RunResult(summary, last, history)
-    if interrupted:
-        raise Interrupted(result)
-    return result
-
-
-def record_snapshot(exp: Experiment, rec: RunRecorder, it: Iterate, history: list[dict],
-                    force: bool = False, rollout=None) -> None:
-    """V, policy and the greedy return at the scheduled iterates (and at the end)."""
-    if not exp.is_control:
-        rec.log_approximation(it.k, it.label, it.values, (31, 31), it.delta)
-        return
-    if not (force or snapshot_schedule(it.k)):
-        return
-    if len(exp.grid.shape) == 2:
-        V, h = exp.surfaces(it.theta)
-        rec.log_surfaces(it.k, V, h, exp.problem.actions)
-    else:
-        rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
-    rollout = rollout or exp.evaluate(it.theta)
-    rec.log_evaluation(it.k, rollout)
-    history[-1]["return"] = rollout.discounted_return
-
-
-def save_params(exp: Experiment, last: Iterate | None, path: Path) -> None:
-    arrays = {}
-    if last is not None and last.theta is not None:
-        arrays["theta"] = last.theta
-    if exp.is_control:
-        if hasattr(exp.basis, "centers"):
-            arrays["centers"] = exp.basis.centers
-        arrays["actions"] = exp.problem.actions
-    elif last is not None:
-        arrays["validation_points"] = exp.validation_points
-    np.savez(path, **arrays)
+    try:
+        while (it := run.step()) is not None:
+            progress.update(it.k, it.delta)
+    except KeyboardInterrupt:
+        progress.close()
+        raise Interrupted(run.finish(interrupted=True)) from None
+    except BaseException:
+        run.finish(interrupted=True)
+        raise
+    progress.close()
+    run.finish()
+    return run
