@@ -2,6 +2,7 @@
 
     lab run LESSON [--set key=value]... [--seed N] [--out DIR] [--quiet]
     lab lessons
+    lab serve [--host 127.0.0.1] [--port 8080] [--lesson ID]
 """
 
 import argparse
@@ -38,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", type=Path, help="output folder (default runs/<time>-<lesson>/)")
     run.add_argument("--quiet", action="store_true", help="no progress line and no summary on stdout")
     sub.add_parser("lessons", help="list the lessons")
+    from lab.ui.serve import build_parser as serve_parser
+
+    serve_parser(sub.add_parser("serve", help="serve the lab in the browser (same as python server.py)"))
     return parser
 
 
@@ -76,6 +80,10 @@ def cmd_run(args) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command == "serve":
+            from lab.ui.serve import serve
+
+            return serve(args)
         return cmd_lessons() if args.command == "lessons" else cmd_run(args)
     except ConfigError as err:
         print(f"lab: {err}", file=sys.stderr)

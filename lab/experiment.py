@@ -115,6 +115,17 @@ class Experiment:
         return evaluate(self.system, self.q_function(theta).policy, self.reward, x0, e.duration_s,
                         self.config.gamma, self.goal, e.hold_s)
 
+    @cached_property
+    def plot_grid(self) -> Grid:
+        """Where the page evaluates Q: the basis grid itself for interpolation, else a fine grid."""
+        if self.config.approximator.type == "interpolation" or len(self.grid.shape) != 2:
+            return self.grid
+        return Grid(self.system.x_low, self.system.x_high, (61, 41))
+
+    def q_on_plot_grid(self, theta: np.ndarray) -> np.ndarray:
+        """Q̂(x, u_j) on the plot grid, shape (n0, n1, m)."""
+        return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
+
     def surfaces(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """V = max_u Q and the greedy action index on the basis grid, as (grid.shape) arrays."""
         q = self.q_function(theta)(self.grid.centers)

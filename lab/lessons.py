@@ -8,7 +8,7 @@ file, the field and what is allowed.
 import re
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -27,6 +27,7 @@ class Control(BaseModel):
     max: float | None = None
     step: float | None = None
     label: str | None = None
+    widget: Literal["slider", "number"] | None = Field(None, description="slider (default when bounded) or a number box")
 
     @model_validator(mode="after")
     def _known(self):
@@ -43,6 +44,9 @@ class Lesson(BaseModel):
     summary: str = ""
     config: dict[str, Any]
     controls: list[Control] = []
+    speed: Literal["1", "2", "5", "20", "100", "500", "max"] = Field(
+        "max", description="iterations per second the page runs at first (max = as fast as it can)")
+    page_max_grid_points: int = Field(40_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
     narrative: str = ""
     path: Path
 

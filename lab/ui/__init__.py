@@ -1,0 +1,1 @@
+"""The browser lab: the ONLY package that imports viser."""

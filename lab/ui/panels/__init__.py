@@ -1,0 +1,1 @@
+"""GUI folders of a session: lesson text, controls, plots and readouts."""

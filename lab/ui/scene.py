@@ -1,0 +1,90 @@
+"""What the 3D scene shows: the plant from its MJCF geoms, the Q/V surface, the policy map.
+
+State-space pictures are drawn in normalized coordinates: the state box maps to a unit
+square (state 0 along x, state 1 along y), values to a height of SURFACE_HEIGHT.
+"""
+
+import mujoco
+import numpy as np
+import trimesh
+
+from lab.colors import action_colors, to_uint8, viridis
+
+PLANT_ORIGIN = (-1.4, 0.0, 0.45)
+SURFACE_ORIGIN = (0.0, 0.0, 0.0)
+POLICY_ORIGIN = (1.4, 0.0, 0.0)
+SURFACE_HEIGHT = 0.5
+
+
+def geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:
+    """A trimesh of MJCF geom g in its body's frame (MuJoCo's cylinders and capsules run along local z)."""
+    kind, size = model.geom_type[g], model.geom_size[g]
+    if kind == mujoco.mjtGeom.mjGEOM_BOX:
+        mesh = trimesh.creation.box(extents=2 * size)
+    elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+        mesh = trimesh.creation.icosphere(subdivisions=2, radius=size[0])
+    elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        mesh = trimesh.creation.cylinder(radius=size[0], height=2 * size[1], sections=32)
+    elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        mesh = trimesh.creation.capsule(radius=size[0], height=2 * size[1], count=[16, 16])
+    else:
+        return None
+    transform = np.eye(4)
+    transform[:3, :3] = quat_to_matrix(model.geom_quat[g])
+    transform[:3, 3] = model.geom_pos[g]
+    mesh.apply_transform(transform)
+    rgba = to_uint8(model.geom_rgba[g])
+    mesh.visual = trimesh.visual.ColorVisuals(mesh, face_colors=np.tile(rgba, (len(mesh.faces), 1)))
+    return mesh
+
+
+def quat_to_matrix(wxyz) -> np.ndarray:
+    out = np.zeros(9)
+    mujoco.mju_quat2Mat(out, np.asarray(wxyz, float))
+    return out.reshape(3, 3)
+
+
+class PlantView:
+    """The MuJoCo plant, one scene frame per body, poses copied from mjData each frame."""
+
+    def __init__(self, scene, model: mujoco.MjModel, scale: float, root: str = "/plant"):
+        self.model, self.scale = model, scale
+        self.root = scene.add_frame(root, show_axes=False, position=PLANT_ORIGIN)
+        self.frames = {}
+        for b in range(model.nbody):
+            name = model.body(b).name or ("world" if b == 0 else f"body{b}")
+            frame = scene.add_frame(f"{root}/{name}", show_axes=False)
+            meshes = [m for g in range(model.ngeom) if model.geom_bodyid[g] == b and (m := geom_mesh(model, g))]
+            for i, mesh in enumerate(meshes):
+                scene.add_mesh_trimesh(f"{root}/{name}/geom{i}", mesh.apply_scale(scale))
+            self.frames[b] = frame
+
+    def update(self, data: mujoco.MjData) -> None:
+        for b, frame in self.frames.items():
+            frame.position = data.xpos[b] * self.scale
+            frame.wxyz = data.xquat[b]
+
+
+def normalize(x: np.ndarray, low, high) -> np.ndarray:
+    """State coordinates → the unit square centered at 0."""
+    return (np.asarray(x)[..., :2] - low[:2]) / (high[:2] - low[:2]) - 0.5
+
+
+def surface_mesh(values: np.ndarray, lo: float, hi: float) -> trimesh.Trimesh:
+    """A height field over the unit square from values on an (n0, n1) grid, colored by viridis."""
+    n0, n1 = values.shape
+    u, v = np.meshgrid(np.linspace(-0.5, 0.5, n0), np.linspace(-0.5, 0.5, n1), indexing="ij")
+    t = (values - lo) / (hi - lo if hi > lo else 1.0)
+    vertices = np.stack([u.ravel(), v.ravel(), SURFACE_HEIGHT * t.ravel()], axis=1)
+    i = np.arange(n0 - 1)[:, None] * n1 + np.arange(n1 - 1)[None, :]
+    a, b, c, d = i, i + n1, i + n1 + 1, i + 1
+    faces = np.concatenate([np.stack([a, b, c], -1).reshape(-1, 3), np.stack([a, c, d], -1).reshape(-1, 3)])
+    rgba = np.concatenate([to_uint8(viridis(values.ravel(), lo, hi)), np.full((n0 * n1, 1), 255, np.uint8)], axis=1)
+    faces = np.concatenate([faces, faces[:, ::-1]])  # both sides visible
+    return trimesh.Trimesh(vertices, faces, vertex_colors=rgba, process=False)
+
+
+def policy_image(action_index: np.ndarray, actions: np.ndarray, cell_px: int = 8) -> np.ndarray:
+    """Greedy action per grid point as an RGB image: state 0 to the right, state 1 up, crisp cells."""
+    img = to_uint8(action_colors(actions)[action_index.T[::-1]])
+    return np.repeat(np.repeat(img, cell_px, axis=0), cell_px, axis=1)

@@ -1,0 +1,304 @@
+"""One learner's tab: its lesson, parameters, run, recording and views, driven by one owner thread.
+
+viser callbacks never do work themselves: they `post` a function to the session's queue.
+The owner thread applies posted changes (a changed control waits 300 ms for the learner to
+stop moving it), advances the run at the chosen speed, and redraws about 20 times a second
+inside `client.atomic()`.
+"""
+
+import html
+import itertools
+import queue
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from lab.config import ConfigError
+from lab.narrative import to_html
+from lab.runner import Run, default_out_dir
+from lab.ui.panels.controls import ControlView
+from lab.ui.views import view_for
+
+DEBOUNCE_S = 0.3
+FRAME_S = 0.05
+WORK_BUDGET_S = 0.03
+SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
+_run_numbers = itertools.count(1)
+
+
+class Session:
+    def __init__(self, client, lessons: dict, lesson_id: str, runs_dir: Path, animate: bool = True):
+        self.client = client
+        self.lessons = lessons
+        self.runs_dir = Path(runs_dir)
+        self.animate_default = animate
+        self.commands: queue.Queue[Callable[[], None]] = queue.Queue()
+        self.closing = threading.Event()
+        self.closed = threading.Event()
+        self.run: Run | None = None
+        self.runs_started = 0
+        self.lesson = None
+        self.view = None
+        self.controls: dict[str, ControlView] = {}
+        self.overrides: dict = {}
+        self.pending: dict = {}
+        self.pending_at = 0.0
+        self.playing = True
+        self.speed: float | None = None
+        self.credit = 0.0
+        self.error: str | None = None
+        self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
+        self.post(lambda: self._build(lesson_id))
+        self.thread.start()
+
+    # -- called from viser's threads --------------------------------------------------
+    def post(self, fn: Callable[[], None]) -> None:
+        self.commands.put(fn)
+
+    def close(self, timeout: float = 10.0) -> None:
+        """Stop the worker and finalize the recording (a closed tab)."""
+        self.closing.set()
+        self.post(lambda: None)
+        self.thread.join(timeout)
+
+    # -- the owner thread ---------------------------------------------------------------
+    def _loop(self) -> None:
+        next_frame = time.monotonic()
+        last_frame = next_frame
+        try:
+            while not self.closing.is_set():
+                timeout = max(0.0, next_frame - time.monotonic()) if self._busy() else FRAME_S
+                try:
+                    self.commands.get(timeout=timeout)()
+                    while True:
+                        self.commands.get_nowait()()
+                except queue.Empty:
+                    pass
+                if self.closing.is_set():
+                    break
+                self._apply_pending()
+                self._advance()
+                now = time.monotonic()
+                if now >= next_frame:
+                    self._frame(now - last_frame)
+                    last_frame, next_frame = now, now + FRAME_S
+        finally:
+            if self.run is not None:
+                self.run.close()
+            self.closed.set()
+
+    def _busy(self) -> bool:
+        return self.run is not None and self.playing and not self.run.stopped
+
+    # -- building the page ------------------------------------------------------------------
+    def _build(self, lesson_id: str) -> None:
+        gui = self.client.gui
+        self.client.camera.position = (0.45, -2.7, 1.8)
+        self.client.camera.look_at = (0.55, 0.0, 0.1)
+        ids = list(self.lessons)
+        self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
+        tabs = gui.add_tab_group()
+        self.lab_tab, self.text_tab = tabs.add_tab("Lab"), tabs.add_tab("Lesson")
+        with self.text_tab:
+            self.narrative = gui.add_html("")
+        with self.lab_tab, gui.add_folder("Run"):
+            self.play_button = gui.add_button("Pause", hint="pause or resume the algorithm")
+            self.step_button = gui.add_button("Step", hint="one iterate (pauses)")
+            self.reset_button = gui.add_button("Reset", hint="start the run again from scratch")
+            self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
+                                              hint="how fast the algorithm runs, so that you can watch it converge")
+            self.readout = gui.add_html("")
+            self.status = gui.add_markdown("")
+        with self.lab_tab:
+            self.params_folder = gui.add_folder("Parameters")
+        with self.lab_tab, gui.add_folder("Plots"):
+            self.delta_plot = gui.add_uplot(
+                data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "delta", "stroke": "#3b6fd4", "width": 2}),
+                scales={"x": {"time": False, "auto": True}, "y": {"distr": 3}}, title="delta per iteration (log)", aspect=1.6)
+            self.return_plot = gui.add_uplot(
+                data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "return", "stroke": "#c0392b", "width": 2}),
+                scales={"x": {"time": False, "auto": True}}, title="return of the greedy policy", aspect=1.6)
+        self.picker.on_update(lambda e: self.post(lambda: self._load(e.target.value)))
+        self.play_button.on_click(lambda _: self.post(self._toggle_play))
+        self.step_button.on_click(lambda _: self.post(self._step_once))
+        self.reset_button.on_click(lambda _: self.post(lambda: self._start_run(self.config)))
+        self.speed_box.on_update(lambda e: self.post(lambda: self._set_speed(e.target.value)))
+        self._load(lesson_id)
+
+    def _load(self, lesson_id: str) -> None:
+        """Show a lesson: its narrative, its controls, its view; start its default run."""
+        lesson = self.lessons[lesson_id]
+        if self.view is not None:
+            self.view.remove()
+        for c in self.controls.values():
+            for h in c.handles + [c.message]:
+                h.remove()
+        self.lesson, self.overrides, self.pending = lesson, {}, {}
+        self.config = lesson.experiment_config()
+        self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
+        state_names = self._state_names()
+        with self.params_folder:
+            self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed)
+                             for c in lesson.controls}
+        with self.lab_tab:
+            self.view = view_for(self, lesson, self.config)
+        self.speed_box.value = lesson.speed
+        self._set_speed(lesson.speed)
+        self.playing = True
+        self._start_run(self.config)
+
+    def _state_names(self) -> tuple[str, ...]:
+        from lab.systems import SYSTEMS
+
+        return SYSTEMS[self.config.system].state_names
+
+    def _value_of(self, key: str):
+        node = self.config
+        for part in key.split("."):
+            node = getattr(node, part)
+        return node
+
+    # -- controls --------------------------------------------------------------------------
+    def _changed(self, key: str, value) -> None:  # viser thread
+        self.post(lambda: self._stage(key, value))
+
+    def _stage(self, key: str, value) -> None:
+        self.pending[key] = value
+        self.pending_at = time.monotonic()
+
+    def _apply_pending(self) -> None:
+        if not self.pending or time.monotonic() - self.pending_at < DEBOUNCE_S:
+            return
+        staged, self.pending = self.pending, {}
+        try:
+            config = self.lesson.experiment_config({**self.overrides, **staged})
+            self._check_page_cap(config)
+        except ConfigError as err:
+            self._show_error(staged, str(err))
+            return
+        for key in staged:
+            if key in self.controls:
+                self.controls[key].show_error(None)
+        self.overrides.update(staged)
+        self._start_run(config)
+
+    def _check_page_cap(self, config) -> None:
+        cap = self.lesson.page_max_grid_points
+        n = int(np.prod(config.approximator.grid))
+        if config.approximator.type in ("tabular", "interpolation", "rbf") and n > cap:
+            raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; "
+                              f"this lesson's page allows at most {cap} (run larger grids with `lab run`)")
+
+    def _show_error(self, staged: dict, message: str) -> None:
+        """A bad value: say so beside the control; the running run and its recording go on untouched."""
+        field = message.split(":")[0]
+        target = next((k for k in staged if field == k or field.startswith(k)), next(iter(staged)))
+        if target in self.controls:
+            self.controls[target].show_error(message + " — the previous run goes on.")
+        self.status.content = f"⚠ {html.escape(message)}"
+
+    # -- runs ------------------------------------------------------------------------------
+    def _start_run(self, config) -> None:
+        """Start a new run; the old one is closed (its recording finalized) only once the new one exists."""
+        tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
+        try:
+            run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
+        except (ValueError, np.linalg.LinAlgError) as err:
+            self.status.content = f"⚠ could not start the run: {html.escape(str(err))} — the previous run goes on."
+            return
+        if self.run is not None:
+            self.run.close()
+        self.run, self.config = run, config
+        self.runs_started += 1
+        self.credit = 0.0
+        self.status.content = ""
+        self.view.on_run(run)
+        self._plots()
+        self._readout()
+
+    def _advance(self) -> None:
+        run = self.run
+        if not self._busy():
+            return
+        t_end = time.monotonic() + WORK_BUDGET_S
+        while time.monotonic() < t_end and not run.stopped:
+            if self.speed is not None:
+                if self.credit < 1.0:
+                    break
+                self.credit -= 1.0
+            self._step(run)
+
+    def _step(self, run: Run) -> None:
+        it = run.step()
+        if it is not None:
+            self.view.on_iterate(it)
+        if run.stopped:
+            run.finish()
+
+    def _step_once(self) -> None:
+        self.playing = False
+        self.play_button.label = "Play"
+        if self.run is not None and not self.run.stopped:
+            self._step(self.run)
+
+    def _toggle_play(self) -> None:
+        self.playing = not self.playing
+        self.play_button.label = "Pause" if self.playing else "Play"
+
+    def _set_speed(self, value: str) -> None:
+        self.speed = None if value == "max" else float(value)
+
+    # -- drawing -----------------------------------------------------------------------------
+    def _frame(self, dt: float) -> None:
+        if self.speed is not None and self._busy():
+            self.credit = min(self.credit + dt * self.speed, max(2.0, self.speed * FRAME_S * 2))
+        with self.client.atomic():
+            self.view.frame(dt)
+            self._plots()
+            self._readout()
+
+    def _plots(self) -> None:
+        h = self.run.history if self.run else []
+        n = len(h)
+        if getattr(self, "_plotted", None) == (id(self.run), n):
+            return
+        self._plotted = (id(self.run), n)
+        k = np.array([e["k"] for e in h], float)
+        delta = np.array([max(e["delta"], 1e-300) for e in h], float)
+        self.delta_plot.data = (k, delta)
+        ret = [(e["k"], e["return"]) for e in h if "return" in e]
+        self.return_plot.data = (np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
+
+    def _readout(self) -> None:
+        run = self.run
+        if run is None:
+            return
+        last = run.last
+        s = run.summary
+        state = ("converged" if run.converged else "stopped (max_iter)" if run.stopped else
+                 "running" if self.playing else "paused")
+        ev = (s or {}).get("evaluation") or {}
+        ro = run.rollout
+        ret = ev.get("return", ro.discounted_return if ro else None)
+        success = ev.get("success", ro.success if ro else None)
+        ttg = ev.get("time_to_goal_s", ro.time_to_goal_s if ro else None)
+        wall = s["wall_time_s"] if s else time.perf_counter() - run.t0
+        rows = [
+            ("iteration", "readout-k", str(last.k if last else 0)),
+            ("delta", "readout-delta", f"{last.delta:.3e}" if last else "–"),
+            ("state", "readout-state", state),
+            ("return", "readout-return", "–" if ret is None else f"{ret:.2f}"),
+            ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
+            ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
+            ("wall time", "readout-wall", f"{wall:.2f} s"),
+            ("gamma", "readout-gamma", f"{run.config.gamma:g}"),
+            ("recording", "readout-recording", html.escape(str(run.recording))),
+        ]
+        content = '<table style="font-size:12px">' + "".join(
+            f'<tr><td>{name}</td><td id="{i}" style="word-break:break-all">{v}</td></tr>' for name, i, v in rows) + "</table>"
+        if content != getattr(self, "_readout_html", None):
+            self._readout_html = content
+            self.readout.content = content

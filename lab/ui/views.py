@@ -1,0 +1,288 @@
+"""Lesson views: what a lesson draws in the scene and in its own panel, given the session's run.
+
+A view is built for one lesson and removed when the learner picks another. The session calls
+`on_run(run)` when a run starts, `on_iterate(it)` for every iterate, and `frame(dt)` about
+20 times a second (inside `client.atomic()`); a view never runs the algorithm itself.
+"""
+
+import html
+
+import numpy as np
+
+from lab.colors import action_colors, to_uint8, viridis
+from lab.sim import BINDINGS, MujocoPlant
+from lab.ui import scene as sc
+
+
+def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) -> str:
+    stops = ", ".join(f"rgb{tuple(int(c) for c in to_uint8(viridis(t, 0, 1)))}" for t in np.linspace(0, 1, 9))
+    out = (f'<div style="font-size:12px">{html.escape(label)}<div style="display:flex;align-items:center;gap:6px">'
+           f'<span>{lo:.4g}</span><div style="flex:1;height:10px;background:linear-gradient(to right,{stops})"></div>'
+           f'<span>{hi:.4g}</span></div>')
+    if actions is not None:
+        swatches = "".join(
+            f'<span style="display:inline-block;margin-right:8px"><span style="display:inline-block;width:10px;'
+            f'height:10px;background:rgb{tuple(int(c) for c in to_uint8(col))}"></span> u = {a:g}</span>'
+            for a, col in zip(actions.ravel(), action_colors(actions)))
+        out += f'<div style="margin-top:4px">greedy policy: {swatches}</div>'
+    return out + "</div>"
+
+
+class View:
+    def __init__(self, session):
+        self.session = session
+        self.client = session.client
+        self.run = None
+        self.nodes = {}  # scene name → handle; adding a name again replaces the node
+        self.gui = []
+
+    def put(self, handle):
+        self.nodes[handle.name] = handle
+        return handle
+
+    def drop(self, name: str) -> None:
+        if name in self.nodes:
+            self.nodes.pop(name).remove()
+
+    def on_run(self, run) -> None:
+        self.run = run
+
+    def on_iterate(self, it) -> None:
+        pass
+
+    def frame(self, dt: float) -> None:
+        pass
+
+    def remove(self) -> None:
+        for handle in [*self.gui, *self.nodes.values()]:
+            try:
+                handle.remove()
+            except Exception:  # the client may be gone
+                pass
+        self.gui, self.nodes = [], {}
+
+
+class StateSpaceView(View):
+    """A 2-D plant: MuJoCo animation, V or Q(·, u) surface, greedy policy map with the live trajectory."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session)
+        from lab.experiment import Experiment
+
+        exp = Experiment(config)
+        self.system = exp.system
+        self.low, self.high = self.system.x_low, self.system.x_high
+        self.shown_k = None
+        self.animate = session.animate_default
+        self.anim_speed = 1.0
+        self.start = np.array(config.evaluation.initial_state, float)
+        self.trajectory: list[np.ndarray] = []
+        gui = self.client.gui
+        with gui.add_folder("View") as folder:
+            self.gui.append(folder)
+            self.surface_choice = gui.add_dropdown("surface", options=["V = max_u Q"], initial_value="V = max_u Q",
+                                                   hint="what the 3D surface shows")
+            self.show_centers = gui.add_checkbox("basis centers", False, hint="show the basis centers on the policy map")
+            self.legend = gui.add_html("")
+            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the greedy policy")
+            self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×"], initial_value="1×")
+            self.start_a = gui.add_slider(f"start {self.system.state_names[0]}", min=float(self.low[0]), max=float(self.high[0]),
+                                          step=0.01, initial_value=float(self.start[0]), hint="initial state of the animation")
+            self.start_b = gui.add_slider(f"start {self.system.state_names[1]}", min=float(self.low[1]), max=float(self.high[1]),
+                                          step=0.1, initial_value=float(self.start[1]), hint="initial state of the animation")
+            self.restart_button = gui.add_button("restart animation")
+        post = session.post
+        self.surface_choice.on_update(lambda _: post(self._invalidate))
+        self.show_centers.on_update(lambda _: post(self._invalidate))
+        self.animate_box.on_update(lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
+        self.speed_box.on_update(lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
+        self.start_a.on_update(lambda _: post(self._restart_from_sliders))
+        self.start_b.on_update(lambda _: post(self._restart_from_sliders))
+        self.restart_button.on_click(lambda _: post(self._restart_animation))
+        s = self.client.scene
+        self.sim = MujocoPlant(self.system.name, self.system.dt) if self.system.name in BINDINGS else None
+        if self.sim is not None:
+            self.plant = sc.PlantView(s, self.sim.model, scale=10.0)
+            self.put(self.plant.root)
+        self.put(s.add_label("/labels/surface", "V = max_u Q  (x: " + self.system.state_names[0] + ", y: "
+                                      + self.system.state_names[1] + ")", position=(0, -0.65, 0)))
+        self.put(s.add_label("/labels/policy", "greedy policy", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+        self.put(s.add_label("/labels/plant", "MuJoCo plant", position=(sc.PLANT_ORIGIN[0], -0.65, 0)))
+        self._restart_animation()
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        options = ["V = max_u Q"] + [f"Q(x, u = {a:g})" for a in run.exp.problem.actions.ravel()]
+        if list(self.surface_choice.options) != options:
+            self.surface_choice.options = options
+        self.shown_k = None
+        self._restart_animation()
+
+    def _invalidate(self) -> None:
+        self.shown_k = None
+
+    def _restart_from_sliders(self) -> None:
+        self.start = np.array([self.start_a.value, self.start_b.value], float)
+        self._restart_animation()
+
+    def _restart_animation(self) -> None:
+        self.trajectory = [self.start.copy()]
+        self.t_anim = 0.0
+        if self.sim is not None:
+            self.sim.set_state(self.start)
+            self.plant.update(self.sim.data)
+
+    # -- drawing --------------------------------------------------------------------
+    def frame(self, dt: float) -> None:
+        run = self.run
+        if run is None or run.last is None:
+            return
+        if self.shown_k != (run.last.k, id(run)):
+            self._draw_surfaces(run)
+            self.shown_k = (run.last.k, id(run))
+        if self.animate:
+            self._step_plant(run, dt)
+
+    def _draw_surfaces(self, run) -> None:
+        exp = run.exp
+        q = exp.q_on_plot_grid(run.last.theta)
+        choice = self.surface_choice.value
+        values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
+        lo, hi = float(values.min()), float(values.max())
+        s = self.client.scene
+        self.put(s.add_mesh_trimesh("/surface", sc.surface_mesh(values, lo, hi), position=sc.SURFACE_ORIGIN))
+        img = sc.policy_image(q.argmax(axis=2), exp.problem.actions)
+        self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
+        if self.show_centers.value and hasattr(exp.basis, "centers"):
+            pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
+            self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
+                                                point_shape="circle", position=sc.POLICY_ORIGIN))
+        else:
+            self.drop("/policy/centers")
+        self.legend.content = legend_html(lo, hi, exp.problem.actions, choice)
+
+    def _step_plant(self, run, dt: float) -> None:
+        if self.sim is None:
+            return
+        exp = run.exp
+        policy = exp.q_function(run.last.theta).policy
+        steps = min(int(round(dt * self.anim_speed / self.system.dt)), 100)
+        for _ in range(steps):
+            x = self.sim.state()
+            self.sim.step(policy(x[None])[0])
+            self.trajectory.append(self.sim.state())
+        self.t_anim += steps * self.system.dt
+        if self.t_anim > exp.config.evaluation.duration_s + 1.0:
+            self._restart_animation()
+        self.plant.update(self.sim.data)
+        traj = sc.normalize(np.array(self.trajectory[-600:]), self.low, self.high)
+        if len(traj) >= 2:
+            jumps = np.abs(np.diff(traj[:, 0])) > 0.5  # angle wrap: do not draw across the map
+            seg = np.stack([traj[:-1], traj[1:]], axis=1)[~jumps]
+            if len(seg):
+                pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2)
+                self.put(self.client.scene.add_line_segments(
+                    "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
+                    position=sc.POLICY_ORIGIN))
+
+
+class CleaningRobotView(View):
+    """The lecture's Q table, one row per iteration, and the robot walking its greedy policy on 6 cells."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session)
+        gui = self.client.gui
+        with gui.add_folder("Q table") as folder:
+            self.gui.append(folder)
+            self.table = gui.add_html("")
+        s = self.client.scene
+        for i in range(6):
+            color = (120, 200, 120) if i == 5 else (120, 160, 220) if i == 0 else (210, 210, 210)
+            self.put(s.add_box(f"/robot/cell{i}", color=color, dimensions=(0.9, 0.9, 0.05), position=(i - 2.5, 0, 0)))
+            self.put(s.add_label(f"/robot/label{i}", f"x = {i}", position=(i - 2.5, -0.7, 0)))
+        self.robot = self.put(s.add_icosphere("/robot/body", radius=0.3, color=(230, 120, 40), position=(0, 0, 0.35)))
+        self.thetas = []
+        self.start = float(config.evaluation.initial_state[0])
+        self.x, self.t_step = self.start, 0.0
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        self.thetas = [np.zeros((6, 2))]
+        self.x = self.start
+        self._draw_table()
+
+    def on_iterate(self, it) -> None:
+        self.thetas.append(it.theta)
+        self._draw_table()
+
+    def _draw_table(self) -> None:
+        rows = "".join(
+            f"<tr><td>{ell}</td>" + "".join(f"<td>{q[x, 0]:.4g}; {q[x, 1]:.4g}</td>" for x in range(6)) + "</tr>"
+            for ell, q in enumerate(self.thetas))
+        head = "<tr><th>ℓ</th>" + "".join(f"<th>x={x}</th>" for x in range(6)) + "</tr>"
+        self.table.content = (f'<div style="font-size:11px">Q<sub>ℓ</sub>(x, left); Q<sub>ℓ</sub>(x, right)'
+                              f'<table id="q-table" style="border-collapse:collapse">{head}{rows}</table></div>')
+
+    def frame(self, dt: float) -> None:
+        if self.run is None or self.run.last is None or not self.session.animate_default:
+            return
+        self.t_step += dt
+        if self.t_step < 0.5:
+            return
+        self.t_step = 0.0
+        q = self.run.exp.q_function(self.run.last.theta)
+        if self.x in (0.0, 5.0):
+            self.x = self.start
+        else:
+            self.x = float(self.run.exp.system.step(np.array([[self.x]]), q.policy(np.array([[self.x]])))[0, 0])
+        self.robot.position = (self.x - 2.5, 0, 0.35)
+
+
+class ApproximationView(View):
+    """The true function and each approximator's fit, side by side, with the validation MSE of each."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session)
+        with self.client.gui.add_folder("Validation error") as folder:
+            self.gui.append(folder)
+            self.table = self.client.gui.add_html("")
+        self.rows = []
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        exp = run.exp
+        truth = exp.system(exp.validation_points).reshape(exp.validation_shape)
+        self.lo, self.hi = float(truth.min()), float(truth.max())
+        for name in list(self.nodes):
+            self.drop(name)
+        self.rows = []
+        self._add_surface(0, "true f", truth, None)
+        self._draw_table()
+
+    def _add_surface(self, i: int, label: str, values: np.ndarray, mse: float | None) -> None:
+        s = self.client.scene
+        x = (i - 2.5) * 1.25
+        clipped = np.clip(values, self.lo, self.hi)
+        self.put(s.add_mesh_trimesh(f"/fits/{i}", sc.surface_mesh(clipped, self.lo, self.hi), position=(x, 0, 0)))
+        text = label if mse is None else f"{label}: MSE {mse:.4g}"
+        self.put(s.add_label(f"/fits/{i}/label", text, position=(x, -0.65, 0)))
+
+    def on_iterate(self, it) -> None:
+        exp = self.run.exp
+        self._add_surface(it.k, it.label, it.values.reshape(exp.validation_shape), it.delta)
+        self.rows.append((it.label, it.delta, it.diagnostics["training_mse"]))
+        self._draw_table()
+
+    def _draw_table(self) -> None:
+        rows = "".join(f"<tr><td>{html.escape(n)}</td><td>{v:.4g}</td><td>{t:.4g}</td></tr>" for n, v, t in self.rows)
+        self.table.content = ('<table id="mse-table" style="font-size:12px"><tr><th>approximator</th>'
+                              f'<th>validation MSE</th><th>training MSE</th></tr>{rows}</table>')
+
+
+def view_for(session, lesson, config) -> View:
+    if config.algorithm.name == "function_approximation":
+        return ApproximationView(session, lesson, config)
+    if config.system == "cleaning_robot":
+        return CleaningRobotView(session, lesson, config)
+    return StateSpaceView(session, lesson, config)
+
