@@ -82,3 +82,74 @@ def distinct_colors(png: bytes) -> int:
 
     pixels = iio.imread(io.BytesIO(png))[..., :3].reshape(-1, 3)
     return len(np.unique(pixels, axis=0))
+
+
+def test_two_tabs_are_independent_sessions(app, browser):
+    before = set(app.sessions)
+    ctx_a, page_a = open_page(browser, app)
+    a = session_of(app, before)
+    ctx_b, page_b = open_page(browser, app)
+    b = session_of(app, before | {a.client.client_id})
+    run_b, k_b = b.run, readout(page_b, "k")
+
+    type_into(number_box(page_a, "γ (discount)"), "0.95")
+    wait_until(lambda: readout(page_a, "gamma") == "0.95", what="tab A's new run")
+    wait_until(lambda: readout(page_a, "state") == "converged", what="tab A to converge")
+    assert b.run is run_b and b.config.gamma == 0.98 and b.runs_started == 1
+    assert readout(page_b, "gamma") == "0.98" and readout(page_b, "k") == k_b
+    assert a.run.recording != b.run.recording
+    ctx_a.close()
+    ctx_b.close()
+
+
+def test_bad_input_shows_a_message_and_the_run_goes_on(app, browser):
+    before = set(app.sessions)
+    context, page = open_page(browser, app)
+    session = session_of(app, before)
+    type_into(number_box(page, "grid alpha"), "301")  # 301 × 21: a valid grid, a new run
+    wait_until(lambda: session.run.config.approximator.grid == [301, 21], what="the 301 × 21 run")
+    run = session.run
+    recording = str(run.recording)
+    wait_until(lambda: readout(page, "recording") == recording and readout(page, "state") == "converged",
+               what="the page to show the 301 × 21 run converged")
+    type_into(number_box(page, "grid alpha_dot"), "301")  # 301 × 301 is over the page's cap
+    page.get_by_text("this lesson's page allows at most 40000").first.wait_for(timeout=30_000)
+
+    type_into(text_box(page, "actions"), "-3, x, 3")
+    message = page.get_by_text("is not a comma-separated list of numbers")
+    message.wait_for(timeout=30_000)
+
+    type_into(text_box(page, "actions"), "-3, 0, 7")
+    page.get_by_text("actions must lie in [-3, 3] for pendulum, got [7.0] — the previous run goes on").wait_for(timeout=30_000)
+
+    assert session.run is run and session.runs_started == 2 and readout(page, "recording") == recording
+    assert run.summary["converged"] and len(read_recording(run.recording)["/convergence/delta"]) >= 1
+    assert readout(page, "state") == "converged" and session.thread.is_alive()
+    type_into(number_box(page, "tolerance"), "-1")  # a number box with a bound below
+    page.get_by_text("algorithm.tol: Input should be greater than or equal to 0 (got -1.0) — the previous run goes on").wait_for(
+        timeout=30_000)
+    assert session.run is run
+    type_into(number_box(page, "γ (discount)"), "1.5")  # out of the field's range [0, 1), as typed
+    page.get_by_text("gamma: Input should be less than 1 (got 1.5) — the previous run goes on").wait_for(timeout=30_000)
+    type_into(number_box(page, "γ (discount)"), "0.97")  # and a good value still works afterwards
+    wait_until(lambda: readout(page, "gamma") == "0.97", what="a run after the bad input")
+    context.close()
+
+
+def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, browser):
+    before = set(app.sessions)
+    context, page = open_page(browser, app)
+    session = session_of(app, before)
+    type_into(number_box(page, "γ (discount)"), "0.999")  # a long run, still going when the tab closes
+    wait_until(lambda: session.run.config.gamma == 0.999 and session.run.last and session.run.last.k >= 5,
+               what="the long run to make a few iterates")
+    run = session.run
+    context.close()
+    wait_until(lambda: session.closed.is_set(), what="the session to stop")
+    assert not session.thread.is_alive()
+    assert session.client.client_id not in app.sessions
+    assert run.recorder.closed and run.summary is not None
+    assert not any(t.name == session.thread.name for t in threading.enumerate())
+    data = read_recording(run.recording)  # finalized: readable with every iterate so far
+    assert run.summary["interrupted"] and not run.summary["converged"] and run.summary["iterations"] >= 5
+    assert sum(b.num_rows for b in data["/convergence/delta"]) == run.summary["iterations"]

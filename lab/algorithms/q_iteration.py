@@ -29,9 +29,16 @@ def transition_model(problem: Problem, basis) -> tuple[sp.csr_matrix, np.ndarray
 
 
 def bellman_backup(theta: np.ndarray, phi_next: sp.csr_matrix, R: np.ndarray, gamma: float) -> np.ndarray:
-    """T(θ) = R + γ Φ' max_u' θ, reshaped to (n, m)."""
-    v_next = phi_next @ theta.max(axis=1)
-    return R + gamma * v_next.reshape(R.shape[1], R.shape[0]).T
+    """T(θ) = R + γ Φ' max_u' θ, with θ and R of shape (n, m)."""
+    return bellman_backup_t(theta.T, phi_next, R.T, gamma).T
+
+
+def bellman_backup_t(theta_t: np.ndarray, phi_next: sp.csr_matrix, R_t: np.ndarray, gamma: float) -> np.ndarray:
+    """The same on the transposed (m, n) layout the sweep uses: row j of Φ' @ V is action j's block."""
+    q = (phi_next @ theta_t.max(axis=0)).reshape(R_t.shape)  # Φ' V, a fresh array: update it in place
+    q *= gamma
+    q += R_t
+    return q
 
 
 def run(problem: Problem, basis, theta0: np.ndarray | None = None) -> Iterator[Iterate]:
@@ -42,9 +49,11 @@ def run(problem: Problem, basis, theta0: np.ndarray | None = None) -> Iterator[I
     theta = np.zeros_like(R) if theta0 is None else np.array(theta0, float)
     if theta.shape != R.shape:
         raise ValueError(f"theta0 has shape {theta.shape}, expected {R.shape}")
+    theta_t, R_t = np.ascontiguousarray(theta.T), np.ascontiguousarray(R.T)  # (m, n): no transposes per sweep
     k = 0
     while True:
-        theta_next = bellman_backup(theta, phi_next, R, problem.gamma)
-        delta = float(np.abs(theta_next - theta).max())
-        theta, k = theta_next, k + 1
-        yield Iterate(k=k, delta=delta, theta=theta)
+        theta_next = bellman_backup_t(theta_t, phi_next, R_t, problem.gamma)
+        change = theta_next - theta_t
+        delta = float(np.abs(change, out=change).max())
+        theta_t, k = theta_next, k + 1
+        yield Iterate(k=k, delta=delta, theta=theta_t.T)

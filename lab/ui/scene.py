@@ -14,6 +14,7 @@ PLANT_ORIGIN = (-1.4, 0.0, 0.45)
 SURFACE_ORIGIN = (0.0, 0.0, 0.0)
 POLICY_ORIGIN = (1.4, 0.0, 0.0)
 SURFACE_HEIGHT = 0.5
+TRAIL = 400  # segments of the live trajectory drawn on the policy map (2 s of the pendulum)
 
 
 def geom_mesh(model: mujoco.MjModel, g: int) -> trimesh.Trimesh | None:

@@ -1,9 +1,10 @@
 """One learner's tab: its lesson, parameters, run, recording and views, driven by one owner thread.
 
 viser callbacks never do work themselves: they `post` a function to the session's queue.
-The owner thread applies posted changes (a changed control waits 300 ms for the learner to
-stop moving it), advances the run at the chosen speed, and redraws about 20 times a second
-inside `client.atomic()`.
+The owner thread applies posted changes (at once when no run started in the last 300 ms,
+else 300 ms after the learner stops moving the control, so that a drag re-runs once),
+advances the run at the chosen speed, and redraws about 20 times a second inside
+`client.atomic()`.
 """
 
 import html
@@ -49,7 +50,8 @@ class Session:
         self.playing = True
         self.speed: float | None = None
         self.credit = 0.0
-        self.error: str | None = None
+        self.started_at = self.changed_at = 0.0
+        self.frames = 0
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
         self.post(lambda: self._build(lesson_id))
         self.thread.start()
@@ -80,11 +82,11 @@ class Session:
                 if self.closing.is_set():
                     break
                 self._apply_pending()
-                self._advance()
                 now = time.monotonic()
                 if now >= next_frame:
                     self._frame(now - last_frame)
                     last_frame, next_frame = now, now + FRAME_S
+                self._advance(deadline=min(next_frame, time.monotonic() + WORK_BUDGET_S))
         finally:
             if self.run is not None:
                 self.run.close()
@@ -114,7 +116,7 @@ class Session:
             self.status = gui.add_markdown("")
         with self.lab_tab:
             self.params_folder = gui.add_folder("Parameters")
-        with self.lab_tab, gui.add_folder("Plots"):
+        with self.lab_tab, gui.add_folder("Plots", order=1000):
             self.delta_plot = gui.add_uplot(
                 data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "delta", "stroke": "#3b6fd4", "width": 2}),
                 scales={"x": {"time": False, "auto": True}, "y": {"distr": 3}}, title="delta per iteration (log)", aspect=1.6)
@@ -145,6 +147,7 @@ class Session:
                              for c in lesson.controls}
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
+        self.client.camera.position, self.client.camera.look_at = self.view.camera
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.playing = True
@@ -167,10 +170,11 @@ class Session:
 
     def _stage(self, key: str, value) -> None:
         self.pending[key] = value
-        self.pending_at = time.monotonic()
+        self.pending_at = self.changed_at = time.monotonic()
 
     def _apply_pending(self) -> None:
-        if not self.pending or time.monotonic() - self.pending_at < DEBOUNCE_S:
+        now = time.monotonic()
+        if not self.pending or (now - self.pending_at < DEBOUNCE_S and now - self.started_at < DEBOUNCE_S):
             return
         staged, self.pending = self.pending, {}
         try:
@@ -213,18 +217,21 @@ class Session:
             self.run.close()
         self.run, self.config = run, config
         self.runs_started += 1
-        self.credit = 0.0
+        self.started_at = time.monotonic()
+        self.credit = 1.0  # the first iterate right away
         self.status.content = ""
         self.view.on_run(run)
         self._plots()
         self._readout()
 
-    def _advance(self) -> None:
+    def _advance(self, deadline: float) -> None:
+        """Iterate until the next frame is due (or the speed's budget of iterates is spent)."""
         run = self.run
         if not self._busy():
             return
-        t_end = time.monotonic() + WORK_BUDGET_S
-        while time.monotonic() < t_end and not run.stopped:
+        first = True
+        while (first or time.monotonic() < deadline) and not run.stopped:
+            first = False
             if self.speed is not None:
                 if self.credit < 1.0:
                     break
@@ -255,6 +262,7 @@ class Session:
     def _frame(self, dt: float) -> None:
         if self.speed is not None and self._busy():
             self.credit = min(self.credit + dt * self.speed, max(2.0, self.speed * FRAME_S * 2))
+        self.frames += 1
         with self.client.atomic():
             self.view.frame(dt)
             self._plots()
@@ -266,9 +274,8 @@ class Session:
         if getattr(self, "_plotted", None) == (id(self.run), n):
             return
         self._plotted = (id(self.run), n)
-        k = np.array([e["k"] for e in h], float)
-        delta = np.array([max(e["delta"], 1e-300) for e in h], float)
-        self.delta_plot.data = (k, delta)
+        positive = [e for e in h if e["delta"] > 0]  # a log axis has no 0 (an exact fixed point)
+        self.delta_plot.data = (np.array([e["k"] for e in positive], float), np.array([e["delta"] for e in positive]))
         ret = [(e["k"], e["return"]) for e in h if "return" in e]
         self.return_plot.data = (np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
 
@@ -290,11 +297,17 @@ class Session:
             ("iteration", "readout-k", str(last.k if last else 0)),
             ("delta", "readout-delta", f"{last.delta:.3e}" if last else "–"),
             ("state", "readout-state", state),
-            ("return", "readout-return", "–" if ret is None else f"{ret:.2f}"),
-            ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
-            ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
+        ]
+        if run.exp.is_control:
+            rows += [
+                ("return", "readout-return", "–" if ret is None else f"{ret:.2f}"),
+                ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
+                ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
+                ("gamma", "readout-gamma", f"{run.config.gamma:g}"),
+            ]
+        rows += [
+            ("drawn", "readout-drawn", html.escape(self.view.drawn)),
             ("wall time", "readout-wall", f"{wall:.2f} s"),
-            ("gamma", "readout-gamma", f"{run.config.gamma:g}"),
             ("recording", "readout-recording", html.escape(str(run.recording))),
         ]
         content = '<table style="font-size:12px">' + "".join(

@@ -6,12 +6,15 @@ A view is built for one lesson and removed when the learner picks another. The s
 """
 
 import html
+import time
 
 import numpy as np
 
 from lab.colors import action_colors, to_uint8, viridis
 from lab.sim import BINDINGS, MujocoPlant
 from lab.ui import scene as sc
+
+SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a second; the plant at the frame rate
 
 
 def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) -> str:
@@ -29,10 +32,13 @@ def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) ->
 
 
 class View:
+    camera = ((0.45, -2.7, 1.8), (0.45, 0.0, 0.1))  # position, look-at
+
     def __init__(self, session):
         self.session = session
         self.client = session.client
         self.run = None
+        self.drawn = "–"  # which run and iterate the scene shows, for the learner and the latency benchmark
         self.nodes = {}  # scene name → handle; adding a name again replaces the node
         self.gui = []
 
@@ -73,6 +79,7 @@ class StateSpaceView(View):
         self.system = exp.system
         self.low, self.high = self.system.x_low, self.system.x_high
         self.shown_k = None
+        self.drawn_at = self.first_drawn_at = self.trail_at = 0.0
         self.animate = session.animate_default
         self.anim_speed = 1.0
         self.start = np.array(config.evaluation.initial_state, float)
@@ -137,9 +144,13 @@ class StateSpaceView(View):
         run = self.run
         if run is None or run.last is None:
             return
-        if self.shown_k != (run.last.k, id(run)):
+        now = time.monotonic()
+        new_run = self.shown_k is None or self.shown_k[1] != id(run)
+        if self.shown_k != (run.last.k, id(run)) and (new_run or run.stopped or now - self.drawn_at >= SURFACE_PERIOD_S):
             self._draw_surfaces(run)
-            self.shown_k = (run.last.k, id(run))
+            self.shown_k, self.drawn_at = (run.last.k, id(run)), now
+            if new_run:
+                self.first_drawn_at = now
         if self.animate:
             self._step_plant(run, dt)
 
@@ -150,8 +161,10 @@ class StateSpaceView(View):
         values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
         lo, hi = float(values.min()), float(values.max())
         s = self.client.scene
-        self.put(s.add_mesh_trimesh("/surface", sc.surface_mesh(values, lo, hi), position=sc.SURFACE_ORIGIN))
+        mesh = sc.surface_mesh(values, lo, hi)
         img = sc.policy_image(q.argmax(axis=2), exp.problem.actions)
+        # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
+        self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
         self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
         if self.show_centers.value and hasattr(exp.basis, "centers"):
             pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
@@ -160,6 +173,7 @@ class StateSpaceView(View):
         else:
             self.drop("/policy/centers")
         self.legend.content = legend_html(lo, hi, exp.problem.actions, choice)
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
 
     def _step_plant(self, run, dt: float) -> None:
         if self.sim is None:
@@ -175,19 +189,31 @@ class StateSpaceView(View):
         if self.t_anim > exp.config.evaluation.duration_s + 1.0:
             self._restart_animation()
         self.plant.update(self.sim.data)
-        traj = sc.normalize(np.array(self.trajectory[-600:]), self.low, self.high)
-        if len(traj) >= 2:
-            jumps = np.abs(np.diff(traj[:, 0])) > 0.5  # angle wrap: do not draw across the map
-            seg = np.stack([traj[:-1], traj[1:]], axis=1)[~jumps]
-            if len(seg):
-                pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2)
-                self.put(self.client.scene.add_line_segments(
-                    "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
-                    position=sc.POLICY_ORIGIN))
+        if time.monotonic() - self.trail_at >= SURFACE_PERIOD_S:
+            self._draw_trajectory()
+            self.trail_at = time.monotonic()
+
+    def _draw_trajectory(self) -> None:
+        """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
+        traj = sc.normalize(np.array(self.trajectory[-(sc.TRAIL + 1):]), self.low, self.high)
+        if len(traj) < 2:
+            return
+        seg = np.stack([traj[:-1], traj[1:]], axis=1)
+        seg[np.abs(np.diff(traj[:, 0])) > 0.5] = seg[-1]  # angle wrap: do not draw across the map
+        seg = np.concatenate([np.repeat(seg[:1], sc.TRAIL - len(seg), axis=0), seg])  # pad to TRAIL
+        pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2).astype(np.float32)
+        if "/policy/trajectory" in self.nodes:
+            self.nodes["/policy/trajectory"].points = pts
+        else:
+            self.put(self.client.scene.add_line_segments(
+                "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
+                position=sc.POLICY_ORIGIN))
 
 
 class CleaningRobotView(View):
     """The lecture's Q table, one row per iteration, and the robot walking its greedy policy on 6 cells."""
+
+    camera = ((0.8, -4.6, 3.0), (0.8, 0.0, 0.0))
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
@@ -221,7 +247,7 @@ class CleaningRobotView(View):
             for ell, q in enumerate(self.thetas))
         head = "<tr><th>ℓ</th>" + "".join(f"<th>x={x}</th>" for x in range(6)) + "</tr>"
         self.table.content = (f'<div style="font-size:11px">Q<sub>ℓ</sub>(x, left); Q<sub>ℓ</sub>(x, right)'
-                              f'<table id="q-table" style="border-collapse:collapse">{head}{rows}</table></div>')
+                              f'<table id="q-table" style="border-collapse:collapse" cellpadding="3">{head}{rows}</table></div>')
 
     def frame(self, dt: float) -> None:
         if self.run is None or self.run.last is None or not self.session.animate_default:
@@ -240,6 +266,8 @@ class CleaningRobotView(View):
 
 class ApproximationView(View):
     """The true function and each approximator's fit, side by side, with the validation MSE of each."""
+
+    camera = ((1.1, -5.6, 3.4), (1.1, 0.0, 0.0))
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
