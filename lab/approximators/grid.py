@@ -51,3 +51,14 @@ class Grid:
         s = (np.clip(x, self.low, self.high) - self.low) / self.spacing
         i = np.minimum(np.floor(s).astype(np.int64), np.array(self.shape) - 2)
         return i, s - i
+
+
+class GridBasis:
+    """A basis with one feature per grid point (its center)."""
+
+    kind = ""
+
+    def __init__(self, grid: Grid):
+        self.grid = grid
+        self.n_features = grid.size
+        self.centers = grid.centers

@@ -11,16 +11,14 @@ from itertools import product
 import numpy as np
 import scipy.sparse as sp
 
-from lab.approximators.grid import Grid
+from lab.approximators.grid import Grid, GridBasis
 
 
-class Interpolation:
+class Interpolation(GridBasis):
     kind = "interpolation"
 
     def __init__(self, grid: Grid):
-        self.grid = grid
-        self.n_features = grid.size
-        self.centers = grid.centers
+        super().__init__(grid)
         d = len(grid.shape)
         self._corners = np.array(list(product((0, 1), repeat=d)))  # (2^d, d)
 

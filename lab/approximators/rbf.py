@@ -7,18 +7,16 @@ Source: Buşoniu et al. (2010), Sec. 3.3 and the LSPI pendulum example, Sec. 5.6
 
 import numpy as np
 
-from lab.approximators.grid import Grid
+from lab.approximators.grid import Grid, GridBasis
 
 
-class RBF:
+class RBF(GridBasis):
     kind = "rbf"
 
     def __init__(self, grid: Grid, width: float = 1.0):
-        self.grid = grid
+        super().__init__(grid)
         self.width = float(width)
         self.sigma = self.width * grid.spacing
-        self.n_features = grid.size
-        self.centers = grid.centers
 
     def features(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(x)

@@ -7,16 +7,11 @@ this is the exact lookup table of classical Q-iteration.
 import numpy as np
 import scipy.sparse as sp
 
-from lab.approximators.grid import Grid
+from lab.approximators.grid import GridBasis
 
 
-class Tabular:
+class Tabular(GridBasis):
     kind = "tabular"
-
-    def __init__(self, grid: Grid):
-        self.grid = grid
-        self.n_features = grid.size
-        self.centers = grid.centers
 
     def index(self, x: np.ndarray) -> np.ndarray:
         s = np.rint((np.clip(np.atleast_2d(x), self.grid.low, self.grid.high) - self.grid.low) / self.grid.spacing)
