@@ -153,3 +153,37 @@ def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, browser
     data = read_recording(run.recording)  # finalized: readable with every iterate so far
     assert run.summary["interrupted"] and not run.summary["converged"] and run.summary["iterations"] >= 5
     assert sum(b.num_rows for b in data["/convergence/delta"]) == run.summary["iterations"]
+
+
+def test_picking_a_lesson_loads_its_narrative_controls_and_view(app, browser):
+    before = set(app.sessions)
+    context, page = open_page(browser, app)
+    session = session_of(app, before)
+    text_box(page, "lesson").click()
+    page.get_by_role("option", name="cleaning-robot-q-iteration").click()
+    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run.summary is not None,
+               what="the cleaning-robot run to finish")
+    # the lecture's table, row ℓ = 4: Q(3, left); Q(3, right) = 0.625; 2.5
+    table = page.locator("#q-table")
+    wait_until(lambda: table.count() and "0.625; 2.5" in table.inner_text(), what="the Q table")
+    assert readout(page, "gamma") == "0.5" and number_box(page, "γ (discount)").input_value() == "0.5"
+    assert number_box(page, "grid alpha").count() == 0  # the pendulum's controls are gone
+    page.get_by_role("tab", name="Lesson").click()
+    narrative = page.locator(".lab-narrative")
+    narrative.get_by_text("Q-iteration on the cleaning robot").first.wait_for(timeout=30_000)
+    assert narrative.locator("math").count() >= 3 and "$" not in narrative.inner_text()
+    context.close()
+
+
+def test_view_shows_q_of_one_action_and_the_basis_centers(app, browser):
+    before = set(app.sessions)
+    context, page = open_page(browser, app)
+    session = session_of(app, before)
+    text_box(page, "surface").click()
+    page.get_by_role("option", name="Q(x, u = -3)").click()
+    legend = page.locator(".legend-label")  # the legend names what the surface shows
+    wait_until(lambda: legend.count() and legend.inner_text() == "Q(x, u = -3)", what="the legend of Q(·, −3)")
+    page.get_by_text("basis centers").click()
+    wait_until(lambda: "/policy/centers" in session.view.nodes, what="the centers on the policy map")
+    assert len(session.view.nodes["/policy/centers"].points) == 41 * 21
+    context.close()

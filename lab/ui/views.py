@@ -19,7 +19,7 @@ SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a
 
 def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) -> str:
     stops = ", ".join(f"rgb{tuple(int(c) for c in to_uint8(viridis(t, 0, 1)))}" for t in np.linspace(0, 1, 9))
-    out = (f'<div style="font-size:12px">{html.escape(label)}<div style="display:flex;align-items:center;gap:6px">'
+    out = (f'<div style="font-size:12px"><span class="legend-label">{html.escape(label)}</span><div style="display:flex;align-items:center;gap:6px">'
            f'<span>{lo:.4g}</span><div style="flex:1;height:10px;background:linear-gradient(to right,{stops})"></div>'
            f'<span>{hi:.4g}</span></div>')
     if actions is not None:
