@@ -1,0 +1,57 @@
+"""Scalar linear system of the discount-factor lesson.
+
+Description
+-----------
+x_{t+1} = a x_t + b u_t with a = 1.1 (open-loop unstable), b = 0.5; cost Σ γᵗ (x² + u²).
+For a fixed gain, u = −k x, the cost from x₀ = 1 has the closed form
+J(k) = (1 + k²) / (1 − γ (a − b k)²) where γ (a − b k)² < 1, infinite otherwise.
+
+State
+-----
+| index | name | unit | bounds |
+|-------|------|------|--------|
+| 0     | `x`  | –    | unbounded |
+
+Input
+-----
+| index | name | unit | bounds |
+|-------|------|------|--------|
+| 0     | `u`  | –    | unbounded |
+
+Parameters
+----------
+a = 1.1, b = 0.5.
+
+References
+----------
+N. P. Lawrence et al., "A reinforcement learning perspective on MPC" (the scalar example).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from lab.systems.linear import DiscreteLinear
+
+
+@dataclass(frozen=True, eq=False)
+class Scalar(DiscreteLinear):
+    a: float = 1.1
+    b: float = 0.5
+    A: np.ndarray = field(init=False)
+    B: np.ndarray = field(init=False)
+
+    name = "scalar"
+    state_names = ("x",)
+    input_names = ("u",)
+
+    def __post_init__(self):
+        object.__setattr__(self, "A", np.array([[self.a]]))
+        object.__setattr__(self, "B", np.array([[self.b]]))
+
+    def cost_of_gain(self, k, gamma: float, x0: float = 1.0):
+        """J(k) = x₀² (1 + k²) / (1 − γ (a − b k)²), np.inf where the discounted closed loop diverges."""
+        k = np.asarray(k, float)
+        growth = gamma * (self.a - self.b * k) ** 2
+        with np.errstate(divide="ignore"):
+            return np.where(growth < 1, x0**2 * (1 + k**2) / (1 - growth), np.inf)
