@@ -187,3 +187,29 @@ def test_view_shows_q_of_one_action_and_the_basis_centers(app, browser):
     wait_until(lambda: "/policy/centers" in session.view.nodes, what="the centers on the policy map")
     assert len(session.view.nodes["/policy/centers"].points) == 41 * 21
     context.close()
+
+
+def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, browser, monkeypatch):
+    from lab import experiment
+
+    real = experiment.Experiment.iterates
+
+    def failing(self):
+        for it in real(self):
+            if self.config.gamma == 0.9 and it.k == 3:
+                raise np.linalg.LinAlgError("singular matrix (injected)")
+            yield it
+
+    monkeypatch.setattr(experiment.Experiment, "iterates", failing)
+    before = set(app.sessions)
+    context, page = open_page(browser, app)
+    session = session_of(app, before)
+    type_into(number_box(page, "γ (discount)"), "0.9")
+    page.get_by_text("the algorithm stopped: singular matrix (injected)").wait_for(timeout=30_000)
+    run = session.run
+    assert run.summary["interrupted"] and not run.converged and run.summary["iterations"] == 2
+    assert session.thread.is_alive()
+    wait_until(lambda: readout(page, "state") == "stopped (error)", what="the readout to say the run failed")
+    type_into(number_box(page, "γ (discount)"), "0.95")  # the session still runs new experiments
+    wait_until(lambda: readout(page, "gamma") == "0.95" and readout(page, "state") == "converged", what="a good run")
+    context.close()

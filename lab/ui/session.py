@@ -10,8 +10,10 @@ advances the run at the chosen speed, and redraws about 20 times a second inside
 import html
 import itertools
 import queue
+import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
 from pathlib import Path
 
@@ -52,6 +54,7 @@ class Session:
         self.credit = 0.0
         self.started_at = self.changed_at = 0.0
         self.frames = 0
+        self._plotted = self._readout_html = None
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
         self.post(lambda: self._build(lesson_id))
         self.thread.start()
@@ -74,23 +77,31 @@ class Session:
             while not self.closing.is_set():
                 timeout = max(0.0, next_frame - time.monotonic()) if self._busy() else FRAME_S
                 try:
-                    self.commands.get(timeout=timeout)()
+                    self._guarded(self.commands.get(timeout=timeout))
                     while True:
-                        self.commands.get_nowait()()
+                        self._guarded(self.commands.get_nowait())
                 except queue.Empty:
                     pass
                 if self.closing.is_set():
                     break
-                self._apply_pending()
+                self._guarded(self._apply_pending)
                 now = time.monotonic()
                 if now >= next_frame:
-                    self._frame(now - last_frame)
+                    self._guarded(lambda: self._frame(now - last_frame))
                     last_frame, next_frame = now, now + FRAME_S
-                self._advance(deadline=min(next_frame, time.monotonic() + WORK_BUDGET_S))
+                self._guarded(lambda: self._advance(deadline=min(next_frame, time.monotonic() + WORK_BUDGET_S)))
         finally:
             if self.run is not None:
                 self.run.close()
             self.closed.set()
+
+    def _guarded(self, fn: Callable[[], None]) -> None:
+        """Run one piece of the session's work; a failure is reported in the page, the session lives on."""
+        try:
+            fn()
+        except Exception as err:
+            traceback.print_exc(file=sys.stderr)
+            self.status.content = f"⚠ internal error: {html.escape(repr(err))} (details in the server's log)"
 
     def _busy(self) -> bool:
         return self.run is not None and self.playing and not self.run.stopped
@@ -239,7 +250,13 @@ class Session:
             self._step(run)
 
     def _step(self, run: Run) -> None:
-        it = run.step()
+        try:
+            it = run.step()
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+            run.stopped = True
+            run.finish(interrupted=True)  # keep what was recorded
+            self.status.content = f"⚠ the algorithm stopped: {html.escape(str(err))}"
+            return
         if it is not None:
             self.view.on_iterate(it)
         if run.stopped:
@@ -271,7 +288,7 @@ class Session:
     def _plots(self) -> None:
         h = self.run.history if self.run else []
         n = len(h)
-        if getattr(self, "_plotted", None) == (id(self.run), n):
+        if self._plotted == (id(self.run), n):
             return
         self._plotted = (id(self.run), n)
         positive = [e for e in h if e["delta"] > 0]  # a log axis has no 0 (an exact fixed point)
@@ -285,8 +302,8 @@ class Session:
             return
         last = run.last
         s = run.summary
-        state = ("converged" if run.converged else "stopped (max_iter)" if run.stopped else
-                 "running" if self.playing else "paused")
+        state = ("converged" if run.converged else "stopped (error)" if run.interrupted else
+                 "stopped (max_iter)" if run.stopped else "running" if self.playing else "paused")
         ev = (s or {}).get("evaluation") or {}
         ro = run.rollout
         ret = ev.get("return", ro.discounted_return if ro else None)
@@ -312,6 +329,6 @@ class Session:
         ]
         content = '<table style="font-size:12px">' + "".join(
             f'<tr><td>{name}</td><td id="{i}" style="word-break:break-all">{v}</td></tr>' for name, i, v in rows) + "</table>"
-        if content != getattr(self, "_readout_html", None):
+        if content != self._readout_html:
             self._readout_html = content
             self.readout.content = content
