@@ -33,7 +33,7 @@ class Rollout:
     time_to_goal_s: float | None
 
 
-def rollout(system, policy: Callable[[np.ndarray], np.ndarray], reward, x0, duration_s: float, gamma: float) -> tuple:
+def rollout(system, policy: Callable[[np.ndarray], np.ndarray], reward, x0, duration_s: float) -> tuple:
     """Simulate x_{k+1} = f(x_k, h(x_k)) from x0 for duration_s; returns (t, x, u, r)."""
     steps = int(round(duration_s / system.dt))
     x = np.empty((steps + 1, len(x0)))
@@ -58,7 +58,7 @@ def time_to_goal(t: np.ndarray, inside: np.ndarray) -> float | None:
 
 def evaluate(system, policy, reward, x0, duration_s: float, gamma: float, goal: GoalRegion, hold_s: float) -> Rollout:
     """Roll the policy out; success = inside the goal region for the whole last hold_s seconds."""
-    t, x, u, r = rollout(system, policy, reward, np.asarray(x0, float), duration_s, gamma)
+    t, x, u, r = rollout(system, policy, reward, np.asarray(x0, float), duration_s)
     inside = goal.contains(x)
     ttg = time_to_goal(t, inside)
     success = ttg is not None and ttg <= t[-1] - hold_s + 1e-9

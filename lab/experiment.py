@@ -126,7 +126,7 @@ class Experiment:
         """Q̂(x, u_j) on the plot grid, shape (n0, n1, m)."""
         return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
 
-    def surfaces(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        """V = max_u Q and the greedy action index on the basis grid, as (grid.shape) arrays."""
-        q = self.q_function(theta)(self.grid.centers)
-        return q.max(axis=1).reshape(self.grid.shape), q.argmax(axis=1).reshape(self.grid.shape)
+    def surfaces(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """V = max_u Q and the greedy action index on the plot grid, as (plot_grid.shape) arrays."""
+        q = self.q_on_plot_grid(theta)
+        return q.max(axis=2), q.argmax(axis=2)

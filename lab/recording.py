@@ -100,7 +100,7 @@ class RunRecorder:
         self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))
         self.rec.reset_time()
 
-    def log_approximation(self, k: int, label: str, values: np.ndarray, shape: tuple[int, int], mse: float) -> None:
+    def log_approximation(self, label: str, values: np.ndarray, shape: tuple[int, int], mse: float) -> None:
         """One approximator's fitted surface on the validation grid (function-approximation lesson)."""
         self.rec.log(f"approximation/{label}", rr.Image(to_uint8(viridis(image_of(values.reshape(shape))))), static=True)
         self.rec.log(f"approximation/{label}/mse", rr.TextDocument(f"validation MSE = {mse:.6g}"), static=True)

@@ -95,7 +95,7 @@ class Run:
         """V, policy and the greedy return at the scheduled iterates (and at the end)."""
         exp, rec = self.exp, self.recorder
         if not exp.is_control:
-            rec.log_approximation(it.k, it.label, it.values, exp.validation_shape, it.delta)
+            rec.log_approximation(it.label, it.values, exp.validation_shape, it.delta)
             return
         if not (force or snapshot_schedule(it.k)):
             return

@@ -55,3 +55,9 @@ def type_into(locator, value: str) -> None:
     locator.click()
     locator.fill(value)
     locator.press("Enter")
+
+
+def choose(page, label: str, option: str) -> None:
+    """Pick an option of the dropdown beside a label."""
+    text_box(page, label).click()
+    page.get_by_role("option", name=option).click()

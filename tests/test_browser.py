@@ -2,11 +2,12 @@
 
 import threading
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 
-from browser import CHROMIUM_FLAGS, chromium_path, free_port, number_box, readout, text_box, type_into, wait_until
+from browser import CHROMIUM_FLAGS, choose, chromium_path, free_port, number_box, readout, text_box, type_into, wait_until
 from lab.recording import read_recording
 from lab.ui.app import LabApp
 
@@ -32,34 +33,51 @@ def browser():
         b.close()
 
 
-def open_page(browser, app):
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
-    page = context.new_page()
-    page.goto(app.url)
-    wait_until(lambda: readout(page, "state") == "converged", what="the default run to converge")
-    return context, page
+class Tab(NamedTuple):
+    context: object
+    page: object
+    session: object
 
 
-def session_of(app, before: set[int]):
-    return wait_until(lambda: next((s for cid, s in app.sessions.items() if cid not in before), None),
-                      what="a new session")
+@pytest.fixture
+def open_tab(app, browser):
+    """Open a browser tab on the lab, wait for its first run, return it with its server-side session.
+
+    Every tab a test opens is closed afterwards, also when the test fails."""
+    contexts = []
+
+    def open_one() -> Tab:
+        before = set(app.sessions)
+        context = browser.new_context(viewport={"width": 1400, "height": 900})
+        contexts.append(context)
+        page = context.new_page()
+        page.goto(app.url)
+        wait_until(lambda: readout(page, "state") == "converged", what="the default run to converge")
+        session = wait_until(lambda: next((s for cid, s in app.sessions.items() if cid not in before), None),
+                             what="the tab's session")
+        return Tab(context, page, session)
+
+    yield open_one
+    for context in contexts:
+        context.close()
 
 
 def rrd_gamma(path: Path) -> float:
     return read_recording(path)["/__properties/config"][0].to_pydict()["gamma"][0][0]
 
 
-def test_change_gamma_reruns_converges_and_records(app, browser):
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
+def test_change_gamma_reruns_converges_and_records(app, open_tab):
+    _, page, session = open_tab()
     first = session.run
     assert readout(page, "gamma") == "0.98" and int(readout(page, "k")) == first.last.k
 
+    frames_before = session.frames
     type_into(number_box(page, "γ (discount)"), "0.9")
     wait_until(lambda: readout(page, "gamma") == "0.9", what="the new run to start")
     wait_until(lambda: readout(page, "state") == "converged", what="the new run to converge")
     k_new = int(readout(page, "k"))
+    # paced at 500 iterations/s, i.e. ~25 per 20 Hz frame: far more than one iterate per frame
+    assert k_new > 2 * (session.frames - frames_before)
     assert 100 < k_new < first.last.k  # γ = 0.9 converges in fewer sweeps (~150 vs 668)
 
     new = session.run
@@ -72,7 +90,6 @@ def test_change_gamma_reruns_converges_and_records(app, browser):
     page.screenshot(path=str(shot))
     canvas = page.locator("canvas").first.screenshot()
     assert distinct_colors(canvas) > 200, "the 3D canvas looks blank"
-    context.close()
 
 
 def distinct_colors(png: bytes) -> int:
@@ -84,12 +101,9 @@ def distinct_colors(png: bytes) -> int:
     return len(np.unique(pixels, axis=0))
 
 
-def test_two_tabs_are_independent_sessions(app, browser):
-    before = set(app.sessions)
-    ctx_a, page_a = open_page(browser, app)
-    a = session_of(app, before)
-    ctx_b, page_b = open_page(browser, app)
-    b = session_of(app, before | {a.client.client_id})
+def test_two_tabs_are_independent_sessions(app, open_tab):
+    _, page_a, a = open_tab()
+    _, page_b, b = open_tab()
     run_b, k_b = b.run, readout(page_b, "k")
 
     type_into(number_box(page_a, "γ (discount)"), "0.95")
@@ -98,14 +112,10 @@ def test_two_tabs_are_independent_sessions(app, browser):
     assert b.run is run_b and b.config.gamma == 0.98 and b.runs_started == 1
     assert readout(page_b, "gamma") == "0.98" and readout(page_b, "k") == k_b
     assert a.run.recording != b.run.recording
-    ctx_a.close()
-    ctx_b.close()
 
 
-def test_bad_input_shows_a_message_and_the_run_goes_on(app, browser):
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
+def test_bad_input_shows_a_message_and_the_run_goes_on(app, open_tab):
+    _, page, session = open_tab()
     type_into(number_box(page, "grid alpha"), "301")  # 301 × 21: a valid grid, a new run
     wait_until(lambda: session.run.config.approximator.grid == [301, 21], what="the 301 × 21 run")
     run = session.run
@@ -133,13 +143,10 @@ def test_bad_input_shows_a_message_and_the_run_goes_on(app, browser):
     page.get_by_text("gamma: Input should be less than 1 (got 1.5) — the previous run goes on").wait_for(timeout=30_000)
     type_into(number_box(page, "γ (discount)"), "0.97")  # and a good value still works afterwards
     wait_until(lambda: readout(page, "gamma") == "0.97", what="a run after the bad input")
-    context.close()
 
 
-def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, browser):
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
+def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, open_tab):
+    context, page, session = open_tab()
     type_into(number_box(page, "γ (discount)"), "0.999")  # a long run, still going when the tab closes
     wait_until(lambda: session.run.config.gamma == 0.999 and session.run.last and session.run.last.k >= 5,
                what="the long run to make a few iterates")
@@ -155,12 +162,9 @@ def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, browser
     assert sum(b.num_rows for b in data["/convergence/delta"]) == run.summary["iterations"]
 
 
-def test_picking_a_lesson_loads_its_narrative_controls_and_view(app, browser):
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
-    text_box(page, "lesson").click()
-    page.get_by_role("option", name="cleaning-robot-q-iteration").click()
+def test_picking_a_lesson_loads_its_narrative_controls_and_view(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "cleaning-robot-q-iteration")
     wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run.summary is not None,
                what="the cleaning-robot run to finish")
     # the lecture's table, row ℓ = 4: Q(3, left); Q(3, right) = 0.625; 2.5
@@ -172,24 +176,19 @@ def test_picking_a_lesson_loads_its_narrative_controls_and_view(app, browser):
     narrative = page.locator(".lab-narrative")
     narrative.get_by_text("Q-iteration on the cleaning robot").first.wait_for(timeout=30_000)
     assert narrative.locator("math").count() >= 3 and "$" not in narrative.inner_text()
-    context.close()
 
 
-def test_view_shows_q_of_one_action_and_the_basis_centers(app, browser):
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
-    text_box(page, "surface").click()
-    page.get_by_role("option", name="Q(x, u = -3)").click()
+def test_view_shows_q_of_one_action_and_the_basis_centers(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "surface", "Q(x, u = -3)")
     legend = page.locator(".legend-label")  # the legend names what the surface shows
     wait_until(lambda: legend.count() and legend.inner_text() == "Q(x, u = -3)", what="the legend of Q(·, −3)")
     page.get_by_text("basis centers").click()
     wait_until(lambda: "/policy/centers" in session.view.nodes, what="the centers on the policy map")
     assert len(session.view.nodes["/policy/centers"].points) == 41 * 21
-    context.close()
 
 
-def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, browser, monkeypatch):
+def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, open_tab, monkeypatch):
     from lab import experiment
 
     real = experiment.Experiment.iterates
@@ -201,9 +200,7 @@ def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(ap
             yield it
 
     monkeypatch.setattr(experiment.Experiment, "iterates", failing)
-    before = set(app.sessions)
-    context, page = open_page(browser, app)
-    session = session_of(app, before)
+    _, page, session = open_tab()
     type_into(number_box(page, "γ (discount)"), "0.9")
     page.get_by_text("the algorithm stopped: singular matrix (injected)").wait_for(timeout=30_000)
     run = session.run
@@ -212,4 +209,3 @@ def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(ap
     wait_until(lambda: readout(page, "state") == "stopped (error)", what="the readout to say the run failed")
     type_into(number_box(page, "γ (discount)"), "0.95")  # the session still runs new experiments
     wait_until(lambda: readout(page, "gamma") == "0.95" and readout(page, "state") == "converged", what="a good run")
-    context.close()

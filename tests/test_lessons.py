@@ -2,7 +2,6 @@
 
 import pytest
 
-from lab.experiment import Experiment
 from lab.lessons import all_lessons
 from lab.runner import run_lesson
 
@@ -26,11 +25,19 @@ def test_lesson_runs_a_few_iterates(lesson, tmp_path):
 
 @pytest.mark.parametrize("lesson", LESSONS, ids=lambda lesson: lesson.id)
 def test_controls_are_config_fields_within_their_bounds(lesson):
-    exp = Experiment(lesson.experiment_config())
-    assert exp.config.system == lesson.config["system"]
+    """Each end of a control's range is a value the config accepts (for a list: every entry at that end)."""
+    config = lesson.experiment_config()
     for control in lesson.controls:
+        node = config
+        for part in control.key.split("."):
+            node = getattr(node, part)
         for bound in (control.min, control.max):
-            if bound is not None and control.key not in ("approximator.grid", "actions", "reward.q"):
-                lesson.experiment_config({control.key: int(bound) if float(bound).is_integer() and
-                                          control.key in ("samples", "seed", "approximator.k", "approximator.hidden")
-                                          else bound})
+            if bound is None:
+                continue
+            if isinstance(node, list):
+                value = [type(node[0])(bound)] * len(node)
+                if control.key == "actions":
+                    continue  # the actions text box has no range
+            else:
+                value = type(node)(bound)
+            lesson.experiment_config({control.key: value})  # raises ConfigError if out of the field's bounds

@@ -6,7 +6,8 @@ def test_formulas_become_mathml_and_markdown_becomes_html():
     out = to_html("# Title\n\nThe update $Q_{\\ell+1}$ is\n\n$$\\theta = R + \\gamma \\max_u \\theta$$\n\n- **bold** item\n")
     assert "<h1>Title</h1>" in out and "<strong>bold</strong>" in out
     assert out.count("<math") == 2 and 'display="block"' in out
-    assert "$" not in out and "\\gamma" not in out and "<mi>&#x003B3;</mi>" in out or "γ" in out
+    assert "$" not in out and "\\gamma" not in out
+    assert "<mi>&#x003B3;</mi>" in out  # γ as a MathML identifier
 
 
 def test_every_lesson_narrative_renders_without_raw_latex():

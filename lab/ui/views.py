@@ -12,6 +12,7 @@ import numpy as np
 
 from lab.colors import action_colors, to_uint8, viridis
 from lab.sim import BINDINGS, MujocoPlant
+from lab.systems import SYSTEMS
 from lab.ui import scene as sc
 
 SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a second; the plant at the frame rate
@@ -73,10 +74,7 @@ class StateSpaceView(View):
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
-        from lab.experiment import Experiment
-
-        exp = Experiment(config)
-        self.system = exp.system
+        self.system = SYSTEMS[config.system]()
         self.low, self.high = self.system.x_low, self.system.x_high
         self.shown_k = None
         self.drawn_at = self.first_drawn_at = self.trail_at = 0.0

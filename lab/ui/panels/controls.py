@@ -6,7 +6,7 @@ was wrong with the last value typed there.
 """
 
 from collections.abc import Callable
-from typing import Any, get_args, get_origin
+from typing import Any, Literal, get_args, get_origin
 
 from annotated_types import Ge, Gt, Le, Lt
 
@@ -67,7 +67,7 @@ class ControlView:
             for name, v in zip(state_names, value):
                 self.handles.append(gui.add_slider(f"{prefix} {name}", min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(v), hint=self.hint))
-        elif get_origin(info.annotation) is not None and str(get_origin(info.annotation)).endswith("Literal"):
+        elif get_origin(info.annotation) is Literal:
             self.kind = "choice"
             self.handles.append(gui.add_dropdown(label, options=list(get_args(info.annotation)), initial_value=value,
                                                  hint=self.hint))
