@@ -32,6 +32,32 @@ SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
 
 
+def check_page_cap(lesson, config) -> None:
+    """The page keeps runs live: a lesson may cap the basis grid below what `lab run` accepts."""
+    n = int(np.prod(config.approximator.grid))
+    if config.approximator.type in ("tabular", "interpolation", "rbf") and n > lesson.page_max_grid_points:
+        raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; this lesson's page "
+                          f"allows at most {lesson.page_max_grid_points} (run larger grids with `lab run`)")
+
+
+def merge_changes(lesson, overrides: dict, staged: dict):
+    """Apply staged control values one by one on top of the accepted overrides.
+
+    Returns (accepted overrides, config of the last good change or None, {key: error}); a bad
+    value is skipped, so that it cannot swallow a good one staged in the same debounce window.
+    """
+    accepted, config, errors = dict(overrides), None, {}
+    for key, value in staged.items():
+        try:
+            candidate = lesson.experiment_config({**accepted, key: value})
+            check_page_cap(lesson, candidate)
+        except ConfigError as err:
+            errors[key] = str(err)
+            continue
+        accepted[key], config = value, candidate
+    return accepted, config, errors
+
+
 class Session:
     def __init__(self, client, lessons: dict, lesson_id: str, runs_dir: Path, animate: bool = True):
         self.client = client
@@ -184,35 +210,25 @@ class Session:
         self.pending_at = self.changed_at = time.monotonic()
 
     def _apply_pending(self) -> None:
+        """Apply the staged changes: each valid one is kept, each bad one reported beside its control."""
         now = time.monotonic()
         if not self.pending or (now - self.pending_at < DEBOUNCE_S and now - self.started_at < DEBOUNCE_S):
             return
         staged, self.pending = self.pending, {}
-        try:
-            config = self.lesson.experiment_config({**self.overrides, **staged})
-            self._check_page_cap(config)
-        except ConfigError as err:
-            self._show_error(staged, str(err))
-            return
+        accepted, config, errors = merge_changes(self.lesson, self.overrides, staged)
         for key in staged:
-            if key in self.controls:
+            if key in errors:
+                self._show_error(key, errors[key])
+            elif key in self.controls:
                 self.controls[key].show_error(None)
-        self.overrides.update(staged)
-        self._start_run(config)
+        if config is not None:
+            self.overrides = accepted
+            self._start_run(config)
 
-    def _check_page_cap(self, config) -> None:
-        cap = self.lesson.page_max_grid_points
-        n = int(np.prod(config.approximator.grid))
-        if config.approximator.type in ("tabular", "interpolation", "rbf") and n > cap:
-            raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; "
-                              f"this lesson's page allows at most {cap} (run larger grids with `lab run`)")
-
-    def _show_error(self, staged: dict, message: str) -> None:
-        """A bad value: say so beside the control; the running run and its recording go on untouched."""
-        field = message.split(":")[0]
-        target = next((k for k in staged if field == k or field.startswith(k)), next(iter(staged)))
-        if target in self.controls:
-            self.controls[target].show_error(message + " — the previous run goes on.")
+    def _show_error(self, key: str, message: str) -> None:
+        """A bad value: say so beside its control; the running run and its recording go on untouched."""
+        if key in self.controls:
+            self.controls[key].show_error(message + " — the previous run goes on.")
         self.status.content = f"⚠ {html.escape(message)}"
 
     # -- runs ------------------------------------------------------------------------------

@@ -77,8 +77,8 @@ class ControlView:
                 self.handles.append(gui.add_slider(label, min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(value), hint=self.hint))
             else:
-                self.handles.append(gui.add_number(label, initial_value=cast(value), min=lo, max=hi, step=step,
-                                                   hint=self.hint))
+                # No min/max in the box: the browser would clamp silently; the server says what is allowed instead.
+                self.handles.append(gui.add_number(label, initial_value=cast(value), step=step, hint=self.hint))
         self.message = gui.add_markdown("", visible=False)
         for h in self.handles:
             h.on_update(self._changed)
