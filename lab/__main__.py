@@ -7,6 +7,8 @@
 
 import argparse
 import json
+
+import numpy as np
 import sys
 from pathlib import Path
 
@@ -69,6 +71,9 @@ def cmd_run(args) -> int:
         s = stop.summary
         print(f"lab: interrupted after {s['iterations']} iterations; partial run in {out}", file=sys.stderr)
         return 130
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+        print(f"lab: the algorithm stopped: {err}; partial run in {out}", file=sys.stderr)
+        return 1
     if not args.quiet:
         s = result.summary
         brief = {k: s[k] for k in ("lesson", "algorithm", "iterations", "converged", "evaluation", "wall_time_s")}

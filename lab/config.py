@@ -13,8 +13,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from lab.systems import SYSTEMS
 
-SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock"]
-AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation"]
+SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator"]
+AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
+                        "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp"]
+LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp")
+LEARNERS = ("lqr_q_learning", "hdp")
 ApproximatorType = Literal["tabular", "interpolation", "rbf", "llr", "mlp"]
 
 MAX_GRID_POINTS = 250_000
@@ -69,6 +72,20 @@ class RewardConfig(Strict):
         return q
 
 
+class LQRConfig(Strict):
+    """The LQR family: cost Σ γᵗ (xᵀQx + uᵀRu) with Q = diag(reward.q), R = reward.r · I, u = −Kx."""
+
+    initial_gain: list[float] = Field(
+        [], description="K₀ of policy iteration, row-major (inputs × states); empty = the zero gain")
+    gain_scale: float = Field(1.0, ge=0, le=10, description="factor on the gain in the closed loop: u = −s K x")
+    k: float | None = Field(None, ge=-10, le=10, description="a gain k of your own (one state, one input), "
+                            "u = −k x, shown beside the optimal one")
+    noise: float = Field(0.1, ge=0, le=100, description="exploration noise σ of the learners: u = −Kx + σ ε")
+    samples_per_iter: int = Field(100, ge=1, le=100_000, description="measured transitions per learner iteration")
+    state_scale: float = Field(1.0, gt=0, le=100, description="learners draw states uniformly from |x_i| ≤ this")
+    actor_steps: int = Field(50, ge=1, le=10_000, description="HDP actor gradient steps per iteration")
+
+
 class EvaluationConfig(Strict):
     initial_state: list[float] = Field([-3.141592653589793, 0.0], description="start of the greedy rollout")
     duration_s: float = Field(3.0, gt=0, le=600, description="length of the greedy rollout, s")
@@ -79,7 +96,7 @@ class EvaluationConfig(Strict):
 
 class ExperimentConfig(Strict):
     system: SystemName = Field(description="plant (or target function)")
-    gamma: float = Field(0.98, ge=0, lt=1, description="discount factor γ, in [0, 1)")
+    gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
     actions: list[float] = Field([-3, -1, 0, 1, 3], min_length=1, max_length=101, description="discrete actions")
     samples: int = Field(7500, ge=1, le=2_000_000, description="transitions (or training points) drawn at random")
     seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of every random draw")
@@ -87,11 +104,23 @@ class ExperimentConfig(Strict):
     approximator: ApproximatorConfig = ApproximatorConfig()
     reward: RewardConfig = RewardConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
+    lqr: LQRConfig = LQRConfig()
+
+    @property
+    def is_lqr(self) -> bool:
+        return self.algorithm.name in LQR_FAMILY
 
     @model_validator(mode="after")
     def _fits_the_system(self):
         system = SYSTEMS[self.system]()
         n = len(system.x_low)
+        if self.is_lqr:
+            return self._fits_lqr(system, n)
+        if self.gamma >= 1:
+            raise ValueError(f"gamma: must be below 1 for {self.algorithm.name} (got {self.gamma})")
+        if getattr(system, "linear", False):
+            raise ValueError(f"{self.system} is a linear plant for the LQR family: algorithm.name must be one of "
+                             f"{list(LQR_FAMILY)}")
         if self.approximator.type in ("tabular", "interpolation", "rbf") and len(self.approximator.grid) != n:
             raise ValueError(f"approximator.grid needs {n} sizes for {self.system}, got {self.approximator.grid}")
         if hasattr(system, "u_low"):
@@ -108,6 +137,28 @@ class ExperimentConfig(Strict):
             raise ValueError(f"reward.type {self.reward.type!r} unknown for {self.system}; allowed: {list(system.rewards)}")
         if self.reward.type == "quadratic" and len(self.reward.q) != n:
             raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
+        return self
+
+    def _fits_lqr(self, system, n: int):
+        if self.system not in ("pendulum", "scalar", "aircraft", "double_integrator"):
+            raise ValueError(f"{self.algorithm.name} needs a plant with a linear model, not {self.system}")
+        if self.algorithm.name in LEARNERS and not getattr(system, "linear", False):
+            raise ValueError(f"{self.algorithm.name} learns on a linear plant (scalar, aircraft, double_integrator)")
+        if self.gamma <= 0:
+            raise ValueError(f"gamma: must be in (0, 1] for the LQR family (got {self.gamma})")
+        m = len(system.input_names)
+        if len(self.reward.q) != n:
+            raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
+        if self.reward.r <= 0:
+            raise ValueError(f"reward.r: LQR needs R > 0 (got {self.reward.r})")
+        if self.lqr.initial_gain and len(self.lqr.initial_gain) != m * n:
+            raise ValueError(f"lqr.initial_gain needs {m} × {n} = {m * n} values for {self.system}, "
+                             f"got {len(self.lqr.initial_gain)}")
+        if self.lqr.k is not None and (m, n) != (1, 1):
+            raise ValueError(f"lqr.k is for a plant with one state and one input; {self.system} has {n} and {m}")
+        for name in ("initial_state", "goal_center", "goal_radius"):
+            if len(getattr(self.evaluation, name)) != n:
+                raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
         return self
 
 

@@ -64,3 +64,19 @@ def evaluate(system, policy, reward, x0, duration_s: float, gamma: float, goal: 
     success = ttg is not None and ttg <= t[-1] - hold_s + 1e-9
     ret = float(np.sum(gamma ** np.arange(len(r)) * r))
     return Rollout(t, x, u, r, ret, bool(success), ttg)
+
+
+def final_states_inside(system, policy, x0: np.ndarray, duration_s: float, goal: GoalRegion, hold_s: float) -> np.ndarray:
+    """For each row of x0, whether the closed loop is inside the goal over the last hold_s (batched rollouts).
+
+    One vectorized step for all starts per sample time: the region of attraction of a policy on a grid.
+    """
+    steps = int(round(duration_s / system.dt))
+    hold = int(round(hold_s / system.dt))
+    x = np.array(x0, float)
+    inside = np.ones(len(x), bool)
+    for k in range(steps):
+        x = system.step(x, np.atleast_2d(policy(x)))
+        if k >= steps - hold - 1:
+            inside &= goal.contains(x)
+    return inside & np.all(np.isfinite(x), axis=1)

@@ -130,3 +130,40 @@ class Experiment:
         """V = max_u Q and the greedy action index on the plot grid, as (plot_grid.shape) arrays."""
         q = self.q_on_plot_grid(theta)
         return q.max(axis=2), q.argmax(axis=2)
+
+    # -- what the run records ---------------------------------------------------------------
+    def evaluate_iterate(self, it: Iterate) -> Rollout:
+        return self.evaluate(it.theta)
+
+    def record_iterate(self, rec, it: Iterate) -> None:
+        pass
+
+    def record_snapshot(self, rec, it: Iterate) -> None:
+        """V and the greedy policy as images on a 2-D state space, else Q as a table."""
+        if len(self.grid.shape) == 2:
+            V, h = self.surfaces(it.theta)
+            rec.log_surfaces(it.k, V, h, self.problem.actions)
+        else:
+            rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
+
+    def record_final(self, rec, it: Iterate) -> dict:
+        return {}
+
+    def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        out = {} if it is None or it.theta is None else {"theta": it.theta}
+        if self.is_control:
+            if hasattr(self.basis, "centers"):
+                out["centers"] = self.basis.centers
+            out["actions"] = self.problem.actions
+        else:
+            out["validation_points"] = self.validation_points
+        return out
+
+
+def make_experiment(config: ExperimentConfig):
+    """The experiment of a config: the LQR family's or the discrete-action one's."""
+    if config.is_lqr:
+        from lab.lqr_experiment import LQRExperiment
+
+        return LQRExperiment(config)
+    return Experiment(config)

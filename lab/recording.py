@@ -34,7 +34,26 @@ def flatten(d: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-def default_blueprint() -> rrb.Blueprint:
+def default_blueprint(layout: str = "q") -> rrb.Blueprint:
+    """The viewer's first layout: surfaces and policy for discrete-action runs; matrices for the LQR family."""
+    if layout == "lqr":
+        return rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin="/diagnostics", name="||P_j − P*||, gain error, spectral radius"),
+                    rrb.TimeSeriesView(origin="/rollout/signals", name="closed-loop rollout"),
+                ),
+                rrb.Vertical(
+                    rrb.TensorView(origin="/lqr/P", name="P_j"),
+                    rrb.TensorView(origin="/lqr/K", name="K_j"),
+                ),
+                rrb.Vertical(
+                    rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK"),
+                    rrb.Spatial2DView(origin="/lqr/region_of_attraction", name="region of attraction"),
+                ),
+            ),
+            collapse_panels=True,
+        )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -52,11 +71,11 @@ def default_blueprint() -> rrb.Blueprint:
 
 
 class RunRecorder:
-    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str]):
+    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q"):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream("bellman-lab", recording_id=f"{name}-{time.time_ns()}")
-        self.rec.save(str(self.path), default_blueprint=default_blueprint())
+        self.rec.save(str(self.path), default_blueprint=default_blueprint(layout))
         self.rec.send_recording_name(name)
         self.rec.send_property("config", rr.AnyValues(**flatten(config)))
         self.rec.send_property("versions", rr.AnyValues(**versions))
@@ -99,6 +118,26 @@ class RunRecorder:
         self.rec.set_time("iteration", sequence=int(k))
         self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))
         self.rec.reset_time()
+
+    def log_matrices(self, k: int, P: np.ndarray, K: np.ndarray, eigenvalues: np.ndarray) -> None:
+        """P_j, K_j and the closed-loop eigenvalues (as points in the complex plane, with the unit circle)."""
+        if k == 1:
+            t = np.linspace(0, 2 * np.pi, 129)
+            self.rec.log("lqr/eigenvalues/unit_circle", rr.LineStrips2D([np.column_stack([np.cos(t), -np.sin(t)])]),
+                         static=True)
+        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.log("lqr/P", rr.Tensor(np.asarray(P), dim_names=["row", "column"]))
+        self.rec.log("lqr/K", rr.Tensor(np.asarray(K), dim_names=["input", "state"]))
+        z = np.asarray(eigenvalues)
+        inside = np.abs(z) < 1
+        self.rec.log("lqr/eigenvalues/closed_loop", rr.Points2D(np.column_stack([z.real, -z.imag]), radii=0.03,
+                                                                colors=np.where(inside[:, None], [[40, 160, 80]], [[200, 40, 40]])))
+        self.rec.reset_time()
+
+    def log_region_of_attraction(self, inside: np.ndarray) -> None:
+        """Starts (state 0 along x, state 1 along y) that end in the goal: green, the others red."""
+        img = np.where(image_of(inside)[..., None], np.array([60, 170, 90], np.uint8), np.array([200, 70, 60], np.uint8))
+        self.rec.log("lqr/region_of_attraction", rr.Image(img.astype(np.uint8)), static=True)
 
     def log_approximation(self, label: str, values: np.ndarray, shape: tuple[int, int], mse: float) -> None:
         """One approximator's fitted surface on the validation grid (function-approximation lesson)."""

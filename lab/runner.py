@@ -15,7 +15,7 @@ import numpy as np
 from lab import __version__
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
-from lab.experiment import Experiment
+from lab.experiment import make_experiment
 from lab.progress import Progress
 from lab.recording import RunRecorder
 
@@ -50,7 +50,7 @@ class Run:
 
     def __init__(self, lesson_id: str, config, out_dir: Path):
         self.lesson_id, self.config = lesson_id, config
-        self.exp = Experiment(config)
+        self.exp = make_experiment(config)
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.history: list[dict] = []
@@ -59,8 +59,8 @@ class Run:
         self.stopped = self.converged = self.interrupted = False
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
-        self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id,
-                                    config=config.model_dump(mode="json"), versions=versions())
+        self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
+                                    versions=versions(), layout="lqr" if config.is_lqr else "q")
         try:
             self._iterates = self.exp.iterates()
         except Exception:
@@ -85,6 +85,7 @@ class Run:
             entry["label"] = it.label
         self.history.append(entry)
         self.recorder.log_iterate(it)
+        self.exp.record_iterate(self.recorder, it)
         self._snapshot(it)
         if self.exp.done(it):
             self.stopped = True
@@ -99,12 +100,8 @@ class Run:
             return
         if not (force or snapshot_schedule(it.k)):
             return
-        if len(exp.grid.shape) == 2:
-            V, h = exp.surfaces(it.theta)
-            rec.log_surfaces(it.k, V, h, exp.problem.actions)
-        else:
-            rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
-        self.rollout = exp.evaluate(it.theta)
+        exp.record_snapshot(rec, it)
+        self.rollout = exp.evaluate_iterate(it)
         rec.log_evaluation(it.k, self.rollout)
         self.history[-1]["return"] = self.rollout.discounted_return
 
@@ -117,6 +114,7 @@ class Run:
         try:
             evaluation = {"return": None, "success": None, "time_to_goal_s": None,
                           "initial_state": cfg.evaluation.initial_state if exp.is_control else None}
+            extra = {}
             if exp.is_control and last is not None and not interrupted:
                 if self.history[-1].get("return") is None:
                     self._snapshot(last, force=True)
@@ -124,6 +122,7 @@ class Run:
                 self.recorder.log_rollout(ro, exp.system.state_names, exp.system.input_names, exp.system.name)
                 evaluation.update({"return": ro.discounted_return, "success": ro.success,
                                    "time_to_goal_s": ro.time_to_goal_s})
+                extra = exp.record_final(self.recorder, last)
             if not exp.is_control:
                 evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
             self.summary = {
@@ -139,6 +138,7 @@ class Run:
                 "wall_time_s": time.perf_counter() - self.t0,
                 "versions": versions(),
                 "recording": str(self.recording),
+                **({"lqr": extra} if extra else {}),
             }
             (self.out_dir / "summary.json").write_text(json.dumps(self.summary, indent=2))
             self._save_params(self.out_dir / "params.npz")
@@ -152,17 +152,7 @@ class Run:
             self.finish(interrupted=True)
 
     def _save_params(self, path: Path) -> None:
-        exp, last = self.exp, self.last
-        arrays = {}
-        if last is not None and last.theta is not None:
-            arrays["theta"] = last.theta
-        if exp.is_control:
-            if hasattr(exp.basis, "centers"):
-                arrays["centers"] = exp.basis.centers
-            arrays["actions"] = exp.problem.actions
-        else:
-            arrays["validation_points"] = exp.validation_points
-        np.savez(path, **arrays)
+        np.savez(path, **self.exp.params(self.last))
 
 
 class Interrupted(Exception):

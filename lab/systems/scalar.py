@@ -3,7 +3,7 @@
 Description
 -----------
 x_{t+1} = a x_t + b u_t with a = 1.1 (open-loop unstable), b = 0.5; cost Σ γᵗ (x² + u²).
-For a fixed gain, u = −k x, the cost from x₀ = 1 has the closed form
+For a fixed gain, u = −k x, the cost from x₀ = 1 has the closed form (q = r = 1)
 J(k) = (1 + k²) / (1 − γ (a − b k)²) where γ (a − b k)² < 1, infinite otherwise.
 
 State
@@ -41,6 +41,7 @@ class Scalar(DiscreteLinear):
     A: np.ndarray = field(init=False)
     B: np.ndarray = field(init=False)
 
+    plot_box = 2.0
     name = "scalar"
     state_names = ("x",)
     input_names = ("u",)
@@ -49,9 +50,9 @@ class Scalar(DiscreteLinear):
         object.__setattr__(self, "A", np.array([[self.a]]))
         object.__setattr__(self, "B", np.array([[self.b]]))
 
-    def cost_of_gain(self, k, gamma: float, x0: float = 1.0):
-        """J(k) = x₀² (1 + k²) / (1 − γ (a − b k)²), np.inf where the discounted closed loop diverges."""
+    def cost_of_gain(self, k, gamma: float, x0: float = 1.0, q: float = 1.0, r: float = 1.0):
+        """J(k) = x₀² (q + r k²) / (1 − γ (a − b k)²), np.inf where the discounted closed loop diverges."""
         k = np.asarray(k, float)
         growth = gamma * (self.a - self.b * k) ** 2
         with np.errstate(divide="ignore"):
-            return np.where(growth < 1, x0**2 * (1 + k**2) / (1 - growth), np.inf)
+            return np.where(growth < 1, x0**2 * (q + r * k**2) / (1 - growth), np.inf)

@@ -338,6 +338,7 @@ class Session:
                 ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
                 ("gamma", "readout-gamma", f"{run.config.gamma:g}"),
             ]
+        rows += self.view.readout_rows()
         rows += [
             ("drawn", "readout-drawn", html.escape(self.view.drawn)),
             ("wall time", "readout-wall", f"{wall:.2f} s"),

@@ -24,12 +24,17 @@ def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) ->
            f'<span>{lo:.4g}</span><div style="flex:1;height:10px;background:linear-gradient(to right,{stops})"></div>'
            f'<span>{hi:.4g}</span></div>')
     if actions is not None:
-        swatches = "".join(
-            f'<span style="display:inline-block;margin-right:8px"><span style="display:inline-block;width:10px;'
-            f'height:10px;background:rgb{tuple(int(c) for c in to_uint8(col))}"></span> u = {a:g}</span>'
-            for a, col in zip(actions.ravel(), action_colors(actions)))
-        out += f'<div style="margin-top:4px">greedy policy: {swatches}</div>'
+        out += action_swatches(actions)
     return out + "</div>"
+
+
+def action_swatches(actions: np.ndarray) -> str:
+    swatches = "".join(
+        f'<span style="display:inline-block;margin-right:8px"><span style="display:inline-block;width:10px;'
+        f'height:10px;background:rgb{tuple(int(c) for c in to_uint8(col))}"></span> u = {a:g}</span>'
+        for a, col in zip(actions.ravel(), action_colors(actions)))
+    return f'<div style="margin-top:4px">greedy policy: {swatches}</div>'
+
 
 
 class View:
@@ -60,6 +65,10 @@ class View:
     def frame(self, dt: float) -> None:
         pass
 
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        """Extra (name, element id, value) rows of the session's readout table."""
+        return []
+
     def remove(self) -> None:
         for handle in [*self.gui, *self.nodes.values()]:
             try:
@@ -69,8 +78,14 @@ class View:
         self.gui, self.nodes = [], {}
 
 
-class StateSpaceView(View):
-    """A 2-D plant: MuJoCo animation, V or Q(·, u) surface, greedy policy map with the live trajectory."""
+class AnimatedPlantView(View):
+    """A 2-D plant animated by MuJoCo under the run's policy, from a start the learner picks; its trail on a map.
+
+    Subclasses add their own controls to the View folder (`_view_controls`), say what policy
+    drives the plant (`policy_of`), and draw their maps (`_draw_surfaces`); the trail goes on the map at trail_origin.
+    """
+
+    trail_origin = sc.POLICY_ORIGIN
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
@@ -83,22 +98,17 @@ class StateSpaceView(View):
         self.start = np.array(config.evaluation.initial_state, float)
         self.trajectory: list[np.ndarray] = []
         gui = self.client.gui
+        post = session.post
         with gui.add_folder("View") as folder:
             self.gui.append(folder)
-            self.surface_choice = gui.add_dropdown("surface", options=["V = max_u Q"], initial_value="V = max_u Q",
-                                                   hint="what the 3D surface shows")
-            self.show_centers = gui.add_checkbox("basis centers", False, hint="show the basis centers on the policy map")
-            self.legend = gui.add_html("")
-            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the greedy policy")
+            self._view_controls(gui)
+            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
             self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×"], initial_value="1×")
             self.start_a = gui.add_slider(f"start {self.system.state_names[0]}", min=float(self.low[0]), max=float(self.high[0]),
                                           step=0.01, initial_value=float(self.start[0]), hint="initial state of the animation")
             self.start_b = gui.add_slider(f"start {self.system.state_names[1]}", min=float(self.low[1]), max=float(self.high[1]),
                                           step=0.1, initial_value=float(self.start[1]), hint="initial state of the animation")
             self.restart_button = gui.add_button("restart animation")
-        post = session.post
-        self.surface_choice.on_update(lambda _: post(self._invalidate))
-        self.show_centers.on_update(lambda _: post(self._invalidate))
         self.animate_box.on_update(lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
         self.speed_box.on_update(lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
         self.start_a.on_update(lambda _: post(self._restart_from_sliders))
@@ -109,17 +119,20 @@ class StateSpaceView(View):
         if self.sim is not None:
             self.plant = sc.PlantView(s, self.sim.model, scale=10.0)
             self.put(self.plant.root)
-        self.put(s.add_label("/labels/surface", "V = max_u Q  (x: " + self.system.state_names[0] + ", y: "
-                                      + self.system.state_names[1] + ")", position=(0, -0.65, 0)))
-        self.put(s.add_label("/labels/policy", "greedy policy", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
         self.put(s.add_label("/labels/plant", "MuJoCo plant", position=(sc.PLANT_ORIGIN[0], -0.65, 0)))
         self._restart_animation()
 
+    def _view_controls(self, gui) -> None:
+        pass
+
+    def policy_of(self, run):
+        raise NotImplementedError
+
+    def _draw_surfaces(self, run) -> None:
+        raise NotImplementedError
+
     def on_run(self, run) -> None:
         super().on_run(run)
-        options = ["V = max_u Q"] + [f"Q(x, u = {a:g})" for a in run.exp.problem.actions.ravel()]
-        if list(self.surface_choice.options) != options:
-            self.surface_choice.options = options
         self.shown_k = None
         self._restart_animation()
 
@@ -152,39 +165,17 @@ class StateSpaceView(View):
         if self.animate:
             self._step_plant(run, dt)
 
-    def _draw_surfaces(self, run) -> None:
-        exp = run.exp
-        q = exp.q_on_plot_grid(run.last.theta)
-        choice = self.surface_choice.value
-        values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
-        lo, hi = float(values.min()), float(values.max())
-        s = self.client.scene
-        mesh = sc.surface_mesh(values, lo, hi)
-        img = sc.policy_image(q.argmax(axis=2), exp.problem.actions)
-        # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
-        self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
-        self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
-        if self.show_centers.value and hasattr(exp.basis, "centers"):
-            pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
-            self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
-                                                point_shape="circle", position=sc.POLICY_ORIGIN))
-        else:
-            self.drop("/policy/centers")
-        self.legend.content = legend_html(lo, hi, exp.problem.actions, choice)
-        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
-
     def _step_plant(self, run, dt: float) -> None:
         if self.sim is None:
             return
-        exp = run.exp
-        policy = exp.q_function(run.last.theta).policy
+        policy = self.policy_of(run)
         steps = min(int(round(dt * self.anim_speed / self.system.dt)), 100)
         for _ in range(steps):
             x = self.sim.state()
             self.sim.step(policy(x[None])[0])
             self.trajectory.append(self.sim.state())
         self.t_anim += steps * self.system.dt
-        if self.t_anim > exp.config.evaluation.duration_s + 1.0:
+        if self.t_anim > run.exp.config.evaluation.duration_s + 1.0:
             self._restart_animation()
         self.plant.update(self.sim.data)
         if time.monotonic() - self.trail_at >= SURFACE_PERIOD_S:
@@ -205,7 +196,56 @@ class StateSpaceView(View):
         else:
             self.put(self.client.scene.add_line_segments(
                 "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
-                position=sc.POLICY_ORIGIN))
+                position=self.trail_origin))
+
+
+class StateSpaceView(AnimatedPlantView):
+    """A 2-D plant: MuJoCo animation, V or Q(·, u) surface, greedy policy map with the live trajectory."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        s = self.client.scene
+        self.put(s.add_label("/labels/surface", "V = max_u Q  (x: " + self.system.state_names[0] + ", y: "
+                             + self.system.state_names[1] + ")", position=(0, -0.65, 0)))
+        self.put(s.add_label("/labels/policy", "greedy policy", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+
+    def _view_controls(self, gui) -> None:
+        self.surface_choice = gui.add_dropdown("surface", options=["V = max_u Q"], initial_value="V = max_u Q",
+                                               hint="what the 3D surface shows")
+        self.show_centers = gui.add_checkbox("basis centers", False, hint="show the basis centers on the policy map")
+        self.legend = gui.add_html("")
+        self.surface_choice.on_update(lambda _: self.session.post(self._invalidate))
+        self.show_centers.on_update(lambda _: self.session.post(self._invalidate))
+
+    def policy_of(self, run):
+        return run.exp.q_function(run.last.theta).policy
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        options = ["V = max_u Q"] + [f"Q(x, u = {a:g})" for a in run.exp.problem.actions.ravel()]
+        if list(self.surface_choice.options) != options:
+            self.surface_choice.options = options
+
+    def _draw_surfaces(self, run) -> None:
+        exp = run.exp
+        q = exp.q_on_plot_grid(run.last.theta)
+        choice = self.surface_choice.value
+        values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
+        lo, hi = float(values.min()), float(values.max())
+        s = self.client.scene
+        mesh = sc.surface_mesh(values, lo, hi)
+        img = sc.policy_image(q.argmax(axis=2), exp.problem.actions)
+        # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
+        self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
+        self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
+        if self.show_centers.value and hasattr(exp.basis, "centers"):
+            pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
+            self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
+                                                point_shape="circle", position=sc.POLICY_ORIGIN))
+        else:
+            self.drop("/policy/centers")
+        self.legend.content = legend_html(lo, hi, exp.problem.actions, choice)
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
 
 
 class CleaningRobotView(View):
@@ -306,6 +346,10 @@ class ApproximationView(View):
 
 
 def view_for(session, lesson, config) -> View:
+    if config.is_lqr:
+        from lab.ui.lqr_views import lqr_view_for
+
+        return lqr_view_for(session, lesson, config)
     if config.algorithm.name == "function_approximation":
         return ApproximationView(session, lesson, config)
     if config.system == "cleaning_robot":

@@ -1,0 +1,261 @@
+"""From a validated ExperimentConfig of the LQR family to its pure objects: model, gains, learners, analyses.
+
+Control convention (as in lab/algorithms/lqr.py): cost Σ γᵗ (xᵀQx + uᵀRu), Q = diag(reward.q),
+R = reward.r · I, u = −K (x − x_eq). Summaries and rollouts keep the RL sign: return = −cost.
+The model-free learners get only `measure` (and B for HDP); the model is used here to draw
+the learner's distance to the Riccati solution, which the learner itself never sees.
+"""
+
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+from functools import cached_property, lru_cache
+
+import numpy as np
+
+from lab.algorithms import adp_lqr, lqr
+from lab.algorithms.iterate import Iterate
+from lab.approximators import Grid
+from lab.config import ExperimentConfig
+from lab.evaluation import GoalRegion, Rollout, evaluate, final_states_inside
+from lab.systems import SYSTEMS
+from lab.systems.integrators import wrap_angle
+from lab.systems.linear import zero_order_hold
+
+ROA_SHAPE = (61, 41)
+
+
+@dataclass(eq=False)
+class LQRExperiment:
+    config: ExperimentConfig
+    is_control = True
+
+    @cached_property
+    def system(self):
+        return SYSTEMS[self.config.system]()
+
+    @cached_property
+    def reward(self):
+        return self.system.reward("quadratic", q=self.config.reward.q, r=self.config.reward.r)
+
+    @property
+    def n(self) -> int:
+        return len(self.system.state_names)
+
+    @property
+    def m(self) -> int:
+        return len(self.system.input_names)
+
+    @cached_property
+    def Q(self) -> np.ndarray:
+        return np.diag(self.config.reward.q)
+
+    @cached_property
+    def R(self) -> np.ndarray:
+        return self.config.reward.r * np.eye(self.m)
+
+    @cached_property
+    def model(self) -> tuple[np.ndarray, np.ndarray]:
+        """Discrete (A, B): the plant itself if linear, else the zero-order-hold linearization at x_eq."""
+        if getattr(self.system, "linear", False):
+            return self.system.A, self.system.B
+        A, B = self.system.linearize(self.system.upright, np.zeros(self.m))
+        return zero_order_hold(A, B, self.system.dt)
+
+    @cached_property
+    def optimum(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(K*, P*, E*): the discounted Riccati solution the iterations converge to."""
+        A, B = self.model
+        return lqr.discounted_dlqr(A, B, self.Q, self.R, self.config.gamma)
+
+    @cached_property
+    def initial_gain(self) -> np.ndarray:
+        g = self.config.lqr.initial_gain
+        return np.array(g, float).reshape(self.m, self.n) if g else np.zeros((self.m, self.n))
+
+    def measure(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The learners' simulator interface: apply u in x, measure the reward and the next state."""
+        x_next = self.system.step(x, u)
+        return self.reward(x, u, x_next), x_next
+
+    # -- the algorithm ------------------------------------------------------------------
+    def iterates(self) -> Iterator[Iterate]:
+        cfg, c = self.config, self.config.lqr
+        A, B = self.model
+        name = cfg.algorithm.name
+        rng = np.random.default_rng(cfg.seed)
+        learner = dict(gamma=cfg.gamma, noise=c.noise, samples=c.samples_per_iter, state_scale=c.state_scale, rng=rng)
+        if name == "lqr":
+            raw = self._solution()
+        elif name == "riccati_vi":
+            raw = lqr.value_iteration(A, B, self.Q, self.R, cfg.gamma)
+        elif name == "riccati_pi":
+            raw = lqr.policy_iteration(A, B, self.Q, self.R, self.initial_gain, cfg.gamma)
+        elif name == "riccati_vi_vs_pi":
+            raw = self._vi_vs_pi()
+        elif name == "lqr_q_learning":
+            raw = adp_lqr.q_policy_iteration(self.measure, self.n, self.m, self.initial_gain, **learner)
+        else:
+            raw = adp_lqr.hdp(self.measure, B, actor_steps=c.actor_steps, **learner)
+        return (self._annotate(it) for it in raw)
+
+    def _solution(self) -> Iterator[Iterate]:
+        K, P, _ = self.optimum
+        yield Iterate(k=1, delta=0.0, P=P, K=K)
+
+    def _vi_vs_pi(self) -> Iterator[Iterate]:
+        """Riccati value iteration (P, K of the Iterate) and policy iteration side by side, one step each."""
+        A, B = self.model
+        vi = lqr.value_iteration(A, B, self.Q, self.R, self.config.gamma)
+        pi = lqr.policy_iteration(A, B, self.Q, self.R, self.initial_gain, self.config.gamma)
+        for v, p in zip(vi, pi):
+            yield Iterate(k=v.k, delta=max(v.delta, p.delta), P=v.P, K=v.K,
+                          diagnostics={"error_pi": p.diagnostics["error"], "gain_error_pi": self._gain_error(p.K)})
+
+    def _gain_error(self, K: np.ndarray) -> float:
+        K_star = self.optimum[0]
+        return float(np.linalg.norm(K - K_star) / max(np.linalg.norm(K_star), 1e-300))
+
+    def _annotate(self, it: Iterate) -> Iterate:
+        """Add what the model knows: ||P_j − P*||, the relative gain error, the closed loop's spectral radius."""
+        P_star = self.optimum[1]
+        extra = {"error": float(np.linalg.norm(it.P - P_star)), "gain_error": self._gain_error(it.K),
+                 "spectral_radius": float(np.abs(self.closed_loop_eigenvalues(it.K)).max())}
+        return replace(it, diagnostics={**extra, **it.diagnostics})
+
+    def done(self, it: Iterate) -> bool:
+        a = self.config.algorithm
+        return it.delta <= a.tol or it.k >= a.max_iter
+
+    # -- the closed loop ---------------------------------------------------------------
+    def applied_gain(self, K: np.ndarray) -> np.ndarray:
+        return self.config.lqr.gain_scale * K
+
+    def closed_loop_eigenvalues(self, K: np.ndarray) -> np.ndarray:
+        """Eigenvalues of A − B s K (discrete time: stable inside the unit circle)."""
+        A, B = self.model
+        return np.linalg.eigvals(A - B @ self.applied_gain(K))
+
+    def deviation(self, x: np.ndarray) -> np.ndarray:
+        d = np.atleast_2d(x) - self.system.upright
+        for i, unit in enumerate(self.system.state_units):
+            if unit == "rad":
+                d[:, i] = wrap_angle(d[:, i])
+        return d
+
+    def policy(self, K: np.ndarray):
+        """u = −s K (x − x_eq), saturated to the plant's input bounds where it has them."""
+        G = self.applied_gain(K)
+        low, high = getattr(self.system, "u_low", None), getattr(self.system, "u_high", None)
+
+        def h(x: np.ndarray) -> np.ndarray:
+            u = -self.deviation(x) @ G.T
+            return u if low is None else np.clip(u, low, high)
+
+        return h
+
+    @cached_property
+    def goal(self) -> GoalRegion:
+        e = self.config.evaluation
+        angular = tuple(unit == "rad" for unit in self.system.state_units)
+        return GoalRegion(np.array(e.goal_center), np.array(e.goal_radius), angular)
+
+    def evaluate(self, K: np.ndarray, x0=None) -> Rollout:
+        e = self.config.evaluation
+        x0 = e.initial_state if x0 is None else x0
+        return evaluate(self.system, self.policy(K), self.reward, x0, e.duration_s, self.config.gamma, self.goal, e.hold_s)
+
+    def evaluate_iterate(self, it: Iterate) -> Rollout:
+        return self.evaluate(it.K)
+
+    @property
+    def has_region_of_attraction(self) -> bool:
+        """Only a saturated or nonlinear closed loop has a region of attraction smaller than the whole space."""
+        return self.n >= 2 and (hasattr(self.system, "u_low") or not getattr(self.system, "linear", False))
+
+    @cached_property
+    def roa_grid(self) -> Grid:
+        return Grid(self.system.x_low[:2], self.system.x_high[:2], ROA_SHAPE)
+
+    def region_of_attraction(self, policy) -> np.ndarray:
+        """Which starts on the (x_0, x_1) grid (other states at equilibrium) end in the goal region: (n0, n1) bools."""
+        x0 = np.tile(self.system.upright, (len(self.roa_grid.centers), 1))
+        x0[:, :2] = self.roa_grid.centers
+        e = self.config.evaluation
+        inside = final_states_inside(self.system, policy, x0, e.duration_s, self.goal, e.hold_s)
+        return inside.reshape(ROA_SHAPE)
+
+    # -- the scalar lesson's analyses ----------------------------------------------------
+    def cost_of_gain(self, k: np.ndarray) -> np.ndarray:
+        """J(k) from x₀ = initial_state (closed form of the scalar plant); inf where the discounted loop diverges."""
+        x0 = self.config.evaluation.initial_state[0]
+        return self.system.cost_of_gain(k, self.config.gamma, x0, q=self.config.reward.q[0], r=self.config.reward.r)
+
+    def optimal_gain_vs_gamma(self, gammas: np.ndarray) -> np.ndarray:
+        A, B = self.model
+        return np.array([lqr.discounted_dlqr(A, B, self.Q, self.R, g)[0][0, 0] for g in gammas])
+
+    def closed_loop_trajectory(self, k: float, steps: int) -> np.ndarray:
+        """x_t under u = −k x from the initial state (scalar plant), t = 0 … steps."""
+        a, b = self.system.a, self.system.b
+        return self.config.evaluation.initial_state[0] * (a - b * k) ** np.arange(steps + 1)
+
+    # -- what the run records ---------------------------------------------------------------
+    def record_iterate(self, rec, it: Iterate) -> None:
+        rec.log_matrices(it.k, it.P, it.K, self.closed_loop_eigenvalues(it.K))
+
+    def record_snapshot(self, rec, it: Iterate) -> None:
+        pass
+
+    def record_final(self, rec, it: Iterate) -> dict:
+        """The region of attraction of the final gain, where there is one; summary entries."""
+        K_star, P_star, _ = self.optimum
+        eig = self.closed_loop_eigenvalues(it.K)
+        out = {"K": it.K.tolist(), "P": it.P.tolist(), "K_star": K_star.tolist(), "P_star": P_star.tolist(),
+               "gain_scale": self.config.lqr.gain_scale,
+               "closed_loop_eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
+               "spectral_radius": float(np.abs(eig).max()), "stabilizing": bool(np.abs(eig).max() < 1)}
+        if self.has_region_of_attraction:
+            inside = self.region_of_attraction(self.policy(it.K))
+            rec.log_region_of_attraction(inside)
+            out["region_of_attraction"] = {"grid": list(ROA_SHAPE), "fraction": float(inside.mean()),
+                                           "state_names": list(self.system.state_names[:2])}
+        return out
+
+    def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        K_star, P_star, _ = self.optimum
+        out = {"P_star": P_star, "K_star": K_star}
+        if it is not None:
+            out.update(P=it.P, K=it.K, K_applied=self.applied_gain(it.K))
+        return out
+
+
+def swing_up_reference(exp: LQRExperiment) -> dict[str, np.ndarray]:
+    """`fuzzy_swing_up` for the plant and the goal of an LQR experiment."""
+    return fuzzy_swing_up(exp.config.system, exp.config.evaluation.model_dump_json())
+
+
+@lru_cache(maxsize=4)
+def fuzzy_swing_up(system_name: str, evaluation_json: str) -> dict[str, np.ndarray]:
+    """The fuzzy-Q-iteration swing-up of problems.md (41 × 21, 5 actions, γ = 0.98), for comparison with LQR.
+
+    Returns its greedy policy map (action indices on its grid), the actions, and its region of
+    attraction on the LQR lessons' ROA grid under the same goal and duration.
+    """
+    from lab.config import make_config
+    from lab.experiment import Experiment
+
+    cfg = make_config({"system": system_name, "gamma": 0.98, "actions": [-3, -1, 0, 1, 3],
+                       "algorithm": {"name": "fuzzy_q_iteration", "tol": 1e-5, "max_iter": 5000},
+                       "approximator": {"type": "interpolation", "grid": [41, 21]}})
+    exp = Experiment(cfg)
+    for it in exp.iterates():
+        if exp.done(it):
+            break
+    _, policy_map = exp.surfaces(it.theta)
+    lqr_cfg = make_config({"system": system_name, "gamma": 1.0, "algorithm": {"name": "lqr"},
+                           "evaluation": json.loads(evaluation_json)})
+    lqr_exp = LQRExperiment(lqr_cfg)
+    inside = lqr_exp.region_of_attraction(exp.q_function(it.theta).policy)
+    return {"policy_map": policy_map, "actions": exp.problem.actions, "region_of_attraction": inside,
+            "sweeps": it.k}

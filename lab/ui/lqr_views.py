@@ -1,0 +1,300 @@
+"""Views of the LQR family: gains and Riccati matrices as tables, eigenvalues against the unit circle,
+||P_j − P*|| on a log plot, the closed-loop rollout; the scalar discount lesson's J(k); the pendulum's
+balance with its region of attraction beside fuzzy Q-iteration's policy.
+"""
+
+import html
+import time
+
+import numpy as np
+
+from lab.lqr_experiment import swing_up_reference
+from lab.ui import scene as sc
+from lab.ui import svg
+from lab.ui.views import SURFACE_PERIOD_S, AnimatedPlantView, View, action_swatches
+
+SERIES_COLORS = ["#3b6fd4", "#c0392b", "#27ae60", "#8e44ad", "#e67e22", "#16a085", "#7f8c8d"]
+STABLE, UNSTABLE = (60, 170, 90), (200, 70, 60)
+
+
+def stability_text(exp, K) -> tuple[bool, str]:
+    rho = float(np.abs(exp.closed_loop_eigenvalues(K)).max())
+    if rho < 1:
+        return True, f"stabilizing: spectral radius of A − BK is {rho:.4f} < 1"
+    return False, f"NOT stabilizing: spectral radius of A − BK is {rho:.4f} ≥ 1, the closed loop diverges"
+
+
+class LQRPanel:
+    """The panel every LQR-family lesson shares: status, K_j, P_j, K*, eigenvalues, convergence and rollout plots."""
+
+    def __init__(self, view, system):
+        gui = view.client.gui
+        self.system = system
+        with gui.add_folder("LQR", order=900) as folder:
+            view.gui.append(folder)
+            self.status = gui.add_html("")
+            self.matrices = gui.add_html("")
+            self.error_plot = gui.add_uplot(
+                data=(np.zeros(0), np.zeros(0), np.zeros(0)),
+                series=({"label": "iteration"}, {"label": "‖P_j − P*‖", "stroke": "#3b6fd4", "width": 2},
+                        {"label": "policy iteration", "stroke": "#c0392b", "width": 2}),
+                scales={"x": {"time": False, "auto": True}, "y": {"distr": 3}}, title="‖P_j − P*‖_F (log)", aspect=1.6)
+            names = [*system.state_names, *system.input_names]
+            self.rollout_plot = gui.add_uplot(
+                data=tuple(np.zeros(0) for _ in range(len(names) + 1)),
+                series=({"label": "t"}, *({"label": n, "stroke": SERIES_COLORS[i % 7], "width": 1.5}
+                                          for i, n in enumerate(names))),
+                scales={"x": {"time": False, "auto": True}}, title="closed-loop rollout (states, inputs)", aspect=1.6)
+
+    def update(self, run) -> None:
+        exp, it = run.exp, run.last
+        K_star, P_star, _ = exp.optimum
+        ok, text = stability_text(exp, it.K)
+        color = "#1e8449" if ok else "#c0392b"
+        self.status.content = f'<div id="lqr-status" style="font-size:12px;color:{color}">{html.escape(text)}</div>'
+        s = self.system
+        parts = [svg.matrix_table(exp.applied_gain(it.K), "lqr-K", f"gain s·K<sub>{it.k}</sub> (u = −s K x)",
+                                  list(s.input_names), list(s.state_names)),
+                 svg.matrix_table(K_star, "lqr-K-star", "K* (discounted DARE)", list(s.input_names), list(s.state_names)),
+                 svg.matrix_table(it.P, "lqr-P", f"P<sub>{it.k}</sub>", list(s.state_names), list(s.state_names), 3)]
+        if len(P_star) > 1:
+            parts.append(svg.matrix_table(P_star, "lqr-P-star", "P*", list(s.state_names), list(s.state_names), 3))
+        parts.append(svg.eigenvalue_plot(exp.closed_loop_eigenvalues(it.K), "lqr-eigenvalues"))
+        self.matrices.content = "".join(parts)
+        h = [e for e in run.history if e.get("error", 0) > 0]
+        ks = np.array([e["k"] for e in h], float)
+        self.error_plot.data = (ks, np.array([e["error"] for e in h]),
+                                np.array([e.get("error_pi", np.nan) or np.nan for e in h], float))
+        ro = run.rollout
+        if ro is not None:
+            u = np.vstack([ro.u, ro.u[-1:]])
+            self.rollout_plot.data = (ro.t, *ro.x.T, *u.T)
+
+    @staticmethod
+    def readout_rows(run) -> list[tuple[str, str, str]]:
+        if run is None or run.last is None:
+            return []
+        d = run.last.diagnostics
+        return [("spectral radius", "readout-rho", f"{d['spectral_radius']:.4f}"),
+                ("gain error", "readout-gain-error", f"{d['gain_error']:.2e}")]
+
+
+class LQRView(View):
+    """A linear plant with no 3-D model: the complex plane in the scene, eigenvalues of A − BK_j moving per iteration."""
+
+    camera = ((0.0, -1.2, 3.2), (0.0, 0.0, 0.0))
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session)
+        from lab.systems import SYSTEMS
+
+        self.system = SYSTEMS[config.system]()
+        self.panel = LQRPanel(self, self.system)
+        self.shown = None
+        self.drawn_at = 0.0
+        self.trail: list[np.ndarray] = []
+        s = self.client.scene
+        t = np.linspace(0, 2 * np.pi, 97)
+        circle = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)])
+        self.put(s.add_line_segments("/plane/unit_circle", np.stack([circle[:-1], circle[1:]], axis=1).astype(np.float32),
+                                     colors=(80, 80, 80), thickness=2, thickness_units="screen"))
+        axes = np.array([[[-1.3, 0, 0], [1.3, 0, 0]], [[0, -1.3, 0], [0, 1.3, 0]]], np.float32)
+        self.put(s.add_line_segments("/plane/axes", axes, colors=(190, 190, 190), thickness=1, thickness_units="screen"))
+        self.put(s.add_label("/plane/label", "eigenvalues of A − BK_j (grey: earlier iterations)", position=(-0.9, -1.45, 0)))
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        self.shown, self.trail = None, []
+
+    def on_iterate(self, it) -> None:
+        self.trail.append(self.run.exp.closed_loop_eigenvalues(it.K))
+
+    def frame(self, dt: float) -> None:
+        run = self.run
+        if run is None or run.last is None:
+            return
+        key = (id(run), run.last.k, run.summary is not None)
+        if key == self.shown or (not run.stopped and time.monotonic() - self.drawn_at < SURFACE_PERIOD_S):
+            return
+        self.shown, self.drawn_at = key, time.monotonic()
+        self.panel.update(run)
+        self._draw_scene(run)
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
+
+    def _draw_scene(self, run) -> None:
+        s = self.client.scene
+        z = run.exp.closed_loop_eigenvalues(run.last.K)
+        scale = max(1.0, float(np.abs(z).max()))
+        pts = np.column_stack([z.real, z.imag, np.full(len(z), 0.01)]) / [scale, scale, 1]
+        colors = np.array([STABLE if abs(v) < 1 else UNSTABLE for v in z], np.uint8)
+        self.put(s.add_point_cloud("/plane/eigenvalues", pts.astype(np.float32), colors=colors, point_size=0.07,
+                                   point_shape="circle"))
+        if len(self.trail) > 1:
+            path = np.concatenate(self.trail[-200:])
+            trail = np.column_stack([path.real, path.imag, np.zeros(len(path))]) / [scale, scale, 1]
+            self.put(s.add_point_cloud("/plane/trail", trail.astype(np.float32), colors=(150, 150, 150), point_size=0.02,
+                                       point_shape="circle"))
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        return self.panel.readout_rows(self.run)
+
+
+class ScalarLQRView(LQRView):
+    """The discount lesson: J(k) with k* and your k, both trajectories, k*(γ), and a warning when k* does not stabilize."""
+
+    GAMMAS = np.linspace(0.05, 1.0, 96)
+    GAINS = np.linspace(-1.0, 5.0, 241)
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        with self.client.gui.add_folder("Discount and stability", order=850) as folder:
+            self.gui.append(folder)
+            self.charts = self.client.gui.add_html("")
+        self.curve_of = None
+
+    def frame(self, dt: float) -> None:
+        before = self.shown
+        super().frame(dt)
+        if self.shown != before:
+            self._draw_charts(self.run)
+
+    def _draw_charts(self, run) -> None:
+        exp = run.exp
+        a, b, gamma = exp.system.a, exp.system.b, exp.config.gamma
+        k_star = float(run.last.K[0, 0])
+        k_own = exp.config.lqr.k
+        J = exp.cost_of_gain(self.GAINS)
+        finite = J[np.isfinite(J)]
+        top = float(min(finite.max(), 20 * finite.min())) if finite.size else 10.0
+        # gains where J = ∞: γ (a − bk)² ≥ 1, i.e. outside (a ∓ 1/√γ) / b
+        lo, hi = (a - 1 / np.sqrt(gamma)) / b, (a + 1 / np.sqrt(gamma)) / b
+        markers = [svg.Marker(k_star, float(exp.cost_of_gain(k_star)), "#c0392b", f"k* = {k_star:.3f}")]
+        if k_own is not None:
+            markers.append(svg.Marker(k_own, float(exp.cost_of_gain(k_own)), "#e67e22", f"your k = {k_own:.2f}"))
+        cost = svg.Chart((self.GAINS[0], self.GAINS[-1]), (0, top), f"J(k), γ = {gamma:g}", "gain k", "J(k)",
+                         lines=[svg.Line(self.GAINS, J)], markers=markers,
+                         bands=[(self.GAINS[0], lo, "J = ∞"), (hi, self.GAINS[-1], "J = ∞")],
+                         vlines=[((a - 1) / b, "#555", "|a − bk| = 1"), ((a + 1) / b, "#555", "|a − bk| = 1")],
+                         id="lqr-cost-chart")
+        steps = 30
+        t = np.arange(steps + 1)
+        lines = [svg.Line(t, exp.closed_loop_trajectory(k_star, steps), "#c0392b", "k*")]
+        if k_own is not None:
+            lines.append(svg.Line(t, exp.closed_loop_trajectory(k_own, steps), "#e67e22", "your k", "4 2"))
+        traj = svg.Chart((0, steps), (-2, 2), "closed loop x_t = (a − bk)ᵗ x₀", "t", "x_t", lines=lines,
+                         hlines=[(0, "#999", "")], id="lqr-trajectory-chart")
+        if self.curve_of != id(run):
+            self.curve = exp.optimal_gain_vs_gamma(self.GAMMAS)
+            self.curve_of = id(run)
+        unstable = np.abs(a - b * self.curve) >= 1
+        threshold = float(self.GAMMAS[np.argmin(unstable)]) if unstable.any() and not unstable.all() else None
+        kg = svg.Chart((0, 1), (0, float(self.curve.max()) * 1.2), "discounted-optimal k*(γ)", "γ", "k*",
+                       lines=[svg.Line(self.GAMMAS, self.curve, "#c0392b")],
+                       markers=[svg.Marker(gamma, k_star, "#c0392b", f"γ = {gamma:g}")],
+                       hlines=[((a - 1) / b, "#555", "k = (a − 1)/b: below it |a − bk| ≥ 1")],
+                       bands=[(0, threshold, "k* does not stabilize")] if threshold else [], id="lqr-gamma-chart")
+        closed = a - b * k_star
+        if abs(closed) >= 1:
+            warning = (f'<div id="lqr-warning" style="color:#c0392b;font-weight:bold">With γ = {gamma:g} the "optimal" '
+                       f'gain k* = {k_star:.3f} does not stabilize the plant: |a − b k*| = {abs(closed):.3f} ≥ 1. '
+                       f'x<sub>t</sub> grows, yet its discounted cost J(k*) = {float(exp.cost_of_gain(k_star)):.3g} is '
+                       'finite.</div>')
+        else:
+            warning = (f'<div id="lqr-warning" style="color:#1e8449">k* = {k_star:.3f} stabilizes the plant: '
+                       f'|a − b k*| = {abs(closed):.3f} &lt; 1.</div>')
+        own = ""
+        if k_own is not None:
+            J_own = float(exp.cost_of_gain(k_own))
+            own = (f'<div id="lqr-own" style="font-size:12px">your k = {k_own:.2f}: J = {"∞" if not np.isfinite(J_own) else f"{J_own:.4g}"}'
+                   f', |a − bk| = {abs(a - b * k_own):.3f} ({"stable" if abs(a - b * k_own) < 1 else "unstable"})</div>')
+        self.charts.content = warning + own + cost.svg() + traj.svg() + kg.svg()
+
+
+class BalanceView(AnimatedPlantView):
+    """LQR on the pendulum: MuJoCo from your start under the saturated gain, the region of attraction map with
+    the live trajectory, fuzzy Q-iteration's swing-up policy beside it, and u(t) against the 3 V limit."""
+
+    trail_origin = sc.SURFACE_ORIGIN
+    camera = ((0.0, -2.9, 1.9), (0.0, 0.0, 0.1))
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        self.panel = LQRPanel(self, self.system)
+        with self.client.gui.add_folder("Saturation", order=850) as folder:
+            self.gui.append(folder)
+            self.saturation = self.client.gui.add_html("")
+        self.reference = None
+        self.saturation_of = None
+        s = self.client.scene
+        self.put(s.add_label("/labels/roa", "LQR region of attraction (green: caught)", position=(0, -0.65, 0)))
+        self.put(s.add_label("/labels/policy", "fuzzy Q-iteration policy (swing-up)", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+
+    def _view_controls(self, gui) -> None:
+        self.legend = gui.add_html("")
+
+    def policy_of(self, run):
+        return run.exp.policy(run.last.K)
+
+    def _restart_animation(self) -> None:
+        super()._restart_animation()
+        self.saturation_of = None
+
+    def frame(self, dt: float) -> None:
+        super().frame(dt)
+        run = self.run
+        if run is not None and run.last is not None and self.saturation_of != (id(run), tuple(self.start)):
+            self._draw_saturation(run)
+
+    def _draw_surfaces(self, run) -> None:
+        exp = run.exp
+        self.panel.update(run)
+        s = self.client.scene
+        if self.reference is None:
+            self.reference = swing_up_reference(exp)
+        ref = self.reference
+        self.put(s.add_image("/policy/map", sc.policy_image(ref["policy_map"], ref["actions"]), render_width=1.0,
+                             render_height=1.0, position=sc.POLICY_ORIGIN))
+        inside = exp.region_of_attraction(exp.policy(run.last.K))
+        img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
+        self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
+        self.roa_fraction, self.ref_fraction = float(inside.mean()), float(ref["region_of_attraction"].mean())
+        swatch = '<span style="display:inline-block;width:10px;height:10px;background:rgb{}"></span>'
+        self.legend.content = (f'<div style="font-size:12px">maps over (α → right, α̇ → up). LQR: '
+                               f'{swatch.format(STABLE)} caught, {swatch.format(UNSTABLE)} falls.</div>'
+                               + action_swatches(ref["actions"])
+                               + f'<div id="roa-readout" style="font-size:12px">region of attraction: LQR '
+                               f'{100 * self.roa_fraction:.1f} % of the box, fuzzy Q-iteration '
+                               f'{100 * self.ref_fraction:.1f} %</div>')
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
+
+    def _draw_saturation(self, run) -> None:
+        exp = run.exp
+        self.saturation_of = (id(run), tuple(self.start))
+        ro = exp.evaluate(run.last.K, x0=self.start)
+        u_max = float(exp.system.u_high[0])
+        unclipped = -exp.deviation(ro.x[:-1]) @ exp.applied_gain(run.last.K).T
+        saturated = float(np.mean(np.abs(unclipped[:, 0]) >= u_max))
+        t = ro.t[:-1]
+        top = max(u_max * 1.3, float(np.abs(unclipped).max()) * 1.05)
+        u_chart = svg.Chart((0, float(ro.t[-1])), (-top, top), "input u(t): LQR asks, the motor gives", "t (s)", "u (V)",
+                            lines=[svg.Line(t, unclipped[:, 0], "#999", "−sKx", "4 2"), svg.Line(t, ro.u[:, 0], "#c0392b", "u applied")],
+                            hlines=[(u_max, "#555", "+3 V"), (-u_max, "#555", "−3 V")], id="saturation-chart")
+        a_chart = svg.Chart((0, float(ro.t[-1])), (-np.pi, np.pi), "angle α(t)", "t (s)", "α (rad)",
+                            lines=[svg.Line(ro.t, ro.x[:, 0], "#3b6fd4", "α")], hlines=[(0, "#999", "upright")],
+                            id="angle-chart")
+        verdict = "held upright" if ro.success else "falls: the saturated LQR cannot catch it"
+        self.saturation.content = (f'<div id="saturation-readout" style="font-size:12px">from α = {self.start[0]:.2f}, '
+                                   f'α̇ = {self.start[1]:.2f}: {verdict}; u on the limit {100 * saturated:.0f} % of the '
+                                   f'time</div>' + u_chart.svg() + a_chart.svg())
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        return self.panel.readout_rows(self.run)
+
+
+def lqr_view_for(session, lesson, config) -> View:
+    if config.system == "scalar":
+        return ScalarLQRView(session, lesson, config)
+    if config.system == "pendulum":
+        return BalanceView(session, lesson, config)
+    return LQRView(session, lesson, config)
+
