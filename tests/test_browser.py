@@ -140,7 +140,7 @@ def test_bad_input_shows_a_message_and_the_run_goes_on(app, open_tab):
         timeout=30_000)
     assert session.run is run
     type_into(number_box(page, "γ (discount)"), "1.5")  # out of the field's range [0, 1), as typed
-    page.get_by_text("gamma: Input should be less than 1 (got 1.5) — the previous run goes on").wait_for(timeout=30_000)
+    page.get_by_text("gamma: Input should be less than or equal to 1 (got 1.5) — the previous run goes on").wait_for(timeout=30_000)
     type_into(number_box(page, "γ (discount)"), "0.97")  # and a good value still works afterwards
     wait_until(lambda: readout(page, "gamma") == "0.97", what="a run after the bad input")
     assert session.config.algorithm.tol == 1e-5  # the bad tolerance never reached a run

@@ -106,3 +106,51 @@ def test_default_output_folder_is_under_runs(tmp_path):
     assert r.returncode == 0, r.stderr
     (folder,) = (tmp_path / "runs").iterdir()
     assert folder.name.endswith("-cleaning-robot-q-iteration") and (folder / "summary.json").exists()
+
+
+def test_lqr_run_writes_P_and_K_and_the_dare_solution(tmp_path):
+    r = lab("run", "aircraft-riccati", "--out", str(tmp_path), "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "summary.json").read_text())
+    assert s["algorithm"] == "riccati_vi_vs_pi" and s["converged"] and s["config"]["gamma"] == 1.0
+    assert all({"k", "delta", "error", "error_pi"} <= set(h) for h in s["history"])
+    assert s["history"][-1]["error"] < 1e-7 and s["lqr"]["stabilizing"]
+    assert s["evaluation"]["success"] and s["evaluation"]["return"] < 0  # RL sign: the return is minus the cost
+    p = np.load(tmp_path / "params.npz")
+    assert p["P"].shape == (5, 5) and p["K"].shape == (2, 5)
+    np.testing.assert_allclose(p["K"], p["K_star"], rtol=1e-7)
+    np.testing.assert_allclose(p["K"], s["lqr"]["K_star"], rtol=1e-7)
+    # the evaluation's return is −x₀ᵀP*x₀ up to the truncation of the 150-step rollout
+    x0 = np.array(s["evaluation"]["initial_state"])
+    assert s["evaluation"]["return"] == pytest.approx(-x0 @ p["P_star"] @ x0, rel=1e-3)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["aircraft-q-learning", "--set", "lqr.noise=0"], "persistently exciting"),
+        (["aircraft-riccati", "--set", "algorithm.name=riccati_pi", "--set", "lqr.initial_gain=[0,0,0,0,0,0,0,0,0,0]"],
+         "stabilizing K0"),
+    ],
+)
+def test_algorithm_refusals_exit_1_with_a_reason_and_keep_the_partial_run(tmp_path, args, message):
+    r = lab("run", *args, "--out", str(tmp_path), "--quiet")
+    assert r.returncode == 1 and message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert json.loads((tmp_path / "summary.json").read_text())["interrupted"]
+
+
+@pytest.mark.parametrize(
+    "args, names",
+    [
+        (["aircraft-riccati", "--set", "lqr.initial_gain=[1,2]"], "lqr.initial_gain"),
+        (["aircraft-riccati", "--set", "lqr.k=1"], "lqr.k"),
+        (["aircraft-riccati", "--set", "algorithm.name=lspi", "--set", "gamma=0.9"], "algorithm.name"),
+        (["pendulum-lqr-balance", "--set", "algorithm.name=hdp"], "linear plant"),
+        (["pendulum-fuzzy-q-iteration", "--set", "gamma=1"], "gamma"),
+        (["scalar-lqr-discount", "--set", "reward.r=0"], "reward.r"),
+    ],
+)
+def test_lqr_bad_input_exits_2_naming_the_field(tmp_path, args, names):
+    r = lab("run", *args, "--out", str(tmp_path))
+    assert r.returncode == 2 and names in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

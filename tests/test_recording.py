@@ -87,3 +87,31 @@ def test_sigint_mid_run_leaves_a_readable_file_with_the_iterates_so_far(tmp_path
     assert len(ks) >= seen and np.array_equal(ks, np.arange(1, len(ks) + 1))
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] and summary["iterations"] == len(ks)
+
+
+def test_lqr_recording_holds_P_K_and_the_error_per_iterate(tmp_path):
+    config = resolve("aircraft-riccati").experiment_config()
+    result = run_lesson("aircraft-riccati", config, tmp_path, show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    history = result.summary["history"]
+    ks, errors = scalar_column(data["/diagnostics/error"])
+    np.testing.assert_array_equal(ks, [h["k"] for h in history])
+    np.testing.assert_allclose(errors, [h["error"] for h in history])
+    assert errors[-1] < 1e-7 < errors[0]
+    for entity in ("/lqr/P", "/lqr/K", "/lqr/eigenvalues/closed_loop"):
+        rows = sum(b.num_rows for b in data[entity])
+        assert rows == len(history), entity
+    batch = data["/lqr/K"][-1]
+    tensor = batch.column("Tensor:data")[-1].as_py()[0]
+    assert tensor["shape"] == [2, 5] and tensor["names"] == ["input", "state"]
+    K = np.array(tensor["buffer"], float).reshape(2, 5)
+    np.testing.assert_allclose(K, np.load(tmp_path / "params.npz")["K"], rtol=1e-9)
+    assert "/lqr/region_of_attraction" not in data  # the aircraft has no input bounds: no region to draw
+
+
+def test_pendulum_balance_recording_draws_the_region_of_attraction(tmp_path):
+    config = resolve("pendulum-lqr-balance").experiment_config()
+    result = run_lesson("pendulum-lqr-balance", config, tmp_path, show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    assert "/lqr/region_of_attraction" in data
+    assert 0.05 < result.summary["lqr"]["region_of_attraction"]["fraction"] < 0.95

@@ -1,0 +1,130 @@
+"""The model-free LQR learners: they reach the aircraft's DARE gain from data alone, and they are given
+no more of the model than their sources allow (Q-learning: nothing; HDP: B, never A)."""
+
+import inspect
+
+import numpy as np
+import pytest
+
+from lab.algorithms import adp_lqr, lqr
+from lab.lessons import resolve
+from lab.lqr_experiment import LQRExperiment
+from lab.systems.aircraft import Aircraft
+
+Q, R = np.eye(5), np.eye(2)
+K0 = resolve("aircraft-q-learning").experiment_config().lqr.initial_gain
+
+
+class SealedPlant:
+    """A simulator that only measures: reading its A or B (or anything else) fails the test."""
+
+    def __init__(self):
+        plant = Aircraft()
+        self._step = plant.step  # the bound method keeps the model out of the learner's reach
+        self.calls = 0
+
+    def measure(self, x, u):
+        self.calls += 1
+        return -(np.einsum("ni,ni->n", x, x) + np.einsum("ni,ni->n", u, u)), self._step(x, u)
+
+    def __getattr__(self, name):
+        raise AssertionError(f"the learner read the plant's {name!r}")
+
+
+def dare_gain():
+    p = Aircraft()
+    return lqr.dlqr(p.A, p.B, Q, R)[0]
+
+
+def relative_error(K):
+    K_star = dare_gain()
+    return np.linalg.norm(K - K_star) / np.linalg.norm(K_star)
+
+
+def run_to(gen, tol, max_iter):
+    for it in gen:
+        if it.delta <= tol or it.k >= max_iter:
+            return it
+
+
+def test_q_learning_reaches_the_dare_gain_from_measurements_only():
+    plant = SealedPlant()
+    it = run_to(adp_lqr.q_policy_iteration(plant.measure, 5, 2, K0, gamma=1.0, noise=0.1, samples=100,
+                                           rng=np.random.default_rng(0)), tol=1e-8, max_iter=30)
+    assert relative_error(it.K) < 0.01
+    assert relative_error(it.K) < 1e-8  # noise-free measurements: each step is Hewer's, exactly
+    assert it.k <= 10 and plant.calls == it.k
+    assert "A" not in inspect.signature(adp_lqr.q_policy_iteration).parameters
+    assert "B" not in inspect.signature(adp_lqr.q_policy_iteration).parameters
+
+
+def test_hdp_reaches_the_dare_gain_with_B_but_never_A():
+    plant = SealedPlant()
+    it = run_to(adp_lqr.hdp(plant.measure, Aircraft().B, gamma=1.0, noise=0.0, samples=100,
+                            rng=np.random.default_rng(0)), tol=1e-6, max_iter=500)
+    assert it.delta <= 1e-6, "HDP did not converge"
+    assert relative_error(it.K) < 0.01
+    P_star = lqr.dlqr(Aircraft().A, Aircraft().B, Q, R)[1]
+    assert np.linalg.norm(it.P - P_star) / np.linalg.norm(P_star) < 0.01
+    assert "A" not in inspect.signature(adp_lqr.hdp).parameters
+
+
+def test_hdp_value_iteration_decreases_the_error_like_riccati_value_iteration():
+    """From P₀ = 0 on noise-free data HDP's critic follows the Riccati iterates: its error falls monotonically."""
+    plant = SealedPlant()
+    errors = []
+    P_star = lqr.dlqr(Aircraft().A, Aircraft().B, Q, R)[1]
+    for it in adp_lqr.hdp(plant.measure, Aircraft().B, noise=0.0, rng=np.random.default_rng(1)):
+        errors.append(np.linalg.norm(it.P - P_star))
+        if it.k == 60:
+            break
+    assert all(b < a + 1e-9 for a, b in zip(errors[5:], errors[6:])) and errors[-1] < 0.05 * errors[5]
+
+
+def test_no_exploration_noise_is_refused_with_a_message_about_excitation():
+    plant = SealedPlant()
+    with pytest.raises(adp_lqr.NotPersistentlyExciting, match="persistently exciting.*lqr.noise"):
+        next(adp_lqr.q_policy_iteration(plant.measure, 5, 2, K0, noise=0.0))
+    with pytest.raises(adp_lqr.NotPersistentlyExciting, match="condition number"):
+        next(adp_lqr.q_policy_iteration(plant.measure, 5, 2, K0, noise=0.1, samples=20))  # 20 samples, 28 unknowns
+    it = next(adp_lqr.q_policy_iteration(plant.measure, 5, 2, K0, noise=1e-3))  # a little noise is enough
+    assert np.all(np.isfinite(it.K))
+
+
+def test_q_learning_says_when_the_first_gain_does_not_stabilize():
+    plant = SealedPlant()
+    with pytest.raises(ValueError, match="does not stabilize"):
+        run_to(adp_lqr.q_policy_iteration(plant.measure, 5, 2, np.zeros(10), noise=0.1), tol=0, max_iter=5)
+
+
+def test_hdp_with_large_probing_noise_stops_with_a_reason_not_nan():
+    plant = SealedPlant()
+    with pytest.raises(ValueError, match="HDP diverged.*probing noise"):
+        run_to(adp_lqr.hdp(plant.measure, Aircraft().B, noise=1.0), tol=0, max_iter=2000)
+
+
+def test_quadratic_basis_round_trips_a_symmetric_matrix(rng):
+    H = rng.normal(size=(4, 4))
+    H = H + H.T
+    z = rng.normal(size=(50, 4))
+    w = np.linalg.lstsq(adp_lqr.quadratic_features(z), np.einsum("ni,ij,nj->n", z, H, z), rcond=None)[0]
+    np.testing.assert_allclose(adp_lqr.symmetric_from_weights(w, 4), H, atol=1e-10)
+
+
+@pytest.mark.parametrize("lesson", ["aircraft-q-learning", "aircraft-hdp"])
+def test_lessons_learn_the_dare_gain_and_same_seed_same_iterates(lesson):
+    config = resolve(lesson).experiment_config()
+    runs = []
+    for _ in range(2):
+        exp = LQRExperiment(config)
+        its = []
+        for it in exp.iterates():
+            its.append(it)
+            if exp.done(it):
+                break
+        runs.append(its)
+    assert runs[0][-1].diagnostics["gain_error"] < 0.01
+    assert [it.delta for it in runs[0]] == [it.delta for it in runs[1]]
+    np.testing.assert_array_equal(runs[0][-1].K, runs[1][-1].K)
+    other = LQRExperiment(resolve(lesson).experiment_config({"seed": 7}))
+    assert next(other.iterates()).delta != runs[0][0].delta  # the seed reaches the data
