@@ -210,3 +210,53 @@ def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(ap
     wait_until(lambda: readout(page, "state") == "stopped (error)", what="the readout to say the run failed")
     type_into(number_box(page, "γ (discount)"), "0.95")  # the session still runs new experiments
     wait_until(lambda: readout(page, "gamma") == "0.95" and readout(page, "state") == "converged", what="a good run")
+
+
+def test_scalar_lesson_says_when_the_discounted_optimal_gain_stops_stabilizing(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "scalar-lqr-discount")
+    warning = page.locator("#lqr-warning")
+    wait_until(lambda: warning.count() and "stabilizes the plant" in warning.inner_text(), what="the γ = 0.9 verdict")
+    chart = page.locator("#lqr-cost-chart")
+    assert chart.locator("rect.band").count() == 2 and chart.locator("circle.marker").count() == 2  # J = ∞; k*, your k
+    type_into(number_box(page, "γ (discount)"), "0.2")
+    wait_until(lambda: "does not stabilize" in warning.inner_text(), what="the γ = 0.2 warning")
+    # the page's numbers are the closed form's: k* = 0.1337 at γ = 0.2, |a − b k*| = 1.033
+    assert "k* = 0.134" in warning.inner_text() and "1.033" in warning.inner_text()
+    assert "NOT stabilizing" in page.locator("#lqr-status").inner_text()
+    type_into(number_box(page, "your gain k"), "1.5")
+    own = page.locator("#lqr-own")
+    wait_until(lambda: "your k = 1.50" in own.inner_text() and "(stable)" in own.inner_text(), what="your gain's verdict")
+    type_into(number_box(page, "γ (discount)"), "0.3")
+    wait_until(lambda: "stabilizes the plant" in warning.inner_text(), what="γ = 0.3, above the 0.278 threshold")
+
+
+def test_q_learning_without_noise_is_refused_and_the_converged_run_goes_on(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "aircraft-q-learning")
+    wait_until(lambda: session.run.lesson_id == "aircraft-q-learning" and session.run.converged
+               and readout(page, "k") == str(session.run.last.k), timeout=90, what="Q-learning to converge on the page")
+    good = session.run
+    assert float(readout(page, "gain-error")) < 0.01
+    assert page.locator("#lqr-K").count() and page.locator("#lqr-eigenvalues circle.eig").count() == 5
+    type_into(number_box(page, "exploration noise σ"), "0")
+    page.get_by_text("not persistently exciting").first.wait_for(timeout=30_000)
+    assert session.run is good and readout(page, "state") == "converged"
+    assert good.summary is not None and good.recording.exists()
+    type_into(number_box(page, "exploration noise σ"), "0.01")
+    wait_until(lambda: session.run is not good and readout(page, "state") == "converged", what="the new run")
+
+
+def test_pendulum_balance_shows_the_region_of_attraction_and_saturation(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "pendulum-lqr-balance")
+    roa = page.locator("#roa-readout")
+    wait_until(lambda: roa.count() and "fuzzy Q-iteration" in roa.inner_text(), timeout=90, what="the ROA maps")
+    assert "/roa/map" in session.view.nodes and "/policy/map" in session.view.nodes
+    saturation = page.locator("#saturation-readout")
+    wait_until(lambda: saturation.count() and "held upright" in saturation.inner_text(), what="the small-angle verdict")
+    type_into(number_box(page, "start alpha"), "1.2")
+    wait_until(lambda: "falls" in saturation.inner_text(), what="the large-angle verdict")
+    type_into(number_box(page, "gain scale s"), "0.5")
+    wait_until(lambda: readout(page, "rho") != "0.9584", what="the scaled gain's eigenvalues")
+    assert session.run.config.lqr.gain_scale == 0.5

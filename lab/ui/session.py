@@ -222,8 +222,13 @@ class Session:
             elif key in self.controls:
                 self.controls[key].show_error(None)
         if config is not None:
-            self.overrides = accepted
-            self._start_run(config)
+            reason = self._start_run(config)
+            if reason is None:
+                self.overrides = accepted
+            else:
+                for key in staged:
+                    if key not in errors:
+                        self._show_error(key, f"{key}: {reason}")
 
     def _show_error(self, key: str, message: str) -> None:
         """A bad value: say so beside its control; the running run and its recording go on untouched."""
@@ -232,24 +237,39 @@ class Session:
         self.status.content = f"⚠ {html.escape(message)}"
 
     # -- runs ------------------------------------------------------------------------------
-    def _start_run(self, config) -> None:
-        """Start a new run; the old one is closed (its recording finalized) only once the new one exists."""
+    def _start_run(self, config) -> str | None:
+        """Start a new run; the old one is closed (its recording finalized) only once the new one exists and has
+        made its first iterate. Returns the reason when it could not start (the previous run then goes on)."""
         tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
         try:
             run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
         except (ValueError, np.linalg.LinAlgError) as err:
-            self.status.content = f"⚠ could not start the run: {html.escape(str(err))} — the previous run goes on."
-            return
+            return self._refused(str(err))
+        try:
+            first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+            run.finish(interrupted=True)
+            return self._refused(str(err))
         if self.run is not None:
             self.run.close()
         self.run, self.config = run, config
         self.runs_started += 1
         self.started_at = time.monotonic()
-        self.credit = 1.0  # the first iterate right away
+        self.credit = 0.0
         self.status.content = ""
         self.view.on_run(run)
+        if first is not None:
+            self.view.on_iterate(first)
+        if run.stopped:
+            run.finish()
         self._plots()
         self._readout()
+        return None
+
+    def _refused(self, reason: str) -> str:
+        keeps = " — the previous run goes on." if self.run is not None else ""
+        self.status.content = f"⚠ could not start the run: {html.escape(reason)}{keeps}"
+        return reason
 
     def _advance(self, deadline: float) -> None:
         """Iterate until the next frame is due (or the speed's budget of iterates is spent)."""
