@@ -7,10 +7,10 @@
 
 import argparse
 import json
-
-import numpy as np
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from lab.config import ConfigError, parse_value
 
@@ -72,7 +72,7 @@ def cmd_run(args) -> int:
         print(f"lab: interrupted after {s['iterations']} iterations; partial run in {out}", file=sys.stderr)
         return 130
     except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
-        print(f"lab: the algorithm stopped: {err}; partial run in {out}", file=sys.stderr)
+        print(f"lab: the algorithm stopped: {str(err).rstrip('.')}; partial run in {out}", file=sys.stderr)
         return 1
     if not args.quiet:
         s = result.summary

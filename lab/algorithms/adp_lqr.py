@@ -132,8 +132,8 @@ def hdp(measure: Measure, B, gamma: float = 1.0, noise: float = 0.0, samples: in
 
     the measured next state moved along the input matrix B (the only model knowledge used),
     with η = 1 / (2 λ_max(R + γBᵀPB) λ_max(mean xxᵀ)), `actor_steps` steps per iteration.
-    R itself is read from measured costs at x = 0, where c(0, u) = uᵀRu. Probing noise is not needed for the critic, whose states are drawn from Ω;
-    it only adds variance. Iterate: P = P_{j+1}, K = K_{j+1}, delta = ||P_{j+1} − P_j||_F.
+    R itself is read from measured costs at x = 0, where c(0, u) = uᵀRu. Probing noise is not
+    needed for the critic, whose states are drawn from Ω; it only adds variance (and a bias). Iterate: P = P_{j+1}, K = K_{j+1}, delta = ||P_{j+1} − P_j||_F.
 
     Source: A. Al-Tamimi, F. L. Lewis, M. Abu-Khalaf, "Discrete-time nonlinear HJB solution
     using approximate dynamic programming: convergence proof", IEEE SMC-B 38(4), 2008;
@@ -157,11 +157,12 @@ def hdp(measure: Measure, B, gamma: float = 1.0, noise: float = 0.0, samples: in
         _check_bounded(P_next, k + 1, noise, gamma)
         curvature = np.linalg.eigvalsh(R + gamma * B.T @ P_next @ B)[-1] * np.linalg.eigvalsh(x.T @ x / len(x))[-1]
         eta = 1.0 / (2 * curvature)
-        for _ in range(actor_steps):
-            u_new = -x @ K.T
-            x_new = x_next + (u_new - u) @ B.T
-            dc_du = 2 * u_new @ R + 2 * gamma * x_new @ P_next @ B
-            K = K + eta * dc_du.T @ x / len(x)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging critic is reported just below
+            for _ in range(actor_steps):
+                u_new = -x @ K.T
+                x_new = x_next + (u_new - u) @ B.T
+                dc_du = 2 * u_new @ R + 2 * gamma * x_new @ P_next @ B
+                K = K + eta * dc_du.T @ x / len(x)
         _check_bounded(K, k + 1, noise, gamma)
         delta = float(np.linalg.norm(P_next - P))
         P, k = P_next, k + 1
