@@ -18,7 +18,7 @@ AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration"
                         "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp"]
 LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp")
 LEARNERS = ("lqr_q_learning", "hdp")
-ApproximatorType = Literal["tabular", "interpolation", "rbf", "llr", "mlp"]
+ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
 
 MAX_GRID_POINTS = 250_000
 
@@ -42,8 +42,10 @@ class AlgorithmConfig(Strict):
 class ApproximatorConfig(Strict):
     type: ApproximatorType = Field("interpolation", description="basis of the Q-function (or of the fit)")
     grid: list[int] = Field(
-        [41, 21], min_length=1, max_length=6, description="number of centers per state axis (at least 2 each)"
+        [41, 21], min_length=1, max_length=6,
+        description="number of centers per state axis (at least 2 each); for tile coding, tiles per axis of each tiling"
     )
+    tilings: int = Field(8, ge=1, le=64, description="offset tilings of tile coding")
     width: float = Field(1.0, gt=0, le=10, description="RBF width σ as a multiple of the grid spacing")
     k: int = Field(5, ge=1, le=200, description="neighbours of local linear regression")
     hidden: int = Field(10, ge=1, le=200, description="tanh neurons of the MLP's hidden layer")
@@ -121,7 +123,7 @@ class ExperimentConfig(Strict):
         if getattr(system, "linear", False):
             raise ValueError(f"{self.system} is a linear plant for the LQR family: algorithm.name must be one of "
                              f"{list(LQR_FAMILY)}")
-        if self.approximator.type in ("tabular", "interpolation", "rbf") and len(self.approximator.grid) != n:
+        if self.approximator.type in ("tabular", "interpolation", "rbf", "tiles") and len(self.approximator.grid) != n:
             raise ValueError(f"approximator.grid needs {n} sizes for {self.system}, got {self.approximator.grid}")
         if hasattr(system, "u_low"):
             lo, hi = float(system.u_low[0]), float(system.u_high[0])

@@ -11,7 +11,7 @@ import numpy as np
 
 from lab.algorithms import ALGORITHMS, function_approximation
 from lab.algorithms.iterate import Iterate
-from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction
+from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction, TileCoding
 from lab.config import ExperimentConfig
 from lab.evaluation import GoalRegion, Rollout, evaluate
 from lab.problem import Problem
@@ -47,9 +47,11 @@ class Experiment:
         a = self.config.approximator
         if kind == "rbf":
             return GRID_BASES[kind](self.grid, a.width)
+        if kind == "tiles":
+            return TileCoding(self.system.x_low, self.system.x_high, tuple(a.grid), a.tilings)
         if kind in GRID_BASES:
             return GRID_BASES[kind](self.grid)
-        raise ValueError(f"approximator.type {kind!r} is not a linear basis; use tabular, interpolation or rbf")
+        raise ValueError(f"approximator.type {kind!r} is not a linear basis; use tabular, interpolation, rbf or tiles")
 
     @cached_property
     def basis(self):

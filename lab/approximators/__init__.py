@@ -7,8 +7,9 @@ from lab.approximators.llr import LocalLinearRegression
 from lab.approximators.mlp import MLP
 from lab.approximators.rbf import RBF
 from lab.approximators.tabular import Tabular
+from lab.approximators.tiles import TileCoding
 
 GRID_BASES = {"tabular": Tabular, "interpolation": Interpolation, "rbf": RBF}
 
 __all__ = ["Grid", "Interpolation", "LinearModel", "LocalLinearRegression", "MLP", "QFunction", "RBF",
-           "Tabular", "GRID_BASES", "greedy", "least_squares"]
+           "Tabular", "TileCoding", "GRID_BASES", "greedy", "least_squares"]

@@ -35,7 +35,7 @@ _run_numbers = itertools.count(1)
 def check_page_cap(lesson, config) -> None:
     """The page keeps runs live: a lesson may cap the basis grid below what `lab run` accepts."""
     n = int(np.prod(config.approximator.grid))
-    if config.approximator.type in ("tabular", "interpolation", "rbf") and n > lesson.page_max_grid_points:
+    if config.approximator.type in ("tabular", "interpolation", "rbf", "tiles") and n > lesson.page_max_grid_points:
         raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; this lesson's page "
                           f"allows at most {lesson.page_max_grid_points} (run larger grids with `lab run`)")
 
