@@ -9,12 +9,12 @@ Outside the box, x is clipped to it. Source: Buşoniu et al. (2010), Sec. 4.2 (f
 from itertools import product
 
 import numpy as np
-import scipy.sparse as sp
 
 from lab.approximators.grid import Grid, GridBasis
+from lab.approximators.local import LocalBasis
 
 
-class Interpolation(GridBasis):
+class Interpolation(GridBasis, LocalBasis):
     kind = "interpolation"
 
     def __init__(self, grid: Grid):
@@ -29,13 +29,3 @@ class Interpolation(GridBasis):
         w = np.where(self._corners[None], t[:, None, :], 1.0 - t[:, None, :]).prod(axis=2)
         cols = np.ravel_multi_index(tuple(np.moveaxis(idx, 2, 0)), self.grid.shape)
         return cols, w
-
-    def features(self, x: np.ndarray) -> sp.csr_matrix:
-        cols, w = self.weights(x)
-        n, c = cols.shape
-        return sp.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, n * c + 1, c)), shape=(n, self.n_features))
-
-    def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """φ(x)ᵀθ by gathering the 2^d corner rows of θ (no sparse matrix)."""
-        cols, w = self.weights(x)
-        return np.einsum("nc,nc...->n...", w, theta[cols])

@@ -10,10 +10,11 @@ Source: R. S. Sutton, A. G. Barto, *Reinforcement Learning: An Introduction*, 2n
 """
 
 import numpy as np
-import scipy.sparse as sp
+
+from lab.approximators.local import LocalBasis
 
 
-class TileCoding:
+class TileCoding(LocalBasis):
     kind = "tiles"
 
     def __init__(self, low, high, tiles: tuple[int, ...], tilings: int = 8):
@@ -36,13 +37,3 @@ class TileCoding:
         cols = np.ravel_multi_index(tuple(np.moveaxis(idx, 2, 0)), tuple(self.tiles + 1))
         cols = cols + np.arange(self.tilings)[None] * self.per_tiling
         return cols, np.full(cols.shape, 1.0 / self.tilings)
-
-    def features(self, x: np.ndarray) -> sp.csr_matrix:
-        cols, w = self.weights(x)
-        n, c = cols.shape
-        return sp.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, n * c + 1, c)), shape=(n, self.n_features))
-
-    def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """φ(x)ᵀθ by gathering the T active rows of θ."""
-        cols, w = self.weights(x)
-        return np.einsum("nc,nc...->n...", w, theta[cols])

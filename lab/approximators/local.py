@@ -1,0 +1,22 @@
+"""Bases whose features are local: each x has a few non-zero φ_i(x), given by `weights(x) -> (cols, w)`."""
+
+import numpy as np
+import scipy.sparse as sp
+
+
+class LocalBasis:
+    n_features: int
+
+    def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def features(self, x: np.ndarray) -> sp.csr_matrix:
+        """φ(x) as a CSR matrix (N, n_features) with the same number of entries in every row."""
+        cols, w = self.weights(x)
+        n, c = cols.shape
+        return sp.csr_matrix((w.ravel(), cols.ravel(), np.arange(0, n * c + 1, c)), shape=(n, self.n_features))
+
+    def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """φ(x)ᵀθ by gathering the active rows of θ (no sparse matrix)."""
+        cols, w = self.weights(x)
+        return np.einsum("nc,nc...->n...", w, theta[cols])
