@@ -15,9 +15,11 @@ from lab.systems import SYSTEMS
 
 SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator"]
 AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
-                        "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp"]
+                        "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp",
+                        "q_learning", "sarsa"]
 LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp")
 LEARNERS = ("lqr_q_learning", "hdp")
+ONLINE = ("q_learning", "sarsa")
 ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
 
 MAX_GRID_POINTS = 250_000
@@ -88,6 +90,21 @@ class LQRConfig(Strict):
     actor_steps: int = Field(50, ge=1, le=10_000, description="HDP actor gradient steps per iteration")
 
 
+class OnlineConfig(Strict):
+    """Online learners: one iterate per episode (algorithm.max_iter = the number of episodes)."""
+
+    episode_s: float = Field(3.0, gt=0, le=600, description="length of an episode, s")
+    start: Literal["uniform", "fixed"] = Field(
+        "uniform", description="episodes start uniformly over the state box, or at evaluation.initial_state")
+    alpha: float = Field(0.3, gt=0, le=10, description="step size α of the first episode")
+    alpha_decay: float = Field(0.995, gt=0, le=1, description="α_k = α · decay^k")
+    epsilon: float = Field(1.0, ge=0, le=1, description="exploration rate ε of the first episode")
+    epsilon_decay: float = Field(0.99, gt=0, le=1, description="ε_k = max(ε_min, ε · decay^k)")
+    epsilon_min: float = Field(0.05, ge=0, le=1, description="floor of the exploration rate")
+    replay: bool = Field(False, description="experience replay (Q-learning): a mini-batch of old transitions per step")
+    replay_batch: int = Field(32, ge=1, le=4096, description="transitions replayed after each step")
+
+
 class EvaluationConfig(Strict):
     initial_state: list[float] = Field([-3.141592653589793, 0.0], description="start of the greedy rollout")
     duration_s: float = Field(3.0, gt=0, le=600, description="length of the greedy rollout, s")
@@ -107,10 +124,15 @@ class ExperimentConfig(Strict):
     reward: RewardConfig = RewardConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
     lqr: LQRConfig = LQRConfig()
+    online: OnlineConfig = OnlineConfig()
 
     @property
     def is_lqr(self) -> bool:
         return self.algorithm.name in LQR_FAMILY
+
+    @property
+    def is_online(self) -> bool:
+        return self.algorithm.name in ONLINE
 
     @model_validator(mode="after")
     def _fits_the_system(self):
@@ -123,6 +145,14 @@ class ExperimentConfig(Strict):
         if getattr(system, "linear", False):
             raise ValueError(f"{self.system} is a linear plant for the LQR family: algorithm.name must be one of "
                              f"{list(LQR_FAMILY)}")
+        if self.is_online and self.system != "pendulum":
+            raise ValueError(f"{self.algorithm.name} runs on the pendulum (got {self.system})")
+        if self.algorithm.name in ("q_learning", "sarsa") and self.approximator.type not in ("interpolation", "tiles"):
+            raise ValueError(f"approximator.type: {self.algorithm.name} needs a local basis, interpolation or tiles "
+                             f"(got {self.approximator.type})")
+        if self.online.replay and self.algorithm.name == "sarsa":
+            raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
+                             "policy's Q-function (use Q-learning for replay)")
         if self.approximator.type in ("tabular", "interpolation", "rbf", "tiles") and len(self.approximator.grid) != n:
             raise ValueError(f"approximator.grid needs {n} sizes for {self.system}, got {self.approximator.grid}")
         if hasattr(system, "u_low"):

@@ -80,3 +80,15 @@ def final_states_inside(system, policy, x0: np.ndarray, duration_s: float, goal:
         if k >= steps - hold - 1:
             inside &= goal.contains(x)
     return inside & np.all(np.isfinite(x), axis=1)
+
+
+def batched_returns(system, policy, reward, x0: np.ndarray, duration_s: float, gamma: float) -> np.ndarray:
+    """Discounted return Σ γᵗ r_t of the policy from each row of x0 (all starts stepped at once)."""
+    x = np.array(x0, float)
+    total = np.zeros(len(x))
+    for t in range(int(round(duration_s / system.dt))):
+        u = np.atleast_2d(policy(x))
+        x_next = system.step(x, u)
+        total += gamma**t * reward(x, u, x_next)
+        x = x_next
+    return total

@@ -5,17 +5,19 @@ Shared by the headless runner and the browser sessions, so both run exactly the 
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
-from lab.algorithms import ALGORITHMS, function_approximation
+from lab.algorithms import ALGORITHMS, function_approximation, td_control
+from lab.algorithms.online import Environment, Schedule
 from lab.algorithms.iterate import Iterate
 from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction, TileCoding
-from lab.config import ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, evaluate
+from lab.config import ONLINE, ExperimentConfig
+from lab.evaluation import GoalRegion, Rollout, batched_returns, evaluate
 from lab.problem import Problem
 from lab.systems import SYSTEMS
+from lab.systems.rewards import quadratic_reward_one
 
 MODEL_BASED = ("q_iteration", "fuzzy_q_iteration")
 FROM_SAMPLES = ("fitted_q_iteration", "lspi")
@@ -70,6 +72,8 @@ class Experiment:
             return self._compare_approximators(rng)
         if name == "q_iteration" and cfg.approximator.type != "tabular":
             raise ValueError("q_iteration needs approximator.type = 'tabular'")
+        if name in ONLINE:
+            return self._online(rng)
         run = ALGORITHMS[name]
         if name in MODEL_BASED:
             return run(self.problem, self.basis)
@@ -77,6 +81,41 @@ class Experiment:
         if name == "fitted_q_iteration":
             return run(self.problem, self.basis, data, ridge=cfg.algorithm.ridge)
         return run(self.problem, self.basis, data)
+
+    @cached_property
+    def environment(self) -> Environment:
+        """What an online learner interacts with: episodes of online.episode_s from the lesson's start distribution."""
+        cfg, s = self.config, self.system
+        low, high = s.x_low, s.x_high
+        if cfg.online.start == "uniform":
+            reset = lambda rng: tuple(float(v) for v in rng.uniform(low, high))  # noqa: E731
+        else:
+            fixed = tuple(float(v) for v in cfg.evaluation.initial_state)
+            reset = lambda rng: fixed  # noqa: E731
+        return Environment(reset=reset, step=s.step_one, reward=quadratic_reward_one(cfg.reward.q, cfg.reward.r),
+                           steps=int(round(cfg.online.episode_s / s.dt)), u_low=float(s.u_low[0]),
+                           u_high=float(s.u_high[0]))
+
+    def _online(self, rng: np.random.Generator) -> Iterator[Iterate]:
+        o = self.config.online
+        alpha = Schedule(o.alpha, o.alpha_decay)
+        epsilon = Schedule(o.epsilon, o.epsilon_decay, o.epsilon_min)
+        if self.config.algorithm.name == "sarsa":
+            return td_control.sarsa(self.environment, self.basis, self.problem.actions, self.config.gamma, alpha,
+                                    epsilon, rng)
+        return td_control.q_learning(self.environment, self.basis, self.problem.actions, self.config.gamma, alpha,
+                                     epsilon, rng, replay_batch=o.replay_batch if o.replay else 0)
+
+    def reference_return(self, starts: int = 200) -> float:
+        """Mean discounted return, over this lesson's episode starts, of fuzzy Q-iteration's near-optimal policy."""
+        exp, theta = fuzzy_reference(self.config.system)
+        cfg = self.config
+        if cfg.online.start == "uniform":
+            x0 = np.random.default_rng(12345).uniform(self.system.x_low, self.system.x_high, (starts, len(self.system.x_low)))
+        else:
+            x0 = np.array([cfg.evaluation.initial_state], float)
+        return float(batched_returns(self.system, exp.q_function(theta).policy, self.reward, x0, cfg.online.episode_s,
+                                     cfg.gamma).mean())
 
     def _compare_approximators(self, rng: np.random.Generator) -> Iterator[Iterate]:
         cfg, s = self.config, self.system
@@ -160,6 +199,22 @@ class Experiment:
         else:
             out["validation_points"] = self.validation_points
         return out
+
+
+@lru_cache(maxsize=2)
+def fuzzy_reference(system_name: str = "pendulum") -> tuple[Experiment, np.ndarray]:
+    """The fuzzy-Q-iteration swing-up of problems.md (41 × 21, 5 actions, γ = 0.98), solved to 1e-5: the
+    near-optimal reference that the LQR and online lessons compare against."""
+    from lab.config import make_config
+
+    cfg = make_config({"system": system_name, "gamma": 0.98, "actions": [-3, -1, 0, 1, 3],
+                       "algorithm": {"name": "fuzzy_q_iteration", "tol": 1e-5, "max_iter": 5000},
+                       "approximator": {"type": "interpolation", "grid": [41, 21]}})
+    exp = Experiment(cfg)
+    for it in exp.iterates():
+        if exp.done(it):
+            return exp, it.theta
+    return exp, it.theta
 
 
 def make_experiment(config: ExperimentConfig):

@@ -237,25 +237,18 @@ def swing_up_reference(exp: LQRExperiment) -> dict[str, np.ndarray]:
 
 @lru_cache(maxsize=4)
 def fuzzy_swing_up(system_name: str, evaluation_json: str) -> dict[str, np.ndarray]:
-    """The fuzzy-Q-iteration swing-up of problems.md (41 × 21, 5 actions, γ = 0.98), for comparison with LQR.
+    """The fuzzy-Q-iteration swing-up of problems.md (`lab.experiment.fuzzy_reference`), for comparison with LQR.
 
     Returns its greedy policy map (action indices on its grid), the actions, and its region of
     attraction on the LQR lessons' ROA grid under the same goal and duration.
     """
     from lab.config import make_config
-    from lab.experiment import Experiment
+    from lab.experiment import fuzzy_reference
 
-    cfg = make_config({"system": system_name, "gamma": 0.98, "actions": [-3, -1, 0, 1, 3],
-                       "algorithm": {"name": "fuzzy_q_iteration", "tol": 1e-5, "max_iter": 5000},
-                       "approximator": {"type": "interpolation", "grid": [41, 21]}})
-    exp = Experiment(cfg)
-    for it in exp.iterates():
-        if exp.done(it):
-            break
-    _, policy_map = exp.surfaces(it.theta)
+    exp, theta = fuzzy_reference(system_name)
+    _, policy_map = exp.surfaces(theta)
     lqr_cfg = make_config({"system": system_name, "gamma": 1.0, "algorithm": {"name": "lqr"},
                            "evaluation": json.loads(evaluation_json)})
     lqr_exp = LQRExperiment(lqr_cfg)
-    inside = lqr_exp.region_of_attraction(exp.q_function(it.theta).policy)
-    return {"policy_map": policy_map, "actions": exp.problem.actions, "region_of_attraction": inside,
-            "sweeps": it.k}
+    inside = lqr_exp.region_of_attraction(exp.q_function(theta).policy)
+    return {"policy_map": policy_map, "actions": exp.problem.actions, "region_of_attraction": inside}

@@ -71,7 +71,8 @@ def default_blueprint(layout: str = "q") -> rrb.Blueprint:
 
 
 class RunRecorder:
-    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q"):
+    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q",
+                 timeline: str = "iteration"):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream("bellman-lab", recording_id=f"{name}-{time.time_ns()}")
@@ -79,6 +80,7 @@ class RunRecorder:
         self.rec.send_recording_name(name)
         self.rec.send_property("config", rr.AnyValues(**flatten(config)))
         self.rec.send_property("versions", rr.AnyValues(**versions))
+        self.timeline = timeline  # "episode" for the online learners
         self._series: dict[str, tuple[list[int], list[float]]] = {}
         self._last_flush = time.monotonic()
         self.closed = False
@@ -99,7 +101,7 @@ class RunRecorder:
     def flush(self) -> None:
         for name, (ks, vs) in self._series.items():
             if ks:
-                self.rec.send_columns(name, indexes=[rr.TimeColumn("iteration", sequence=ks)],
+                self.rec.send_columns(name, indexes=[rr.TimeColumn(self.timeline, sequence=ks)],
                                       columns=rr.Scalars.columns(scalars=vs))
                 ks.clear()
                 vs.clear()
@@ -108,14 +110,14 @@ class RunRecorder:
     # -- surfaces -------------------------------------------------------------------
     def log_surfaces(self, k: int, V: np.ndarray, policy: np.ndarray, actions: np.ndarray) -> None:
         """V (n0, n1) and greedy action indices over a 2-D grid, as color images."""
-        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.set_time(self.timeline, sequence=int(k))
         self.rec.log("surfaces/V", rr.Image(to_uint8(viridis(image_of(V)))))
         self.rec.log("surfaces/V/values", rr.Tensor(image_of(V), dim_names=["state 1", "state 0"]))
         self.rec.log("surfaces/policy", rr.Image(to_uint8(action_colors(actions)[image_of(policy)])))
         self.rec.reset_time()
 
     def log_table(self, k: int, entity: str, table: np.ndarray, dim_names: list[str]) -> None:
-        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.set_time(self.timeline, sequence=int(k))
         self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))
         self.rec.reset_time()
 
@@ -125,7 +127,7 @@ class RunRecorder:
             t = np.linspace(0, 2 * np.pi, 129)
             self.rec.log("lqr/eigenvalues/unit_circle", rr.LineStrips2D([np.column_stack([np.cos(t), -np.sin(t)])]),
                          static=True)
-        self.rec.set_time("iteration", sequence=int(k))
+        self.rec.set_time(self.timeline, sequence=int(k))
         self.rec.log("lqr/P", rr.Tensor(np.asarray(P), dim_names=["row", "column"]))
         self.rec.log("lqr/K", rr.Tensor(np.asarray(K), dim_names=["input", "state"]))
         z = np.asarray(eigenvalues)

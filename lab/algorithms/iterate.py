@@ -16,6 +16,7 @@ class Iterate:
     diagnostics: a few named scalars (no arrays).
     label: what this iterate is about, when iterates are not one sequence (the approximator compared).
     values: the approximated function on a plotting grid, for models with no θ (local regression, MLP).
+    trajectory: the states of the episode this iterate learned from (online learners), (T+1, n).
     """
 
     k: int
@@ -26,3 +27,4 @@ class Iterate:
     diagnostics: dict = field(default_factory=dict)
     label: str = ""
     values: np.ndarray | None = None
+    trajectory: np.ndarray | None = None

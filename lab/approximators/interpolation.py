@@ -21,6 +21,10 @@ class Interpolation(GridBasis, LocalBasis):
         super().__init__(grid)
         d = len(grid.shape)
         self._corners = np.array(list(product((0, 1), repeat=d)))  # (2^d, d)
+        strides = [int(np.prod(grid.shape[k + 1:])) for k in range(d)]
+        self._axes = [(float(lo), float(hi), float(h), int(n), st)
+                      for lo, hi, h, n, st in zip(grid.low, grid.high, grid.spacing, grid.shape, strides)]
+        self._corner_list = [(int(np.dot(corner, strides)), tuple(int(c) for c in corner)) for corner in self._corners]
 
     def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices (N, 2^d) of the corners of the cell holding each x, and their weights φ."""
@@ -28,4 +32,21 @@ class Interpolation(GridBasis, LocalBasis):
         idx = i[:, None, :] + self._corners[None]  # (N, 2^d, d)
         w = np.where(self._corners[None], t[:, None, :], 1.0 - t[:, None, :]).prod(axis=2)
         cols = np.ravel_multi_index(tuple(np.moveaxis(idx, 2, 0)), self.grid.shape)
+        return cols, w
+
+    def weights_one(self, x) -> tuple[list[int], list[float]]:
+        """`weights` of one state in plain Python (the online learners' inner loop)."""
+        base, frac = 0, []
+        for xd, (lo, hi, h, n, stride) in zip(x, self._axes):
+            s = (min(max(float(xd), lo), hi) - lo) / h
+            i = min(int(s), n - 2)
+            base += i * stride
+            frac.append(s - i)
+        cols, w = [], []
+        for offset, corner in self._corner_list:
+            weight = 1.0
+            for c, t in zip(corner, frac):
+                weight *= t if c else 1.0 - t
+            cols.append(base + offset)
+            w.append(weight)
         return cols, w

@@ -20,3 +20,8 @@ class LocalBasis:
         """φ(x)ᵀθ by gathering the active rows of θ (no sparse matrix)."""
         cols, w = self.weights(x)
         return np.einsum("nc,nc...->n...", w, theta[cols])
+
+    def weights_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """`weights` of one state (bases with a faster plain-Python path override it)."""
+        cols, w = self.weights(np.asarray(x, float)[None])
+        return cols[0], w[0]

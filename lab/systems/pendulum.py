@@ -37,6 +37,7 @@ L. Buşoniu, R. Babuška, B. De Schutter, D. Ernst, *Reinforcement Learning and
 Dynamic Programming Using Function Approximators*, CRC Press, 2010, Sec. 3.4.5.
 """
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,22 +82,34 @@ class Pendulum:
     def u_high(self) -> np.ndarray:
         return np.array([self.max_voltage])
 
+    def angular_acceleration(self, alpha, alpha_dot, u, sin=np.sin):
+        """J α̈ = m g l sin α − b α̇ − (K²/R) α̇ + (K/R) u, for arrays (sin = np.sin) or floats (sin = math.sin)."""
+        return (self.m * self.g * self.l * sin(alpha) - self.b * alpha_dot - self.K**2 / self.R * alpha_dot
+                + self.K / self.R * u) / self.J
+
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Continuous-time vector field f(x, u), batched over rows."""
         alpha, alpha_dot = x.T
-        alpha_ddot = (
-            self.m * self.g * self.l * np.sin(alpha)
-            - self.b * alpha_dot
-            - self.K**2 / self.R * alpha_dot
-            + self.K / self.R * u[:, 0]
-        ) / self.J
-        return np.stack([alpha_dot, alpha_ddot], axis=1)
+        return np.stack([alpha_dot, self.angular_acceleration(alpha, alpha_dot, u[:, 0])], axis=1)
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """x_{k+1} = f̄(x_k, u_k): one RK4 step of Ts, angle wrapped, speed saturated."""
         u = np.clip(u, self.u_low, self.u_high)
         x_next = rk4(self.dynamics, x, u, self.dt)
         return self.wrap(x_next)
+
+    def step_one(self, x, u: float) -> tuple[float, float]:
+        """`step` for one state in plain floats (the online learners' inner loop); same RK4, wrap and limits."""
+        u = min(max(float(u), -self.max_voltage), self.max_voltage)
+        a, w = float(x[0]), float(x[1])
+        f = lambda a, w: (w, self.angular_acceleration(a, w, u, math.sin))  # noqa: E731
+        k1 = f(a, w)
+        k2 = f(a + 0.5 * self.dt * k1[0], w + 0.5 * self.dt * k1[1])
+        k3 = f(a + 0.5 * self.dt * k2[0], w + 0.5 * self.dt * k2[1])
+        k4 = f(a + self.dt * k3[0], w + self.dt * k3[1])
+        a += self.dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
+        w += self.dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
+        return (a + math.pi) % (2.0 * math.pi) - math.pi, min(max(w, -self.max_speed), self.max_speed)
 
     def wrap(self, x: np.ndarray) -> np.ndarray:
         alpha, alpha_dot = x.T

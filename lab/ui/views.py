@@ -103,7 +103,7 @@ class AnimatedPlantView(View):
             self.gui.append(folder)
             self._view_controls(gui)
             self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
-            self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×"], initial_value="1×")
+            self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×", "5×", "20×"], initial_value="1×")
             self.start_a = gui.add_slider(f"start {self.system.state_names[0]}", min=float(self.low[0]), max=float(self.high[0]),
                                           step=0.01, initial_value=float(self.start[0]), hint="initial state of the animation")
             self.start_b = gui.add_slider(f"start {self.system.state_names[1]}", min=float(self.low[1]), max=float(self.high[1]),
@@ -350,6 +350,10 @@ def view_for(session, lesson, config) -> View:
         from lab.ui.lqr_views import lqr_view_for
 
         return lqr_view_for(session, lesson, config)
+    if config.is_online:
+        from lab.ui.online_views import OnlineView
+
+        return OnlineView(session, lesson, config)
     if config.algorithm.name == "function_approximation":
         return ApproximationView(session, lesson, config)
     if config.system == "cleaning_robot":

@@ -23,6 +23,14 @@ LABELS = {
     "approximator.k": "LLR neighbours k",
     "approximator.hidden": "MLP hidden neurons",
     "reward.r": "R (input weight)",
+    "algorithm.max_iter": "episodes",
+    "online.alpha": "α (step size)",
+    "online.alpha_decay": "α decay per episode",
+    "online.epsilon": "ε (exploration)",
+    "online.epsilon_decay": "ε decay per episode",
+    "online.episode_s": "episode length (s)",
+    "online.replay": "experience replay",
+    "online.start": "episodes start",
 }
 
 
@@ -67,6 +75,9 @@ class ControlView:
             for name, v in zip(state_names, value):
                 self.handles.append(gui.add_slider(f"{prefix} {name}", min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(v), hint=self.hint))
+        elif info.annotation is bool:
+            self.kind = "flag"
+            self.handles.append(gui.add_checkbox(label, bool(value), hint=self.hint))
         elif get_origin(info.annotation) is Literal:
             self.kind = "choice"
             self.handles.append(gui.add_dropdown(label, options=list(get_args(info.annotation)), initial_value=value,

@@ -1,0 +1,62 @@
+"""What the online learners share: the environment they interact with, schedules, ε-greedy, a replay buffer.
+
+The learners see the plant only through `Environment`: `reset(rng)` draws a start from the
+lesson's initial-state distribution, `step(x, u)` returns the next state and `reward(x, u)` the
+reward, one state at a time in plain floats (the inner loop of online learning is sequential).
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Environment:
+    reset: Callable[[np.random.Generator], tuple]
+    step: Callable[[tuple, object], tuple]
+    reward: Callable[[tuple, object], float]
+    steps: int  # per episode
+    u_low: float = -np.inf
+    u_high: float = np.inf
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """value_k = max(final, initial · decay^k) for episode k = 0, 1, …"""
+
+    initial: float
+    decay: float = 1.0
+    final: float = 0.0
+
+    def __call__(self, k: int) -> float:
+        return max(self.final, self.initial * self.decay**k)
+
+
+def epsilon_greedy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> int:
+    """A uniformly random action with probability ε, else the greedy one (lowest index on ties)."""
+    if rng.random() < epsilon:
+        return int(rng.integers(len(q)))
+    return int(np.argmax(q))
+
+
+class ReplayBuffer:
+    """Transitions of a local basis (active columns and weights of x and x'), sampled uniformly in mini-batches."""
+
+    def __init__(self, capacity: int, active: int):
+        self.cols = np.zeros((capacity, active), np.int64)
+        self.w = np.zeros((capacity, active))
+        self.u = np.zeros(capacity, np.int64)
+        self.r = np.zeros(capacity)
+        self.cols_next = np.zeros((capacity, active), np.int64)
+        self.w_next = np.zeros((capacity, active))
+        self.capacity, self.size, self.head = capacity, 0, 0
+
+    def add(self, cols, w, u: int, r: float, cols_next, w_next) -> None:
+        i = self.head
+        self.cols[i], self.w[i], self.u[i], self.r[i], self.cols_next[i], self.w_next[i] = cols, w, u, r, cols_next, w_next
+        self.head = (i + 1) % self.capacity
+        self.size = min(self.size + 1, self.capacity)
+
+    def sample(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return rng.integers(self.size, size=n)

@@ -1,0 +1,85 @@
+"""Approximate Q-learning and SARSA with a linear basis and ε-greedy exploration, one Iterate per episode.
+
+    Q̂(x, u_j) = φ(x)ᵀ θ_j,        θ_{u_k} ← θ_{u_k} + α_k δ_k φ(x_k)
+
+    Q-learning (off-policy):  δ_k = r_{k+1} + γ max_u' Q̂(x_{k+1}, u') − Q̂(x_k, u_k)
+    SARSA (on-policy):        δ_k = r_{k+1} + γ Q̂(x_{k+1}, u_{k+1}) − Q̂(x_k, u_k),  u_{k+1} ε-greedy
+
+with ε_k and α_k decaying per episode. Q-learning may also replay: after each step, a
+mini-batch of stored transitions gets the same update, all at once (np.add.at). Source:
+L. Buşoniu et al., *Reinforcement Learning and Dynamic Programming Using Function
+Approximators*, CRC 2010, Sec. 3.5 and 4.4 (approximate Q-learning and SARSA); C. Watkins 1989;
+G. Rummery, M. Niranjan 1994; L.-J. Lin 1992 (experience replay).
+"""
+
+from collections.abc import Iterator
+
+import numpy as np
+
+from lab.algorithms.iterate import Iterate
+from lab.algorithms.online import Environment, ReplayBuffer, Schedule, epsilon_greedy
+
+
+def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Schedule, epsilon: Schedule,
+        rng: np.random.Generator, on_policy: bool = False, replay_batch: int = 0,
+        replay_capacity: int = 100_000) -> Iterator[Iterate]:
+    """Q-learning (on_policy=False) or SARSA (on_policy=True). `basis` is local: `weights_one(x) -> (cols, w)`."""
+    if on_policy and replay_batch:
+        raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
+                         "policy's Q-function (use Q-learning for replay)")
+    u_values = [a[0] if len(a) == 1 else a for a in np.asarray(actions, float)]
+    m = len(u_values)
+    theta = np.zeros((basis.n_features, m))
+    buffer = None
+    samples = 0
+    for k in range(10**12):
+        eps, a_k = epsilon(k), alpha(k)
+        theta_before = theta.copy()
+        x = env.reset(rng)
+        cols, w = basis.weights_one(x)
+        w = np.asarray(w)
+        q = w @ theta[cols]
+        u = epsilon_greedy(q, eps, rng)
+        if replay_batch and buffer is None:
+            buffer = ReplayBuffer(replay_capacity, len(cols))
+        states, ret, td_abs, td_max = [x], 0.0, 0.0, 0.0
+        for t in range(env.steps):
+            r = env.reward(x, u_values[u])
+            x_next = env.step(x, u_values[u])
+            cols_next, w_next = basis.weights_one(x_next)
+            w_next = np.asarray(w_next)
+            q_next = w_next @ theta[cols_next]
+            u_next = epsilon_greedy(q_next, eps, rng)
+            target = q_next[u_next] if on_policy else q_next.max()
+            delta = r + gamma * target - q[u]
+            theta[cols, u] += a_k * delta * w
+            if buffer is not None:
+                buffer.add(cols, w, u, r, cols_next, w_next)
+                _replay(theta, buffer, buffer.sample(replay_batch, rng), gamma, a_k)
+            ret += gamma**t * r
+            td_abs += abs(delta)
+            td_max = max(td_max, abs(delta))
+            x, cols, w, u = x_next, cols_next, w_next, u_next
+            q = q_next if buffer is None else w @ theta[cols]
+            states.append(x)
+        samples += env.steps
+        yield Iterate(k=k + 1, delta=float(np.abs(theta - theta_before).max()), theta=theta.copy(),
+                      diagnostics={"episode_return": ret, "length": env.steps, "epsilon": eps, "alpha": a_k,
+                                   "td_abs_mean": td_abs / env.steps, "td_abs_max": td_max, "samples": samples},
+                      trajectory=np.array(states))
+
+
+def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alpha: float) -> None:
+    """The Q-learning update for a mini-batch of stored transitions at once (repeated indices add up)."""
+    q = np.einsum("nc,nc->n", b.w[i], theta[b.cols[i], b.u[i][:, None]])
+    q_next = np.einsum("nc,ncm->nm", b.w_next[i], theta[b.cols_next[i]]).max(axis=1)
+    delta = b.r[i] + gamma * q_next - q
+    np.add.at(theta, (b.cols[i], b.u[i][:, None]), alpha * delta[:, None] * b.w[i])
+
+
+def q_learning(env, basis, actions, gamma, alpha, epsilon, rng, replay_batch: int = 0) -> Iterator[Iterate]:
+    return run(env, basis, actions, gamma, alpha, epsilon, rng, on_policy=False, replay_batch=replay_batch)
+
+
+def sarsa(env, basis, actions, gamma, alpha, epsilon, rng) -> Iterator[Iterate]:
+    return run(env, basis, actions, gamma, alpha, epsilon, rng, on_policy=True)

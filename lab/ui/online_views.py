@@ -1,0 +1,67 @@
+"""The online learners' view: the pendulum's Q surface and policy map as they take shape, the learning curve
+against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
+
+import numpy as np
+
+from lab.ui.views import StateSpaceView
+
+MOVING_AVERAGE = 20
+
+
+class OnlineView(StateSpaceView):
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        gui = self.client.gui
+        with gui.add_folder("Learning curve", order=950) as folder:
+            self.gui.append(folder)
+            self.curve = gui.add_uplot(
+                data=(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)),
+                series=({"label": "episode"}, {"label": "return", "stroke": "#9bb7e8", "width": 1},
+                        {"label": f"mean of {MOVING_AVERAGE}", "stroke": "#3b6fd4", "width": 2},
+                        {"label": "fuzzy Q-iteration", "stroke": "#27ae60", "width": 2, "dash": [6, 4]}),
+                scales={"x": {"time": False, "auto": True}}, title="return per episode (discounted)", aspect=1.6)
+        self.reference = None
+        self.replay, self.replay_at, self.replay_of = None, 0, None
+        self.curve_of = None
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        self.reference = run.exp.reference_return()
+        self.replay, self.replay_of = None, None
+
+    def frame(self, dt: float) -> None:
+        super().frame(dt)
+        run = self.run
+        if run is not None and self.curve_of != (id(run), len(run.history)):
+            self.curve_of = (id(run), len(run.history))
+            r = np.array([e["episode_return"] for e in run.history], float)
+            k = np.arange(1, len(r) + 1, dtype=float)
+            c = np.cumsum(np.concatenate([[0.0], r]))
+            lo = np.maximum(0, np.arange(len(r)) + 1 - MOVING_AVERAGE)
+            mean = (c[1:] - c[lo]) / (np.arange(1, len(r) + 1) - lo)
+            self.curve.data = (k, r, mean, np.full(len(r), self.reference))
+
+    def _step_plant(self, run, dt: float) -> None:
+        """Replay the newest finished episode's states in MuJoCo at the animation speed, then take the next one."""
+        if self.sim is None or run.last is None or run.last.trajectory is None:
+            return
+        if self.replay is None or self.replay_at >= len(self.replay):
+            self.replay, self.replay_at, self.replay_of = run.last.trajectory, 0, run.last.k
+            self.trajectory = []
+        steps = max(1, int(round(dt * self.anim_speed / self.system.dt)))
+        chunk = self.replay[self.replay_at:self.replay_at + steps]
+        self.replay_at += steps
+        self.sim.set_state(chunk[-1])
+        self.plant.update(self.sim.data)
+        self.trajectory.extend(chunk)
+        self._draw_trajectory()
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        run = self.run
+        if run is None or run.last is None:
+            return []
+        d = run.last.diagnostics
+        return [("samples", "readout-samples", f"{d['samples']:,}"),
+                ("ε, α", "readout-epsilon", f"{d['epsilon']:.3f}, {d['alpha']:.3f}"),
+                ("animated episode", "readout-episode", str(self.replay_of or "–")),
+                ("fuzzy-QI return", "readout-reference", "–" if self.reference is None else f"{self.reference:.1f}")]

@@ -1,0 +1,97 @@
+"""Online Q-learning and SARSA on the pendulum: the learner swings up, its Q̂ moves towards fuzzy Q-iteration's,
+SARSA improves its episodes, the same seed gives the same learning curve, and the fast paths equal the batched ones."""
+
+import numpy as np
+import pytest
+
+from lab.approximators import Grid, Interpolation, TileCoding
+from lab.config import ConfigError
+from lab.experiment import Experiment
+from lab.lessons import resolve
+from lab.recording import read_recording
+from lab.runner import run_lesson
+from lab.systems import Pendulum
+
+QL = resolve("pendulum-q-learning")
+
+
+def iterates(lesson, n: int, **overrides):
+    exp = Experiment(lesson.experiment_config(overrides))
+    out = []
+    for it in exp.iterates():
+        out.append(it)
+        if it.k >= n:
+            return exp, out
+
+
+def test_single_state_paths_equal_the_batched_ones(rng):
+    p = Pendulum()
+    x = rng.uniform(p.x_low * 1.1, p.x_high * 1.1, size=(500, 2))
+    u = rng.uniform(-4, 4, size=(500, 1))
+    np.testing.assert_array_equal(np.array([p.step_one(xi, ui[0]) for xi, ui in zip(x, u)]), p.step(x, u))
+    for basis in (Interpolation(Grid(p.x_low, p.x_high, (21, 11))), TileCoding(p.x_low, p.x_high, (6, 6), 4)):
+        cols, w = basis.weights(x)
+        one = [basis.weights_one(xi) for xi in x]
+        np.testing.assert_array_equal(np.array([c for c, _ in one]), cols)
+        np.testing.assert_allclose(np.array([wi for _, wi in one]), w, rtol=0, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_q_learning_swings_up_and_its_q_approaches_fuzzy_q_iteration():
+    """Fixed seed 1, the lesson's 400 episodes of 3 s (240 000 samples) with replay."""
+    fuzzy = Experiment(resolve("pendulum-fuzzy-q-iteration").experiment_config(
+        {"approximator.grid": [21, 11], "actions": [-3, 0, 3]}))
+    for it in fuzzy.iterates():
+        if fuzzy.done(it):
+            break
+    V_fuzzy = it.theta.max(axis=1)
+    exp, its = iterates(QL, 400)
+    distance = {it.k: np.linalg.norm(it.theta.max(axis=1) - V_fuzzy) / np.linalg.norm(V_fuzzy)
+                for it in its if it.k in (1, 50, 100, 200, 400)}
+    assert list(distance.values()) == sorted(distance.values(), reverse=True)  # 0.98, 0.78, 0.71, 0.60, 0.51
+    assert distance[400] < 0.6
+    rollout = exp.evaluate(its[-1].theta)
+    assert rollout.success and rollout.time_to_goal_s < 1.5  # from [−π, 0], pointing down at rest
+    assert np.abs(rollout.u).max() <= 3.0
+    assert its[-1].diagnostics["samples"] == 400 * 600
+
+
+@pytest.mark.slow
+def test_sarsa_improves_its_episodes():
+    _, its = iterates(resolve("pendulum-sarsa"), 1000)
+    r = np.array([it.diagnostics["episode_return"] for it in its])
+    assert r[500:].mean() > r[:100].mean() + 500  # about −3810 → −2970 for seed 1
+    assert its[-1].diagnostics["epsilon"] == pytest.approx(0.05)
+
+
+def test_same_seed_same_learning_curve_and_another_seed_another():
+    curves = [[it.diagnostics["episode_return"] for it in iterates(QL, 15, **{"seed": s})[1]] for s in (3, 3, 4)]
+    assert curves[0] == curves[1] and curves[0] != curves[2]
+
+
+def test_replay_is_refused_for_sarsa():
+    with pytest.raises(ConfigError, match="online.replay: SARSA is on-policy"):
+        resolve("pendulum-sarsa").experiment_config({"online.replay": True})
+    with pytest.raises(ConfigError, match="local basis"):
+        QL.experiment_config({"approximator.type": "rbf"})
+
+
+def test_episodes_start_where_the_lesson_says():
+    _, its = iterates(QL, 3, **{"online.start": "fixed"})
+    assert all(np.allclose(it.trajectory[0], [-np.pi, 0.0]) for it in its)
+    _, its = iterates(QL, 3)
+    starts = np.array([it.trajectory[0] for it in its])
+    assert len({tuple(s) for s in starts}) == 3 and len(its[0].trajectory) == 601
+
+
+def test_recording_holds_the_episodes_on_an_episode_timeline(tmp_path):
+    config = QL.experiment_config({"algorithm.max_iter": 12})
+    result = run_lesson(QL.id, config, tmp_path, show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    for name in ("episode_return", "epsilon", "alpha", "td_abs_mean", "td_abs_max", "samples"):
+        batches = data[f"/diagnostics/{name}"]
+        ks = np.concatenate([b.column("episode").to_numpy() for b in batches])
+        assert sorted(ks.tolist()) == list(range(1, 13)), name
+    returns = np.concatenate([b.column("Scalars:scalars").flatten().to_numpy() for b in data["/diagnostics/episode_return"]])
+    np.testing.assert_allclose(sorted(returns), sorted(h["episode_return"] for h in result.summary["history"]))
+    assert "/surfaces/V" in data and "/rollout/signals/alpha" in data
