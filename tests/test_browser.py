@@ -260,3 +260,26 @@ def test_pendulum_balance_shows_the_region_of_attraction_and_saturation(app, ope
     type_into(number_box(page, "gain scale s"), "0.5")
     wait_until(lambda: readout(page, "rho") != "0.9584", what="the scaled gain's eigenvalues")
     assert session.run.config.lqr.gain_scale == 0.5
+
+
+def test_q_learning_page_learns_live_with_a_learning_curve_and_the_episode_replayed(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "pendulum-q-learning")
+    wait_until(lambda: session.run.lesson_id == "pendulum-q-learning" and session.run.last is not None
+               and session.run.last.k >= 3, what="a few episodes")
+    samples = lambda: int(readout(page, "samples").replace(",", ""))  # noqa: E731
+    first = samples()
+    wait_until(lambda: samples() > first, what="the sample counter to grow")
+    assert samples() % 600 == 0  # whole 3-s episodes of 600 steps
+    assert float(readout(page, "reference")) < -1500  # fuzzy Q-iteration's return over the same starts
+    view = session.view
+    page.get_by_text("animate plant").click()  # the test server starts with animation off
+    wait_until(lambda: view.replay_of is not None and "/policy/trajectory" in view.nodes, what="an episode replayed")
+    page.get_by_text("animate plant").click()
+    curve = view.curve.data
+    assert len(curve[0]) >= 3 and np.all(np.isfinite(curve[1])) and np.allclose(curve[3], curve[3][0])
+    page.get_by_role("button", name="Pause").click()
+    wait_until(lambda: not session.playing, what="pause")
+    k = session.run.last.k
+    page.get_by_role("button", name="Step").click()
+    wait_until(lambda: session.run.last.k == k + 1, what="one more episode")

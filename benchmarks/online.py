@@ -1,0 +1,84 @@
+"""Online-learning figures of this machine: environment steps per second (learning included), episodes to the
+first swing-up, and the speed-up of the plain-float inner loop over the same loop on batched numpy calls.
+
+    python benchmarks/online.py [--episodes 400]
+
+Rows (the pendulum of problems.md, Ts = 5 ms, 3-s episodes from uniform starts, 21 × 11 triangular basis,
+actions −3, 0, 3 V): Q-learning without and with experience replay (32 per step), SARSA, Q-learning
+with tile coding (8 tilings of 8 × 8). "First swing-up" is the first episode after which the greedy
+policy, checked every 10 episodes, brings the pendulum up from [−π, 0] and holds it (the lesson's
+success criterion). The baseline runs the same Q-learning with `system.step` and `basis.weights` on
+one-row arrays, i.e. what a straightforward numpy port of the update rule costs per step.
+MushroomRL (the issue's peer) is not measured here: see the closing note.
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from lab.algorithms.online import Environment
+from lab.experiment import Experiment
+from lab.lessons import resolve
+
+
+def measure(lesson: str, episodes: int, check_every: int = 10, **overrides):
+    exp = Experiment(resolve(lesson).experiment_config({"algorithm.max_iter": episodes, **overrides}))
+    gen = exp.iterates()
+    learn_s, first = 0.0, None
+    for _ in range(episodes):
+        t0 = time.perf_counter()
+        it = next(gen)
+        learn_s += time.perf_counter() - t0
+        if first is None and it.k % check_every == 0 and exp.evaluate(it.theta).success:
+            first = it.k
+    return it.diagnostics["samples"] / learn_s, first, learn_s
+
+
+def batched_baseline(episodes: int) -> float:
+    """The same Q-learning, but the plant and the basis called through their batched numpy paths."""
+    exp = Experiment(resolve("pendulum-q-learning").experiment_config({"online.replay": False}))
+    s, basis = exp.system, exp.basis
+    env = exp.environment
+    slow = Environment(reset=env.reset, reward=env.reward, steps=env.steps, u_low=env.u_low, u_high=env.u_high,
+                       step=lambda x, u: tuple(s.step(np.array([x]), np.array([[u]]))[0]))
+
+    class Batched:
+        n_features = basis.n_features
+
+        def weights_one(self, x):
+            cols, w = basis.weights(np.asarray(x)[None])
+            return cols[0], w[0]
+
+    from lab.algorithms import td_control
+    from lab.algorithms.online import Schedule
+
+    gen = td_control.q_learning(slow, Batched(), exp.problem.actions, 0.98, Schedule(0.3, 0.995),
+                                Schedule(1.0, 0.99, 0.05), np.random.default_rng(1))
+    t0 = time.perf_counter()
+    for _ in range(episodes):
+        it = next(gen)
+    return it.diagnostics["samples"] / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=400)
+    args = parser.parse_args()
+    n = args.episodes
+    print(f"{'learner (pendulum, 600-step episodes)':52s} {'steps/s':>9s} {'first swing-up':>15s} {'learning':>9s}")
+    rows = [("Q-learning, interpolation 21×11", "pendulum-q-learning", {"online.replay": False}),
+            ("Q-learning + replay (32 per step)", "pendulum-q-learning", {}),
+            ("SARSA, interpolation 21×11", "pendulum-sarsa", {}),
+            ("Q-learning + replay, tile coding 8 × (8×8)", "pendulum-q-learning",
+             {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8})]
+    for label, lesson, overrides in rows:
+        rate, first, secs = measure(lesson, n, **overrides)
+        print(f"{label:52s} {rate:9.0f} {('episode ' + str(first)) if first else 'not in ' + str(n):>15s} {secs:8.1f}s")
+    fast, _, _ = measure("pendulum-q-learning", 40, **{"online.replay": False})
+    slow = batched_baseline(40)
+    print(f"{'baseline: same loop on one-row numpy calls':52s} {slow:9.0f}   → plain-float loop {fast / slow:.1f}× faster")
+
+
+if __name__ == "__main__":
+    main()
