@@ -16,9 +16,9 @@ from lab.systems import SYSTEMS
 SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator"]
 AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
                         "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp",
-                        "q_learning", "sarsa"]
-LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp")
-LEARNERS = ("lqr_q_learning", "hdp")
+                        "q_learning", "sarsa", "reinforce"]
+LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp", "reinforce")
+LEARNERS = ("lqr_q_learning", "hdp", "reinforce")
 ONLINE = ("q_learning", "sarsa")
 ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
 
@@ -103,6 +103,9 @@ class OnlineConfig(Strict):
     epsilon_min: float = Field(0.05, ge=0, le=1, description="floor of the exploration rate")
     replay: bool = Field(False, description="experience replay (Q-learning): a mini-batch of old transitions per step")
     replay_batch: int = Field(32, ge=1, le=4096, description="transitions replayed after each step")
+    sigma: float = Field(0.5, gt=0, le=100, description="Gaussian exploration noise σ of the policy (REINFORCE)")
+    batch: int = Field(100, ge=2, le=100_000, description="episodes per REINFORCE gradient step")
+    baseline: bool = Field(True, description="subtract the other episodes' mean return (REINFORCE)")
 
 
 class EvaluationConfig(Strict):

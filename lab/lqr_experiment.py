@@ -13,7 +13,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from lab.algorithms import adp_lqr, lqr
+from lab.algorithms import adp_lqr, lqr, reinforce
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
 from lab.config import ExperimentConfig
@@ -95,9 +95,20 @@ class LQRExperiment:
             raw = self._vi_vs_pi()
         elif name == "lqr_q_learning":
             raw = adp_lqr.q_policy_iteration(self.measure, self.n, self.m, self.initial_gain, **learner)
+        elif name == "reinforce":
+            o = cfg.online
+            raw = reinforce.run(self.system.step, self.reward, self.episode_starts, self.initial_gain,
+                                int(round(o.episode_s / self.system.dt)), cfg.gamma, o.sigma, o.alpha, o.batch, rng,
+                                o.baseline)
         else:
             raw = adp_lqr.hdp(self.measure, B, actor_steps=c.actor_steps, **learner)
         return (self._annotate(it) for it in raw)
+
+    def episode_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
+        """REINFORCE's episode starts: uniform over the plotting box, or all at evaluation.initial_state."""
+        if self.config.online.start == "uniform":
+            return rng.uniform(self.system.x_low, self.system.x_high, size=(count, self.n))
+        return np.tile(np.array(self.config.evaluation.initial_state, float), (count, 1))
 
     def _solution(self) -> Iterator[Iterate]:
         K, P, _ = self.optimum
@@ -119,6 +130,10 @@ class LQRExperiment:
     def _annotate(self, it: Iterate) -> Iterate:
         """Add what the model knows: ||P_j − P*||, the relative gain error, the closed loop's spectral radius."""
         P_star = self.optimum[1]
+        if it.P is None:  # a policy-gradient iterate has only K: its value matrix, where it has one
+            A, B = self.model
+            P = lqr.evaluate_gain(A, B, self.Q, self.R, it.K, self.config.gamma)
+            it = replace(it, P=np.full_like(P_star, np.inf) if P is None else P)
         extra = {"error": float(np.linalg.norm(it.P - P_star)), "gain_error": self._gain_error(it.K),
                  "spectral_radius": float(np.abs(self.closed_loop_eigenvalues(it.K)).max())}
         return replace(it, diagnostics={**extra, **it.diagnostics})

@@ -68,6 +68,14 @@ def discounted_dlqr(A, B, Q, R, gamma: float):
     return K, P, np.linalg.eigvals(A - B @ K)
 
 
+def evaluate_gain(A, B, Q, R, K, gamma: float = 1.0) -> np.ndarray | None:
+    """P_K of u = −Kx: P = Q + KᵀRK + γ (A − BK)ᵀ P (A − BK) (a Lyapunov solve); None if √γ(A − BK) is not stable."""
+    Acl = np.sqrt(gamma) * (A - B @ K)
+    if max(abs(np.linalg.eigvals(Acl))) >= 1:
+        return None
+    return scipy.linalg.solve_discrete_lyapunov(Acl.T, Q + K.T @ R @ K)
+
+
 def value_iteration(A, B, Q, R, gamma: float = 1.0, P0=None) -> Iterator[Iterate]:
     """Riccati value iteration (Lancaster & Rodman): P_{j+1} = R(P_j) from P_0 = 0, K_j its greedy gain.
 
@@ -105,8 +113,7 @@ def policy_iteration(A, B, Q, R, K0, gamma: float = 1.0) -> Iterator[Iterate]:
     P = None
     k = 0
     while True:
-        Acl = np.sqrt(gamma) * (A - B @ K)
-        P_next = scipy.linalg.solve_discrete_lyapunov(Acl.T, Q + K.T @ R @ K)
+        P_next = evaluate_gain(A, B, Q, R, K, gamma)
         delta = float(np.inf if P is None else np.linalg.norm(P_next - P))
         P, k = P_next, k + 1
         K = discounted_gain(A, B, R, P, gamma)

@@ -161,7 +161,8 @@ class ScalarLQRView(LQRView):
     def _draw_charts(self, run) -> None:
         exp = run.exp
         a, b, gamma = exp.system.a, exp.system.b, exp.config.gamma
-        k_star = float(run.last.K[0, 0])
+        k_star = float(exp.optimum[0][0, 0])
+        k_learned = None if exp.config.algorithm.name == "lqr" else float(run.last.K[0, 0])
         k_own = exp.config.lqr.k
         J = exp.cost_of_gain(self.GAINS)
         finite = J[np.isfinite(J)]
@@ -171,6 +172,9 @@ class ScalarLQRView(LQRView):
         markers = [svg.Marker(k_star, float(exp.cost_of_gain(k_star)), "#c0392b", f"k* = {k_star:.3f}")]
         if k_own is not None:
             markers.append(svg.Marker(k_own, float(exp.cost_of_gain(k_own)), "#e67e22", f"your k = {k_own:.2f}"))
+        if k_learned is not None:
+            markers.append(svg.Marker(k_learned, float(exp.cost_of_gain(k_learned)), "#8e44ad",
+                                      f"k_{run.last.k} = {k_learned:.3f}"))
         cost = svg.Chart((self.GAINS[0], self.GAINS[-1]), (0, top), f"J(k), γ = {gamma:g}", "gain k", "J(k)",
                          lines=[svg.Line(self.GAINS, J)], markers=markers,
                          bands=[(self.GAINS[0], lo, "J = ∞"), (hi, self.GAINS[-1], "J = ∞")],
@@ -181,6 +185,8 @@ class ScalarLQRView(LQRView):
         lines = [svg.Line(t, exp.closed_loop_trajectory(k_star, steps), "#c0392b", "k*")]
         if k_own is not None:
             lines.append(svg.Line(t, exp.closed_loop_trajectory(k_own, steps), "#e67e22", "your k", "4 2"))
+        if k_learned is not None:
+            lines.append(svg.Line(t, exp.closed_loop_trajectory(k_learned, steps), "#8e44ad", "learned k"))
         traj = svg.Chart((0, steps), (-2, 2), "closed loop x_t = (a − bk)ᵗ x₀", "t", "x_t", lines=lines,
                          hlines=[(0, "#999", "")], id="lqr-trajectory-chart")
         if self.curve_of != id(run):
@@ -207,7 +213,11 @@ class ScalarLQRView(LQRView):
             J_own = float(exp.cost_of_gain(k_own))
             own = (f'<div id="lqr-own" style="font-size:12px">your k = {k_own:.2f}: J = {"∞" if not np.isfinite(J_own) else f"{J_own:.4g}"}'
                    f', |a − bk| = {abs(a - b * k_own):.3f} ({"stable" if abs(a - b * k_own) < 1 else "unstable"})</div>')
-        self.charts.content = warning + own + cost.svg() + traj.svg() + kg.svg()
+        learned = ""
+        if k_learned is not None:
+            learned = (f'<div id="lqr-learned" style="font-size:12px">learned gain after {run.last.k} iterations: '
+                       f'k = {k_learned:.4f}, discounted LQR k* = {k_star:.4f} (difference {k_learned - k_star:+.4f})</div>')
+        self.charts.content = warning + learned + own + cost.svg() + traj.svg() + kg.svg()
 
 
 class BalanceView(AnimatedPlantView):
