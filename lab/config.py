@@ -16,10 +16,10 @@ from lab.systems import SYSTEMS
 SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator"]
 AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
                         "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp",
-                        "q_learning", "sarsa", "reinforce"]
+                        "q_learning", "sarsa", "actor_critic", "reinforce"]
 LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp", "reinforce")
 LEARNERS = ("lqr_q_learning", "hdp", "reinforce")
-ONLINE = ("q_learning", "sarsa")
+ONLINE = ("q_learning", "sarsa", "actor_critic")
 ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
 
 MAX_GRID_POINTS = 250_000
@@ -103,7 +103,12 @@ class OnlineConfig(Strict):
     epsilon_min: float = Field(0.05, ge=0, le=1, description="floor of the exploration rate")
     replay: bool = Field(False, description="experience replay (Q-learning): a mini-batch of old transitions per step")
     replay_batch: int = Field(32, ge=1, le=4096, description="transitions replayed after each step")
-    sigma: float = Field(0.5, gt=0, le=100, description="Gaussian exploration noise σ of the policy (REINFORCE)")
+    sigma: float = Field(0.5, gt=0, le=100, description="Gaussian exploration noise σ of the action "
+                         "(actor-critic, REINFORCE)")
+    alpha_critic: float = Field(1.0, gt=0, le=100, description="critic step size α_c (actor-critic)")
+    alpha_actor: float = Field(0.02, gt=0, le=100, description="actor step size α_a (actor-critic)")
+    decision_steps: int = Field(1, ge=1, le=100, description="plant samples each action is held for "
+                                "(the learner's control period is this × Ts)")
     batch: int = Field(100, ge=2, le=100_000, description="episodes per REINFORCE gradient step")
     baseline: bool = Field(True, description="subtract the other episodes' mean return (REINFORCE)")
 
@@ -153,6 +158,8 @@ class ExperimentConfig(Strict):
         if self.algorithm.name in ("q_learning", "sarsa") and self.approximator.type not in ("interpolation", "tiles"):
             raise ValueError(f"approximator.type: {self.algorithm.name} needs a local basis, interpolation or tiles "
                              f"(got {self.approximator.type})")
+        if self.algorithm.name == "actor_critic" and self.approximator.type != "rbf":
+            raise ValueError(f"approximator.type: actor_critic uses normalized RBFs, rbf (got {self.approximator.type})")
         if self.online.replay and self.algorithm.name == "sarsa":
             raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
                              "policy's Q-function (use Q-learning for replay)")

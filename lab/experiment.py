@@ -9,7 +9,7 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from lab.algorithms import ALGORITHMS, function_approximation, td_control
+from lab.algorithms import ALGORITHMS, actor_critic, function_approximation, td_control
 from lab.algorithms.online import Environment, Schedule
 from lab.algorithms.iterate import Iterate
 from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction, TileCoding
@@ -17,6 +17,7 @@ from lab.config import ONLINE, ExperimentConfig
 from lab.evaluation import GoalRegion, Rollout, batched_returns, evaluate
 from lab.problem import Problem
 from lab.systems import SYSTEMS
+from lab.systems.held import Held
 from lab.systems.rewards import quadratic_reward_one
 
 MODEL_BASED = ("q_iteration", "fuzzy_q_iteration")
@@ -29,7 +30,9 @@ class Experiment:
 
     @cached_property
     def system(self):
-        return SYSTEMS[self.config.system]()
+        plant = SYSTEMS[self.config.system]()
+        hold = self.config.online.decision_steps if self.config.is_online else 1
+        return Held(plant, hold) if hold > 1 else plant
 
     @cached_property
     def reward(self):
@@ -98,6 +101,9 @@ class Experiment:
 
     def _online(self, rng: np.random.Generator) -> Iterator[Iterate]:
         o = self.config.online
+        if self.config.algorithm.name == "actor_critic":
+            return actor_critic.run(self.environment, self.basis, self.config.gamma, Schedule(o.alpha_critic),
+                                    Schedule(o.alpha_actor), o.sigma, rng)
         alpha = Schedule(o.alpha, o.alpha_decay)
         epsilon = Schedule(o.epsilon, o.epsilon_decay, o.epsilon_min)
         if self.config.algorithm.name == "sarsa":
@@ -143,6 +149,22 @@ class Experiment:
     def q_function(self, theta: np.ndarray) -> QFunction:
         return QFunction(self.basis, theta, self.problem.actions)
 
+    @property
+    def is_actor_critic(self) -> bool:
+        return self.config.algorithm.name == "actor_critic"
+
+    def policy(self, theta: np.ndarray):
+        """The run's deterministic policy: the actor for actor-critic, else greedy in Q̂."""
+        if self.is_actor_critic:
+            return actor_critic.actor(self.basis, theta, float(self.system.u_low[0]), float(self.system.u_high[0]))
+        return self.q_function(theta).policy
+
+    def critic_and_actor(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """V̂ and ĥ of actor-critic on the plot grid, as (plot_grid.shape) arrays."""
+        c = self.plot_grid.centers
+        return (self.basis.features(c) @ theta[:, 0]).reshape(self.plot_grid.shape), \
+            self.policy(theta)(c)[:, 0].reshape(self.plot_grid.shape)
+
     @cached_property
     def goal(self) -> GoalRegion:
         e = self.config.evaluation
@@ -153,7 +175,7 @@ class Experiment:
         """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
         e = self.config.evaluation
         x0 = e.initial_state if x0 is None else x0
-        return evaluate(self.system, self.q_function(theta).policy, self.reward, x0, e.duration_s,
+        return evaluate(self.system, self.policy(theta), self.reward, x0, e.duration_s,
                         self.config.gamma, self.goal, e.hold_s)
 
     @cached_property
@@ -181,7 +203,10 @@ class Experiment:
 
     def record_snapshot(self, rec, it: Iterate) -> None:
         """V and the greedy policy as images on a 2-D state space, else Q as a table."""
-        if len(self.grid.shape) == 2:
+        if self.is_actor_critic:
+            V, h = self.critic_and_actor(it.theta)
+            rec.log_critic_actor(it.k, V, h, float(self.system.u_low[0]), float(self.system.u_high[0]))
+        elif len(self.grid.shape) == 2:
             V, h = self.surfaces(it.theta)
             rec.log_surfaces(it.k, V, h, self.problem.actions)
         else:

@@ -116,6 +116,15 @@ class RunRecorder:
         self.rec.log("surfaces/policy", rr.Image(to_uint8(action_colors(actions)[image_of(policy)])))
         self.rec.reset_time()
 
+    def log_critic_actor(self, k: int, V: np.ndarray, h: np.ndarray, u_low: float, u_high: float) -> None:
+        """Actor-critic: the critic V̂ as the V image, the actor's continuous action as the policy image."""
+        self.rec.set_time(self.timeline, sequence=int(k))
+        self.rec.log("surfaces/V", rr.Image(to_uint8(viridis(image_of(V)))))
+        self.rec.log("surfaces/V/values", rr.Tensor(image_of(V), dim_names=["state 1", "state 0"]))
+        self.rec.log("surfaces/policy", rr.Image(to_uint8(viridis(image_of(h), u_low, u_high))))
+        self.rec.log("surfaces/policy/values", rr.Tensor(image_of(h), dim_names=["state 1", "state 0"]))
+        self.rec.reset_time()
+
     def log_table(self, k: int, entity: str, table: np.ndarray, dim_names: list[str]) -> None:
         self.rec.set_time(self.timeline, sequence=int(k))
         self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))

@@ -95,3 +95,34 @@ def test_recording_holds_the_episodes_on_an_episode_timeline(tmp_path):
     returns = np.concatenate([b.column("Scalars:scalars").flatten().to_numpy() for b in data["/diagnostics/episode_return"]])
     np.testing.assert_allclose(sorted(returns), sorted(h["episode_return"] for h in result.summary["history"]))
     assert "/surfaces/V" in data and "/rollout/signals/alpha" in data
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 5])
+def test_actor_critic_improves_its_episodes_and_respects_the_input_bounds(seed, rng):
+    lesson = resolve("pendulum-actor-critic")
+    exp, its = iterates(lesson, 400, seed=seed)
+    r = np.array([it.diagnostics["episode_return"] for it in its])
+    assert r[-100:].mean() > r[:50].mean() + 1000  # seed 0: −4286 → −1138; seed 5: −2977 → −1269
+    x = rng.uniform(exp.system.x_low, exp.system.x_high, size=(2000, 2))
+    u = exp.policy(its[-1].theta)(x)
+    assert u.shape == (2000, 1) and np.abs(u).max() <= 3.0
+    rollout = exp.evaluate(its[-1].theta)
+    assert np.abs(rollout.u).max() <= 3.0
+    if seed == 5:  # the lesson's default seed swings up and holds it (most others find the 2.2-rad local optimum)
+        assert rollout.success
+
+
+def test_held_actions_are_the_plant_stepped_several_times(rng):
+    from lab.systems.held import Held
+
+    p = Pendulum()
+    held = Held(p, 6)
+    x = rng.uniform(p.x_low, p.x_high, size=(50, 2))
+    u = rng.uniform(-3, 3, size=(50, 1))
+    expected = x
+    for _ in range(6):
+        expected = p.step(expected, u)
+    np.testing.assert_array_equal(held.step(x, u), expected)
+    assert held.dt == pytest.approx(0.03) and held.u_high[0] == 3.0
+    np.testing.assert_array_equal(held.step_one(x[0], u[0, 0]), expected[0])

@@ -29,3 +29,10 @@ class RBF(GridBasis):
 
     def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
         return self.features(x) @ theta
+
+    def features_one(self, x) -> np.ndarray:
+        """φ(x) of one state, (n_features,): the separable product as a flat outer product."""
+        phi = np.ones(1)
+        for xd, c, s in zip(x, self.grid.axes, self.sigma):
+            phi = np.multiply.outer(phi, np.exp(-(((xd - c) / s) ** 2))).ravel()
+        return phi / phi.sum()

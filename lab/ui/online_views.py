@@ -1,9 +1,13 @@
 """The online learners' view: the pendulum's Q surface and policy map as they take shape, the learning curve
 against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
 
+import html
+
 import numpy as np
 
-from lab.ui.views import StateSpaceView
+from lab.colors import to_uint8, viridis
+from lab.ui import scene as sc
+from lab.ui.views import StateSpaceView, legend_html
 
 MOVING_AVERAGE = 20
 
@@ -48,7 +52,7 @@ class OnlineView(StateSpaceView):
         if self.replay is None or self.replay_at >= len(self.replay):
             self.replay, self.replay_at, self.replay_of = run.last.trajectory, 0, run.last.k
             self.trajectory = []
-        steps = max(1, int(round(dt * self.anim_speed / self.system.dt)))
+        steps = max(1, int(round(dt * self.anim_speed / run.exp.system.dt)))  # states are one control period apart
         chunk = self.replay[self.replay_at:self.replay_at + steps]
         self.replay_at += steps
         self.sim.set_state(chunk[-1])
@@ -61,7 +65,38 @@ class OnlineView(StateSpaceView):
         if run is None or run.last is None:
             return []
         d = run.last.diagnostics
-        return [("samples", "readout-samples", f"{d['samples']:,}"),
-                ("ε, α", "readout-epsilon", f"{d['epsilon']:.3f}, {d['alpha']:.3f}"),
+        rates = (("ε, α", "readout-epsilon", f"{d['epsilon']:.3f}, {d['alpha']:.3f}") if "epsilon" in d else
+                 ("α_c, α_a, σ", "readout-rates", f"{d['alpha_critic']:g}, {d['alpha_actor']:g}, {d['sigma']:g}"))
+        return [("samples", "readout-samples", f"{d['samples']:,}"), rates,
                 ("animated episode", "readout-episode", str(self.replay_of or "–")),
                 ("fuzzy-QI return", "readout-reference", "–" if self.reference is None else f"{self.reference:.1f}")]
+
+
+class ActorCriticView(OnlineView):
+    """Actor-critic: the critic V̂ as the surface and the actor's continuous action as the map, side by side."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        s = self.client.scene
+        self.put(s.add_label("/labels/surface", "critic V̂(x)  (x: alpha, y: alpha_dot)", position=(0, -0.65, 0)))
+        self.put(s.add_label("/labels/policy", "actor ĥ(x)", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+
+    def _view_controls(self, gui) -> None:
+        self.legend = gui.add_html("")
+
+    def policy_of(self, run):
+        return run.exp.policy(run.last.theta)
+
+    def _draw_surfaces(self, run) -> None:
+        exp = run.exp
+        V, h = exp.critic_and_actor(run.last.theta)
+        lo, hi = float(V.min()), float(V.max())
+        u_lo, u_hi = float(exp.system.u_low[0]), float(exp.system.u_high[0])
+        s = self.client.scene
+        self.put(s.add_mesh_trimesh("/surface", sc.surface_mesh(V, lo, hi), position=sc.SURFACE_ORIGIN))
+        img = to_uint8(viridis(np.ascontiguousarray(h.T[::-1]), u_lo, u_hi))
+        self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
+        self.legend.content = (legend_html(lo, hi, None, "critic V̂(x)") + legend_html(u_lo, u_hi, None, "actor ĥ(x), V")
+                               + f'<div id="actor-range" style="font-size:12px">actor on the map: '
+                               f'{html.escape(f"{h.min():.2f} … {h.max():.2f}")} V</div>')
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"

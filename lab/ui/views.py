@@ -222,6 +222,8 @@ class StateSpaceView(AnimatedPlantView):
 
     def on_run(self, run) -> None:
         super().on_run(run)
+        if not hasattr(self, "surface_choice"):  # a subclass without Q(·, u) surfaces
+            return
         options = ["V = max_u Q"] + [f"Q(x, u = {a:g})" for a in run.exp.problem.actions.ravel()]
         if list(self.surface_choice.options) != options:
             self.surface_choice.options = options
@@ -351,9 +353,9 @@ def view_for(session, lesson, config) -> View:
 
         return lqr_view_for(session, lesson, config)
     if config.is_online:
-        from lab.ui.online_views import OnlineView
+        from lab.ui.online_views import ActorCriticView, OnlineView
 
-        return OnlineView(session, lesson, config)
+        return (ActorCriticView if config.algorithm.name == "actor_critic" else OnlineView)(session, lesson, config)
     if config.algorithm.name == "function_approximation":
         return ApproximationView(session, lesson, config)
     if config.system == "cleaning_robot":
