@@ -5,7 +5,8 @@ first swing-up, and the speed-up of the plain-float inner loop over the same loo
 
 Rows (the pendulum of problems.md, Ts = 5 ms, 3-s episodes from uniform starts, 21 × 11 triangular basis,
 actions −3, 0, 3 V): Q-learning without and with experience replay (32 per step), SARSA, Q-learning
-with tile coding (8 tilings of 8 × 8). "First swing-up" is the first episode after which the greedy
+and SARSA with tile coding (8 tilings of 8 × 8), and actor-critic (its steps are 30-ms decisions,
+6 plant samples each). "First swing-up" is the first episode after which the greedy
 policy, checked every 10 episodes, brings the pendulum up from [−π, 0] and holds it (the lesson's
 success criterion). The baseline runs the same Q-learning with `system.step` and `basis.weights` on
 one-row arrays, i.e. what a straightforward numpy port of the update rule costs per step.
@@ -71,7 +72,10 @@ def main() -> None:
             ("Q-learning + replay (32 per step)", "pendulum-q-learning", {}),
             ("SARSA, interpolation 21×11", "pendulum-sarsa", {}),
             ("Q-learning + replay, tile coding 8 × (8×8)", "pendulum-q-learning",
-             {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8})]
+             {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8}),
+            ("SARSA, tile coding 8 × (8×8) (the MushroomRL row's setting)", "pendulum-sarsa",
+             {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8}),
+            ("actor-critic, RBF 15×9, decisions every 30 ms", "pendulum-actor-critic", {})]
     for label, lesson, overrides in rows:
         rate, first, secs = measure(lesson, n, **overrides)
         print(f"{label:52s} {rate:9.0f} {('episode ' + str(first)) if first else 'not in ' + str(n):>15s} {secs:8.1f}s")

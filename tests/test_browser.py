@@ -283,3 +283,16 @@ def test_q_learning_page_learns_live_with_a_learning_curve_and_the_episode_repla
     k = session.run.last.k
     page.get_by_role("button", name="Step").click()
     wait_until(lambda: session.run.last.k == k + 1, what="one more episode")
+
+
+def test_actor_critic_page_shows_the_critic_and_the_actor_within_the_bounds(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "pendulum-actor-critic")
+    wait_until(lambda: session.run.lesson_id == "pendulum-actor-critic" and session.run.last is not None
+               and session.run.last.k >= 2, what="a few episodes")
+    actor = page.locator("#actor-range")
+    wait_until(lambda: actor.count() and "V" in actor.inner_text(), what="the actor map's legend")
+    lo, hi = (float(v) for v in actor.inner_text().split(":")[1].replace("V", "").split("…"))
+    assert -3.0 <= lo <= hi <= 3.0
+    assert "/surface" in session.view.nodes and "/policy/map" in session.view.nodes
+    assert readout(page, "rates") == "1, 0.02, 1"
