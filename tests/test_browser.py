@@ -296,3 +296,15 @@ def test_actor_critic_page_shows_the_critic_and_the_actor_within_the_bounds(app,
     assert -3.0 <= lo <= hi <= 3.0
     assert "/surface" in session.view.nodes and "/policy/map" in session.view.nodes
     assert readout(page, "rates") == "1, 0.02, 1"
+
+
+def test_reinforce_page_shows_the_learned_gain_beside_the_lqr_gain(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "reinforce-lqr")
+    learned = page.locator("#lqr-learned")
+    wait_until(lambda: session.run.lesson_id == "reinforce-lqr" and session.run.last is not None
+               and session.run.last.k >= 20 and learned.count(), what="20 REINFORCE iterations")
+    text = learned.inner_text()
+    k = float(text.split("k = ")[1].split(",")[0])
+    assert "discounted LQR k* = 0.8720" in text and abs(k - 0.872) < 0.3
+    assert page.locator("#lqr-cost-chart circle.marker").count() == 2  # k* and k_j (no own k in this lesson)
