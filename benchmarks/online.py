@@ -1,7 +1,7 @@
 """Online-learning figures of this machine: environment steps per second (learning included), episodes to the
 first swing-up, and the speed-up of the plain-float inner loop over the same loop on batched numpy calls.
 
-    python benchmarks/online.py [--episodes 400]
+    python benchmarks/online.py [--episodes 400] [--peers]
 
 Rows (the pendulum of problems.md, Ts = 5 ms, 3-s episodes from uniform starts, 21 × 11 triangular basis,
 actions −3, 0, 3 V): Q-learning without and with experience replay (32 per step), SARSA, Q-learning
@@ -10,17 +10,24 @@ and SARSA with tile coding (8 tilings of 8 × 8), and actor-critic (its steps ar
 policy, checked every 10 episodes, brings the pendulum up from [−π, 0] and holds it (the lesson's
 success criterion). The baseline runs the same Q-learning with `system.step` and `basis.weights` on
 one-row arrays, i.e. what a straightforward numpy port of the update rule costs per step.
-MushroomRL (the issue's peer) is not measured here: see the closing note.
+With --peers, MushroomRL 1.10.2's SARSA (linear approximator on its own 8 × (8×8) tiles, the lab's
+plant) runs live in its own venv (benchmarks/peers/mushroom_online.py); without it its figure is
+quoted from a run on this machine kind.
 """
 
 import argparse
+import json
+import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 
 from lab.algorithms.online import Environment
 from lab.experiment import Experiment
 from lab.lessons import resolve
+
+MUSHROOM_SARSA_QUOTED = 5503.0  # steps/s, benchmarks/peers/mushroom_online.py on 2026-12-14
 
 
 def measure(lesson: str, episodes: int, check_every: int = 10, **overrides):
@@ -65,6 +72,7 @@ def batched_baseline(episodes: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=400)
+    parser.add_argument("--peers", action="store_true", help="run MushroomRL live in its own venv")
     args = parser.parse_args()
     n = args.episodes
     print(f"{'learner (pendulum, 600-step episodes)':52s} {'steps/s':>9s} {'first swing-up':>15s} {'learning':>9s}")
@@ -73,12 +81,22 @@ def main() -> None:
             ("SARSA, interpolation 21×11", "pendulum-sarsa", {}),
             ("Q-learning + replay, tile coding 8 × (8×8)", "pendulum-q-learning",
              {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8}),
-            ("SARSA, tile coding 8 × (8×8) (the MushroomRL row's setting)", "pendulum-sarsa",
+            ("SARSA, tile coding 8 × (8×8) (as MushroomRL below)", "pendulum-sarsa",
              {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8}),
             ("actor-critic, RBF 15×9, decisions every 30 ms", "pendulum-actor-critic", {})]
+    rates = {}
     for label, lesson, overrides in rows:
         rate, first, secs = measure(lesson, n, **overrides)
+        rates[label] = rate
         print(f"{label:52s} {rate:9.0f} {('episode ' + str(first)) if first else 'not in ' + str(n):>15s} {secs:8.1f}s")
+    peer, source = MUSHROOM_SARSA_QUOTED, "quoted"
+    if args.peers:
+        script = Path(__file__).parent / "peers" / "run_peers.sh"
+        out = subprocess.run(["bash", str(script), "online"], capture_output=True, text=True, check=True).stdout
+        peer, source = json.loads(out.strip().splitlines()[-1])["mushroom_sarsa_steps_per_s"], "measured now"
+    ours = rates["SARSA, tile coding 8 × (8×8) (as MushroomRL below)"]
+    print(f"{'MushroomRL SARSA, same plant, 8 × (8×8) tiles (' + source + ')':52s} {peer:9.0f}   "
+          f"→ the lab's SARSA {ours / peer:.1f}× faster")
     fast, _, _ = measure("pendulum-q-learning", 40, **{"online.replay": False})
     slow = batched_baseline(40)
     print(f"{'baseline: same loop on one-row numpy calls':52s} {slow:9.0f}   → plain-float loop {fast / slow:.1f}× faster")
