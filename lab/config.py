@@ -155,9 +155,10 @@ class ExperimentConfig(Strict):
                              f"{list(LQR_FAMILY)}")
         if self.is_online and self.system != "pendulum":
             raise ValueError(f"{self.algorithm.name} runs on the pendulum (got {self.system})")
-        if self.algorithm.name in ("q_learning", "sarsa") and self.approximator.type not in ("interpolation", "tiles"):
-            raise ValueError(f"approximator.type: {self.algorithm.name} needs a local basis, interpolation or tiles "
-                             f"(got {self.approximator.type})")
+        if self.algorithm.name in ("q_learning", "sarsa") and self.approximator.type not in ("interpolation", "tiles",
+                                                                                           "rbf"):
+            raise ValueError(f"approximator.type: {self.algorithm.name} needs a linear basis, interpolation, rbf or "
+                             f"tiles (got {self.approximator.type})")
         if self.algorithm.name == "actor_critic" and self.approximator.type != "rbf":
             raise ValueError(f"approximator.type: actor_critic uses normalized RBFs, rbf (got {self.approximator.type})")
         if self.online.replay and self.algorithm.name == "sarsa":

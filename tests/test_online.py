@@ -61,6 +61,8 @@ def test_sarsa_improves_its_episodes():
     _, its = iterates(resolve("pendulum-sarsa"), 1000)
     r = np.array([it.diagnostics["episode_return"] for it in its])
     assert r[500:].mean() > r[:100].mean() + 500  # about −3810 → −2970 for seed 1
+    exp = Experiment(resolve("pendulum-sarsa").experiment_config())
+    assert np.abs(exp.evaluate(its[-1].theta).u).max() <= 3.0
     assert its[-1].diagnostics["epsilon"] == pytest.approx(0.05)
 
 
@@ -72,8 +74,20 @@ def test_same_seed_same_learning_curve_and_another_seed_another():
 def test_replay_is_refused_for_sarsa():
     with pytest.raises(ConfigError, match="online.replay: SARSA is on-policy"):
         resolve("pendulum-sarsa").experiment_config({"online.replay": True})
-    with pytest.raises(ConfigError, match="local basis"):
-        QL.experiment_config({"approximator.type": "rbf"})
+    with pytest.raises(ConfigError, match="needs a linear basis"):
+        QL.experiment_config({"approximator.type": "mlp"})
+
+
+def test_q_learning_runs_on_every_linear_basis_and_the_rbf_path_is_the_batched_one(rng):
+    from lab.approximators import RBF
+
+    p = Pendulum()
+    rbf = RBF(Grid(p.x_low, p.x_high, (15, 9)), 1.0)
+    x = rng.uniform(p.x_low, p.x_high, size=(50, 2))
+    np.testing.assert_allclose(np.array([rbf.weights_one(xi)[1] for xi in x]), rbf.features(x), rtol=1e-12)
+    for kind in ("interpolation", "tiles", "rbf"):
+        _, its = iterates(QL, 2, **{"approximator.type": kind, "approximator.grid": [9, 7], "online.episode_s": 0.5})
+        assert its[-1].theta.shape[1] == 3 and np.abs(its[-1].theta).max() > 0, kind
 
 
 def test_episodes_start_where_the_lesson_says():

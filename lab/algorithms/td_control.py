@@ -23,7 +23,8 @@ from lab.algorithms.online import Environment, ReplayBuffer, Schedule, epsilon_g
 def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Schedule, epsilon: Schedule,
         rng: np.random.Generator, on_policy: bool = False, replay_batch: int = 0,
         replay_capacity: int = 100_000) -> Iterator[Iterate]:
-    """Q-learning (on_policy=False) or SARSA (on_policy=True). `basis` is local: `weights_one(x) -> (cols, w)`."""
+    """Q-learning (on_policy=False) or SARSA (on_policy=True) on any linear basis with `weights_one(x) -> (cols, w)`:
+    the active features of x (a few for interpolation and tiles, all of them for RBFs) and their values."""
     if on_policy and replay_batch:
         raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
                          "policy's Q-function (use Q-learning for replay)")

@@ -17,6 +17,7 @@ class RBF(GridBasis):
         super().__init__(grid)
         self.width = float(width)
         self.sigma = self.width * grid.spacing
+        self._all_columns = np.arange(self.n_features)
 
     def features(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(x)
@@ -36,3 +37,7 @@ class RBF(GridBasis):
         for xd, c, s in zip(x, self.grid.axes, self.sigma):
             phi = np.multiply.outer(phi, np.exp(-(((xd - c) / s) ** 2))).ravel()
         return phi / phi.sum()
+
+    def weights_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Every feature is active: (all columns, φ(x)), so that the online learners treat RBFs like a local basis."""
+        return self._all_columns, self.features_one(x)
