@@ -188,14 +188,20 @@ class LQRExperiment:
         """Only a saturated or nonlinear closed loop has a region of attraction smaller than the whole space."""
         return self.n >= 2 and (hasattr(self.system, "u_low") or not getattr(self.system, "linear", False))
 
+    @property
+    def roa_axes(self) -> tuple[int, int]:
+        """The two states of the region-of-attraction slice (the plant's `roa_axes`, else the first two)."""
+        return tuple(getattr(self.system, "roa_axes", (0, 1)))
+
     @cached_property
     def roa_grid(self) -> Grid:
-        return Grid(self.system.x_low[:2], self.system.x_high[:2], ROA_SHAPE)
+        i, j = self.roa_axes
+        return Grid(self.system.x_low[[i, j]], self.system.x_high[[i, j]], ROA_SHAPE)
 
     def region_of_attraction(self, policy) -> np.ndarray:
-        """Which starts on the (x_0, x_1) grid (other states at equilibrium) end in the goal region: (n0, n1) bools."""
+        """Which starts on the grid over `roa_axes` (other states at equilibrium) end in the goal region: (n0, n1)."""
         x0 = np.tile(self.system.upright, (len(self.roa_grid.centers), 1))
-        x0[:, :2] = self.roa_grid.centers
+        x0[:, list(self.roa_axes)] = self.roa_grid.centers
         e = self.config.evaluation
         inside = final_states_inside(self.system, policy, x0, e.duration_s, self.goal, e.hold_s)
         return inside.reshape(ROA_SHAPE)
@@ -234,7 +240,7 @@ class LQRExperiment:
             inside = self.region_of_attraction(self.policy(it.K))
             rec.log_region_of_attraction(inside)
             out["region_of_attraction"] = {"grid": list(ROA_SHAPE), "fraction": float(inside.mean()),
-                                           "state_names": list(self.system.state_names[:2])}
+                                           "state_names": [self.system.state_names[i] for i in self.roa_axes]}
         return out
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:

@@ -21,6 +21,8 @@ class Binding:
 
 BINDINGS = {
     "pendulum": Binding(positions=("hinge",), velocities=("hinge",), actuators=("motor",), angles=("hinge",)),
+    "cartpole": Binding(positions=("slider", "hinge"), velocities=("slider", "hinge"), actuators=("force",),
+                        angles=("hinge",)),
 }
 
 

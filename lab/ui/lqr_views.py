@@ -221,8 +221,9 @@ class ScalarLQRView(LQRView):
 
 
 class BalanceView(AnimatedPlantView):
-    """LQR on the pendulum: MuJoCo from your start under the saturated gain, the region of attraction map with
-    the live trajectory, fuzzy Q-iteration's swing-up policy beside it, and u(t) against the 3 V limit."""
+    """LQR on a MuJoCo plant: the plant from your start under the saturated gain, the region of attraction on a
+    2-D slice with the live trajectory, u(t) against the input limit; for the pendulum, fuzzy Q-iteration's
+    swing-up policy beside the map."""
 
     trail_origin = sc.SURFACE_ORIGIN
     camera = ((0.0, -2.9, 1.9), (0.0, 0.0, 0.1))
@@ -235,9 +236,14 @@ class BalanceView(AnimatedPlantView):
             self.saturation = self.client.gui.add_html("")
         self.reference = None
         self.saturation_of = None
+        self.with_reference = config.system == "pendulum"
+        names = [self.system.state_names[i] for i in self.map_axes]
         s = self.client.scene
-        self.put(s.add_label("/labels/roa", "LQR region of attraction (green: caught)", position=(0, -0.65, 0)))
-        self.put(s.add_label("/labels/policy", "fuzzy Q-iteration policy (swing-up)", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+        self.put(s.add_label("/labels/roa", f"LQR region of attraction over ({names[0]}, {names[1]}) (green: caught)",
+                             position=(0, -0.65, 0)))
+        if self.with_reference:
+            self.put(s.add_label("/labels/policy", "fuzzy Q-iteration policy (swing-up)",
+                                 position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
 
     def _view_controls(self, gui) -> None:
         self.legend = gui.add_html("")
@@ -259,43 +265,52 @@ class BalanceView(AnimatedPlantView):
         exp = run.exp
         self.panel.update(run)
         s = self.client.scene
-        if self.reference is None:
-            self.reference = swing_up_reference(exp)
-        ref = self.reference
-        self.put(s.add_image("/policy/map", sc.policy_image(ref["policy_map"], ref["actions"]), render_width=1.0,
-                             render_height=1.0, position=sc.POLICY_ORIGIN))
         inside = exp.region_of_attraction(exp.policy(run.last.K))
         img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
         self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
-        self.roa_fraction, self.ref_fraction = float(inside.mean()), float(ref["region_of_attraction"].mean())
+        self.roa_fraction = float(inside.mean())
+        names = [exp.system.state_names[i] for i in exp.roa_axes]
         swatch = '<span style="display:inline-block;width:10px;height:10px;background:rgb{}"></span>'
-        self.legend.content = (f'<div style="font-size:12px">maps over (α → right, α̇ → up). LQR: '
-                               f'{swatch.format(STABLE)} caught, {swatch.format(UNSTABLE)} falls.</div>'
-                               + action_swatches(ref["actions"])
-                               + f'<div id="roa-readout" style="font-size:12px">region of attraction: LQR '
-                               f'{100 * self.roa_fraction:.1f} % of the box, fuzzy Q-iteration '
-                               f'{100 * self.ref_fraction:.1f} %</div>')
+        legend = (f'<div style="font-size:12px">maps over ({names[0]} → right, {names[1]} → up), the other states at 0. '
+                  f'LQR: {swatch.format(STABLE)} caught, {swatch.format(UNSTABLE)} not.</div>')
+        readout = f"region of attraction: LQR {100 * self.roa_fraction:.1f} % of the slice"
+        if self.with_reference:
+            if self.reference is None:
+                self.reference = swing_up_reference(exp)
+            ref = self.reference
+            self.put(s.add_image("/policy/map", sc.policy_image(ref["policy_map"], ref["actions"]), render_width=1.0,
+                                 render_height=1.0, position=sc.POLICY_ORIGIN))
+            legend += action_swatches(ref["actions"])
+            readout += f", fuzzy Q-iteration {100 * float(ref['region_of_attraction'].mean()):.1f} %"
+        self.legend.content = legend + f'<div id="roa-readout" style="font-size:12px">{readout}</div>'
         self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
 
     def _draw_saturation(self, run) -> None:
-        exp = run.exp
+        exp, system = run.exp, run.exp.system
         self.saturation_of = (id(run), tuple(self.start))
         ro = exp.evaluate(run.last.K, x0=self.start)
-        u_max = float(exp.system.u_high[0])
+        u_max = float(system.u_high[0])
+        u_name, u_unit = system.input_names[0], {"pendulum": "V", "cartpole": "N"}.get(system.name, "")
         unclipped = -exp.deviation(ro.x[:-1]) @ exp.applied_gain(run.last.K).T
         saturated = float(np.mean(np.abs(unclipped[:, 0]) >= u_max))
         t = ro.t[:-1]
         top = max(u_max * 1.3, float(np.abs(unclipped).max()) * 1.05)
-        u_chart = svg.Chart((0, float(ro.t[-1])), (-top, top), "input u(t): LQR asks, the motor gives", "t (s)", "u (V)",
-                            lines=[svg.Line(t, unclipped[:, 0], "#999", "−sKx", "4 2"), svg.Line(t, ro.u[:, 0], "#c0392b", "u applied")],
-                            hlines=[(u_max, "#555", "+3 V"), (-u_max, "#555", "−3 V")], id="saturation-chart")
-        a_chart = svg.Chart((0, float(ro.t[-1])), (-np.pi, np.pi), "angle α(t)", "t (s)", "α (rad)",
-                            lines=[svg.Line(ro.t, ro.x[:, 0], "#3b6fd4", "α")], hlines=[(0, "#999", "upright")],
+        u_chart = svg.Chart((0, float(ro.t[-1])), (-top, top), f"input {u_name}(t): LQR asks, the actuator gives", "t (s)",
+                            f"{u_name} ({u_unit})",
+                            lines=[svg.Line(t, unclipped[:, 0], "#999", "−sKx", "4 2"),
+                                   svg.Line(t, ro.u[:, 0], "#c0392b", f"{u_name} applied")],
+                            hlines=[(u_max, "#555", f"+{u_max:g} {u_unit}"), (-u_max, "#555", f"−{u_max:g} {u_unit}")],
+                            id="saturation-chart")
+        angle = system.state_units.index("rad")
+        a_name = system.state_names[angle]
+        a_chart = svg.Chart((0, float(ro.t[-1])), (-np.pi, np.pi), f"angle {a_name}(t)", "t (s)", f"{a_name} (rad)",
+                            lines=[svg.Line(ro.t, ro.x[:, angle], "#3b6fd4", a_name)], hlines=[(0, "#999", "upright")],
                             id="angle-chart")
         verdict = "held upright" if ro.success else "falls: the saturated LQR cannot catch it"
-        self.saturation.content = (f'<div id="saturation-readout" style="font-size:12px">from α = {self.start[0]:.2f}, '
-                                   f'α̇ = {self.start[1]:.2f}: {verdict}; u on the limit {100 * saturated:.0f} % of the '
-                                   f'time</div>' + u_chart.svg() + a_chart.svg())
+        start = ", ".join(f"{n} = {v:.2f}" for n, v in zip(system.state_names, self.start))
+        self.saturation.content = (f'<div id="saturation-readout" style="font-size:12px">from {start}: {verdict}; '
+                                   f'{u_name} on the limit {100 * saturated:.0f} % of the time</div>'
+                                   + u_chart.svg() + a_chart.svg())
 
     def readout_rows(self) -> list[tuple[str, str, str]]:
         return self.panel.readout_rows(self.run)
@@ -304,7 +319,7 @@ class BalanceView(AnimatedPlantView):
 def lqr_view_for(session, lesson, config) -> View:
     if config.system == "scalar":
         return ScalarLQRView(session, lesson, config)
-    if config.system == "pendulum":
+    if config.system in ("pendulum", "cartpole"):
         return BalanceView(session, lesson, config)
     return LQRView(session, lesson, config)
 

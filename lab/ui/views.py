@@ -79,7 +79,9 @@ class View:
 
 
 class AnimatedPlantView(View):
-    """A 2-D plant animated by MuJoCo under the run's policy, from a start the learner picks; its trail on a map.
+    """A plant animated by MuJoCo under the run's policy, from a start the learner picks; its trail on a map.
+
+    The map shows two states, `map_axes` (the plant's `roa_axes`, else the first two); a slider sets each state's start.
 
     Subclasses add their own controls to the View folder (`_view_controls`), say what policy
     drives the plant (`policy_of`), and draw their maps (`_draw_surfaces`); the trail goes on the map at trail_origin.
@@ -90,7 +92,8 @@ class AnimatedPlantView(View):
     def __init__(self, session, lesson, config):
         super().__init__(session)
         self.system = SYSTEMS[config.system]()
-        self.low, self.high = self.system.x_low, self.system.x_high
+        self.map_axes = list(getattr(self.system, "roa_axes", (0, 1)))
+        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
         self.shown_k = None
         self.drawn_at = self.first_drawn_at = self.trail_at = 0.0
         self.animate = session.animate_default
@@ -104,20 +107,21 @@ class AnimatedPlantView(View):
             self._view_controls(gui)
             self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
             self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×", "5×", "20×"], initial_value="1×")
-            self.start_a = gui.add_slider(f"start {self.system.state_names[0]}", min=float(self.low[0]), max=float(self.high[0]),
-                                          step=0.01, initial_value=float(self.start[0]), hint="initial state of the animation")
-            self.start_b = gui.add_slider(f"start {self.system.state_names[1]}", min=float(self.low[1]), max=float(self.high[1]),
-                                          step=0.1, initial_value=float(self.start[1]), hint="initial state of the animation")
+            lo, hi = self.system.x_low, self.system.x_high
+            self.start_sliders = [
+                gui.add_slider(f"start {name}", min=float(lo[i]), max=float(hi[i]), step=0.01 if hi[i] - lo[i] < 20 else 0.1,
+                               initial_value=float(self.start[i]), hint="initial state of the animation")
+                for i, name in enumerate(self.system.state_names)]
             self.restart_button = gui.add_button("restart animation")
         self.animate_box.on_update(lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
         self.speed_box.on_update(lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
-        self.start_a.on_update(lambda _: post(self._restart_from_sliders))
-        self.start_b.on_update(lambda _: post(self._restart_from_sliders))
+        for slider in self.start_sliders:
+            slider.on_update(lambda _: post(self._restart_from_sliders))
         self.restart_button.on_click(lambda _: post(self._restart_animation))
         s = self.client.scene
         self.sim = MujocoPlant(self.system.name, self.system.dt) if self.system.name in BINDINGS else None
         if self.sim is not None:
-            self.plant = sc.PlantView(s, self.sim.model, scale=10.0)
+            self.plant = sc.PlantView(s, self.sim.model, scale=getattr(self.system, "scene_scale", 10.0))
             self.put(self.plant.root)
         self.put(s.add_label("/labels/plant", "MuJoCo plant", position=(sc.PLANT_ORIGIN[0], -0.65, 0)))
         self._restart_animation()
@@ -140,7 +144,7 @@ class AnimatedPlantView(View):
         self.shown_k = None
 
     def _restart_from_sliders(self) -> None:
-        self.start = np.array([self.start_a.value, self.start_b.value], float)
+        self.start = np.array([slider.value for slider in self.start_sliders], float)
         self._restart_animation()
 
     def _restart_animation(self) -> None:
@@ -184,7 +188,7 @@ class AnimatedPlantView(View):
 
     def _draw_trajectory(self) -> None:
         """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
-        traj = sc.normalize(np.array(self.trajectory[-(sc.TRAIL + 1):]), self.low, self.high)
+        traj = sc.normalize(np.array(self.trajectory[-(sc.TRAIL + 1):])[:, self.map_axes], self.low, self.high)
         if len(traj) < 2:
             return
         seg = np.stack([traj[:-1], traj[1:]], axis=1)
