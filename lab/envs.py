@@ -1,0 +1,80 @@
+"""The lab's plants as Gymnasium environments (ids `lab/Pendulum-v0`, `lab/CartPole-v0`), for students' own RL code.
+
+Each environment steps the same batch-vectorized numpy model the lessons plan with, one state at a
+time, and pays the reward of a lesson: `import lab.envs` registers them, then
+`gymnasium.make("lab/Pendulum-v0")`. This module is the only one that imports gymnasium.
+"""
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from lab.systems import CartPole, Pendulum
+
+
+class PlantEnv(gym.Env):
+    """A plant with continuous input u ∈ [u_low, u_high] in its physical unit (Gymnasium's checker recommends a
+    normalized [−1, 1] action space; the lab keeps volts and newtons); the observation is the state itself."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, system, reward, obs_low, obs_high):
+        self.system, self.reward = system, reward
+        self.observation_space = spaces.Box(np.asarray(obs_low, np.float64), np.asarray(obs_high, np.float64),
+                                            dtype=np.float64)
+        self.action_space = spaces.Box(system.u_low.astype(np.float32), system.u_high.astype(np.float32),
+                                       dtype=np.float32)
+        self.state = None
+
+    def initial_state(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def failed(self, x: np.ndarray) -> bool:
+        return False
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.state = self.initial_state()
+        return self.state.copy(), {}
+
+    def step(self, action):
+        x = self.state[None]
+        u = np.clip(np.asarray(action, np.float64).reshape(1, -1), self.system.u_low, self.system.u_high)
+        x_next = self.system.step(x, u)
+        r = float(self.reward(x, u, x_next)[0])
+        self.state = x_next[0]
+        return self.state.copy(), r, self.failed(self.state), False, {}
+
+
+class PendulumEnv(PlantEnv):
+    """The DC-motor pendulum swing-up: starts hanging down at rest; reward −xᵀdiag(5, 0.1)x − u² (lesson 3)."""
+
+    def __init__(self, render_mode=None):
+        p = Pendulum()
+        super().__init__(p, p.reward("quadratic", q=(5.0, 0.1), r=1.0), p.x_low, p.x_high)
+
+    def initial_state(self) -> np.ndarray:
+        return np.array([-np.pi, 0.0])
+
+
+class CartPoleEnv(PlantEnv):
+    """The cart-pole balance task: starts within ±0.05 of upright (as Gymnasium's), ends beyond |x| > 2.4 m or
+    |θ| > 12°; continuous force in [−10, 10] N; reward of the LQR lesson, −xᵀdiag(1, 10, 1, 1)x − 0.1 F²."""
+
+    def __init__(self, render_mode=None):
+        p = CartPole()
+        high = np.array([4.8, np.pi, np.inf, np.inf])
+        super().__init__(p, p.reward("quadratic", q=(1.0, 10.0, 1.0, 1.0), r=0.1), -high, high)
+
+    def initial_state(self) -> np.ndarray:
+        return self.np_random.uniform(-0.05, 0.05, size=4)
+
+    def failed(self, x: np.ndarray) -> bool:
+        return bool(abs(x[0]) > 2.4 or abs(x[1]) > np.deg2rad(12))
+
+
+ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/CartPole-v0": (CartPoleEnv, 500)}
+
+for env_id, (cls, steps) in ENVIRONMENTS.items():
+    if env_id not in gym.registry:
+        gym.register(id=env_id, entry_point=f"{__name__}:{cls.__name__}", max_episode_steps=steps)
