@@ -1,4 +1,5 @@
-"""The lab's plants as Gymnasium environments (ids `lab/Pendulum-v0`, `lab/CartPole-v0`), for students' own RL code.
+"""The lab's plants as Gymnasium environments (`lab/Pendulum-v0`, `lab/CartPole-v0`, `lab/PlanarQuadrotor-v0`),
+for students' own RL code.
 
 Each environment steps the same batch-vectorized numpy model the lessons plan with, one state at a
 time, and pays the reward of a lesson: `import lab.envs` registers them, then
@@ -9,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lab.systems import CartPole, Pendulum
+from lab.systems import CartPole, Pendulum, PlanarQuadrotor
 
 
 class PlantEnv(gym.Env):
@@ -73,7 +74,24 @@ class CartPoleEnv(PlantEnv):
         return bool(abs(x[0]) > 2.4 or abs(x[1]) > np.deg2rad(12))
 
 
-ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/CartPole-v0": (CartPoleEnv, 500)}
+class PlanarQuadrotorEnv(PlantEnv):
+    """Hover the planar quadrotor: starts within ±0.1 m and ±0.1 rad of hover at rest; ends if it flips over
+    (|φ| > π/2) or leaves the 2-m box; thrusts T₁, T₂ ∈ [0, 0.15] N; reward −(x − x_eq)ᵀQ(x − x_eq) − 1000 ‖u − u_hover‖²."""
+
+    def __init__(self, render_mode=None):
+        p = PlanarQuadrotor()
+        high = np.array([np.inf, np.inf, np.pi, np.inf, np.inf, np.inf])
+        super().__init__(p, p.reward("quadratic", q=(10.0, 10.0, 1.0, 1.0, 1.0, 0.1), r=1000.0), -high, high)
+
+    def initial_state(self) -> np.ndarray:
+        return np.concatenate([self.np_random.uniform(-0.1, 0.1, size=3), np.zeros(3)])
+
+    def failed(self, x: np.ndarray) -> bool:
+        return bool(abs(x[2]) > np.pi / 2 or abs(x[0]) > 2 or abs(x[1]) > 2)
+
+
+ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/CartPole-v0": (CartPoleEnv, 500),
+                "lab/PlanarQuadrotor-v0": (PlanarQuadrotorEnv, 1000)}
 
 for env_id, (cls, steps) in ENVIRONMENTS.items():
     if env_id not in gym.registry:

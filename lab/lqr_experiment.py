@@ -1,7 +1,7 @@
 """From a validated ExperimentConfig of the LQR family to its pure objects: model, gains, learners, analyses.
 
-Control convention (as in lab/algorithms/lqr.py): cost Σ γᵗ (xᵀQx + uᵀRu), Q = diag(reward.q),
-R = reward.r · I, u = −K (x − x_eq). Summaries and rollouts keep the RL sign: return = −cost.
+Control convention (as in lab/algorithms/lqr.py): cost Σ γᵗ (xᵀQx + uᵀRu) in deviations from the
+equilibrium (x_eq, u_eq), Q = diag(reward.q), R = reward.r · I, u = u_eq − K (x − x_eq). Summaries and rollouts keep the RL sign: return = −cost.
 The model-free learners get only `measure` (and B for HDP); the model is used here to draw
 the learner's distance to the Riccati solution, which the learner itself never sees.
 """
@@ -158,13 +158,21 @@ class LQRExperiment:
                 d[:, i] = wrap_angle(d[:, i])
         return d
 
+    @property
+    def u_eq(self) -> np.ndarray:
+        """The input that holds the equilibrium (the hover thrust of a quadrotor; 0 for the others)."""
+        return np.asarray(getattr(self.system, "u_hover", np.zeros(self.m)), float)
+
+    def unsaturated_input(self, x: np.ndarray, K: np.ndarray) -> np.ndarray:
+        """u_eq − s K (x − x_eq): what the regulator asks for, before the input limits."""
+        return self.u_eq - self.deviation(x) @ self.applied_gain(K).T
+
     def policy(self, K: np.ndarray):
-        """u = −s K (x − x_eq), saturated to the plant's input bounds where it has them."""
-        G = self.applied_gain(K)
+        """u = u_eq − s K (x − x_eq), saturated to the plant's input bounds where it has them."""
         low, high = getattr(self.system, "u_low", None), getattr(self.system, "u_high", None)
 
         def h(x: np.ndarray) -> np.ndarray:
-            u = -self.deviation(x) @ G.T
+            u = self.unsaturated_input(x, K)
             return u if low is None else np.clip(u, low, high)
 
         return h

@@ -291,8 +291,8 @@ class BalanceView(AnimatedPlantView):
         ro = exp.evaluate(run.last.K, x0=self.start)
         u_max = float(system.u_high[0])
         u_name, u_unit = system.input_names[0], {"pendulum": "V", "cartpole": "N"}.get(system.name, "")
-        unclipped = -exp.deviation(ro.x[:-1]) @ exp.applied_gain(run.last.K).T
-        saturated = float(np.mean(np.abs(unclipped[:, 0]) >= u_max))
+        unclipped = exp.unsaturated_input(ro.x[:-1], run.last.K)
+        saturated = float(np.mean((unclipped[:, 0] >= u_max) | (unclipped[:, 0] <= float(system.u_low[0]))))
         t = ro.t[:-1]
         top = max(u_max * 1.3, float(np.abs(unclipped).max()) * 1.05)
         u_chart = svg.Chart((0, float(ro.t[-1])), (-top, top), f"input {u_name}(t): LQR asks, the actuator gives", "t (s)",
