@@ -13,7 +13,6 @@ Rows:
 import argparse
 import time
 
-import numpy as np
 
 from lab.evaluation import final_states_inside
 from lab.lessons import resolve

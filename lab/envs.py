@@ -1,5 +1,5 @@
-"""The lab's plants as Gymnasium environments (`lab/Pendulum-v0`, `lab/CartPole-v0`, `lab/PlanarQuadrotor-v0`),
-for students' own RL code.
+"""The lab's plants as Gymnasium environments (`lab/Pendulum-v0`, `lab/Acrobot-v0`, `lab/CartPole-v0`,
+`lab/PlanarQuadrotor-v0`), for students' own RL code.
 
 Each environment steps the same batch-vectorized numpy model the lessons plan with, one state at a
 time, and pays the reward of a lesson: `import lab.envs` registers them, then
@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lab.systems import CartPole, Pendulum, PlanarQuadrotor
+from lab.systems import Acrobot, CartPole, Pendulum, PlanarQuadrotor
 
 
 class PlantEnv(gym.Env):
@@ -30,7 +30,7 @@ class PlantEnv(gym.Env):
     def initial_state(self) -> np.ndarray:
         raise NotImplementedError
 
-    def failed(self, x: np.ndarray) -> bool:
+    def terminated(self, x: np.ndarray) -> bool:
         return False
 
     def reset(self, *, seed=None, options=None):
@@ -44,7 +44,7 @@ class PlantEnv(gym.Env):
         x_next = self.system.step(x, u)
         r = float(self.reward(x, u, x_next)[0])
         self.state = x_next[0]
-        return self.state.copy(), r, self.failed(self.state), False, {}
+        return self.state.copy(), r, self.terminated(self.state), False, {}
 
 
 class PendulumEnv(PlantEnv):
@@ -70,7 +70,7 @@ class CartPoleEnv(PlantEnv):
     def initial_state(self) -> np.ndarray:
         return self.np_random.uniform(-0.05, 0.05, size=4)
 
-    def failed(self, x: np.ndarray) -> bool:
+    def terminated(self, x: np.ndarray) -> bool:
         return bool(abs(x[0]) > 2.4 or abs(x[1]) > np.deg2rad(12))
 
 
@@ -86,11 +86,35 @@ class PlanarQuadrotorEnv(PlantEnv):
     def initial_state(self) -> np.ndarray:
         return np.concatenate([self.np_random.uniform(-0.1, 0.1, size=3), np.zeros(3)])
 
-    def failed(self, x: np.ndarray) -> bool:
+    def terminated(self, x: np.ndarray) -> bool:
         return bool(abs(x[2]) > np.pi / 2 or abs(x[0]) > 2 or abs(x[1]) > 2)
 
 
-ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/CartPole-v0": (CartPoleEnv, 500),
+class AcrobotEnv(PlantEnv):
+    """The acrobot swing-up with the reference's default sparse reward: −1 per step until the tip is above the
+    line one link length over the pivot (−cos θ₁ − cos(θ₁ + θ₂) > 1), which ends the episode; starts within ±0.1
+    of hanging down at rest (as Gymnasium's); continuous elbow torque in [−1, 1] N m."""
+
+    def __init__(self, render_mode=None):
+        p = Acrobot()
+        super().__init__(p, self.sparse, p.x_low, p.x_high)
+
+    @staticmethod
+    def tip_height(x: np.ndarray) -> np.ndarray:
+        return -np.cos(x[..., 0]) - np.cos(x[..., 0] + x[..., 1])
+
+    def sparse(self, x, u, x_next):
+        return np.where(self.tip_height(x_next) > 1.0, 0.0, -1.0)
+
+    def initial_state(self) -> np.ndarray:
+        return self.np_random.uniform(-0.1, 0.1, size=4)
+
+    def terminated(self, x: np.ndarray) -> bool:
+        return bool(self.tip_height(x) > 1.0)  # the goal reached
+
+
+ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/Acrobot-v0": (AcrobotEnv, 500),
+                "lab/CartPole-v0": (CartPoleEnv, 500),
                 "lab/PlanarQuadrotor-v0": (PlanarQuadrotorEnv, 1000)}
 
 for env_id, (cls, steps) in ENVIRONMENTS.items():

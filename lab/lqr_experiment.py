@@ -201,10 +201,20 @@ class LQRExperiment:
         """The two states of the region-of-attraction slice (the plant's `roa_axes`, else the first two)."""
         return tuple(getattr(self.system, "roa_axes", (0, 1)))
 
+    @property
+    def roa_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """The slice's extent: the plant's `roa_half_width` around the equilibrium where it has one (a region of
+        attraction too small to see on the whole state box), else the state box."""
+        axes = list(self.roa_axes)
+        half = getattr(self.system, "roa_half_width", None)
+        if half is None:
+            return self.system.x_low[axes], self.system.x_high[axes]
+        center = self.system.upright[axes]
+        return center - np.asarray(half), center + np.asarray(half)
+
     @cached_property
     def roa_grid(self) -> Grid:
-        i, j = self.roa_axes
-        return Grid(self.system.x_low[[i, j]], self.system.x_high[[i, j]], ROA_SHAPE)
+        return Grid(*self.roa_box, ROA_SHAPE)
 
     def region_of_attraction(self, policy) -> np.ndarray:
         """Which starts on the grid over `roa_axes` (other states at equilibrium) end in the goal region: (n0, n1)."""

@@ -1,4 +1,4 @@
-"""The cart-pole: numpy model vs MuJoCo, linearization vs finite differences, LQR balancing in MuJoCo."""
+"""The cart-pole: LQR balancing in MuJoCo, its region of attraction and its gain (agreement with MuJoCo: test_plants)."""
 
 import numpy as np
 import pytest
@@ -7,33 +7,6 @@ from lab.lessons import resolve
 from lab.lqr_experiment import LQRExperiment
 from lab.sim import MujocoPlant
 from lab.systems import CartPole
-
-
-def test_numpy_model_and_mujoco_agree_over_a_random_input_sequence(rng):
-    """Same RK4 at 20 ms over 2 s of random forces (saturating ones included): within 1e-8."""
-    p = CartPole()
-    sim = MujocoPlant("cartpole", p.dt)
-    x0 = np.array([0.1, 0.2, -0.3, 0.5])
-    sim.set_state(x0)
-    x = x0[None]
-    for _ in range(100):
-        u = rng.uniform(-12, 12, size=(1, 1))
-        x = p.step(x, u)
-        np.testing.assert_allclose(sim.step(u[0]), x[0], atol=1e-8)
-
-
-def test_linearization_matches_finite_differences():
-    p = CartPole()
-    A, B = p.linearize()
-    h = 1e-6
-    for i in range(4):
-        e = np.zeros(4)
-        e[i] = h
-        column = (p.dynamics((p.upright + e)[None], np.zeros((1, 1))) - p.dynamics((p.upright - e)[None], np.zeros((1, 1))))[0] / (2 * h)
-        np.testing.assert_allclose(column, A[:, i], atol=1e-8)
-    column = (p.dynamics(p.upright[None], np.array([[h]])) - p.dynamics(p.upright[None], np.array([[-h]])))[0] / (2 * h)
-    np.testing.assert_allclose(column, B[:, 0], atol=1e-8)
-    assert max(np.linalg.eigvals(A).real) > 0  # upright is unstable
 
 
 def test_lqr_balances_the_mujoco_cartpole_from_small_deviations(rng):

@@ -23,6 +23,8 @@ BINDINGS = {
     "pendulum": Binding(positions=("hinge",), velocities=("hinge",), actuators=("motor",), angles=("hinge",)),
     "cartpole": Binding(positions=("slider", "hinge"), velocities=("slider", "hinge"), actuators=("force",),
                         angles=("hinge",)),
+    "acrobot": Binding(positions=("shoulder", "elbow"), velocities=("shoulder", "elbow"), actuators=("elbow",),
+                       angles=("shoulder", "elbow")),
     "planar_quadrotor": Binding(positions=("x", "z", "pitch"), velocities=("x", "z", "pitch"), actuators=("T1", "T2"),
                                 angles=("pitch",)),
 }

@@ -1,5 +1,6 @@
 """Plants: one file each, batch-vectorized numpy models (the planning model)."""
 
+from lab.systems.acrobot import Acrobot
 from lab.systems.aircraft import Aircraft
 from lab.systems.cartpole import CartPole
 from lab.systems.cleaning_robot import CleaningRobot
@@ -10,4 +11,4 @@ from lab.systems.rosenbrock import Rosenbrock
 from lab.systems.scalar import Scalar
 
 SYSTEMS = {cls.name: cls for cls in (CleaningRobot, Pendulum, Rosenbrock, Scalar, Aircraft, DoubleIntegrator, CartPole,
-                                            PlanarQuadrotor)}
+                                            PlanarQuadrotor, Acrobot)}

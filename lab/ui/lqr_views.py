@@ -265,13 +265,16 @@ class BalanceView(AnimatedPlantView):
         exp = run.exp
         self.panel.update(run)
         s = self.client.scene
+        self.low, self.high = exp.roa_box  # the trail is drawn on the map's own extent
         inside = exp.region_of_attraction(exp.policy(run.last.K))
         img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
         self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
         self.roa_fraction = float(inside.mean())
         names = [exp.system.state_names[i] for i in exp.roa_axes]
         swatch = '<span style="display:inline-block;width:10px;height:10px;background:rgb{}"></span>'
-        legend = (f'<div style="font-size:12px">maps over ({names[0]} → right, {names[1]} → up), the other states at 0. '
+        lo, hi = exp.roa_box
+        legend = (f'<div style="font-size:12px">map over {names[0]} ∈ [{lo[0]:.3g}, {hi[0]:.3g}] → right, {names[1]} ∈ '
+                  f'[{lo[1]:.3g}, {hi[1]:.3g}] → up, the other states at equilibrium. '
                   f'LQR: {swatch.format(STABLE)} caught, {swatch.format(UNSTABLE)} not.</div>')
         readout = f"region of attraction: LQR {100 * self.roa_fraction:.1f} % of the slice"
         if self.with_reference:
@@ -319,7 +322,9 @@ class BalanceView(AnimatedPlantView):
 def lqr_view_for(session, lesson, config) -> View:
     if config.system == "scalar":
         return ScalarLQRView(session, lesson, config)
-    if config.system in ("pendulum", "cartpole"):
+    from lab.sim import BINDINGS
+
+    if config.system in BINDINGS:  # a MuJoCo model to balance
         return BalanceView(session, lesson, config)
     return LQRView(session, lesson, config)
 

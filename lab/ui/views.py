@@ -107,9 +107,13 @@ class AnimatedPlantView(View):
             self._view_controls(gui)
             self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
             self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×", "5×", "20×"], initial_value="1×")
-            lo, hi = self.system.x_low, self.system.x_high
+            # each start slider spans the state box's width centred on the equilibrium (the acrobot's top is at π)
+            center = getattr(self.system, "upright", np.zeros(len(self.start)))
+            half = (self.system.x_high - self.system.x_low) / 2
+            units = getattr(self.system, "state_units", ("",) * len(self.start))
             self.start_sliders = [
-                gui.add_slider(f"start {name}", min=float(lo[i]), max=float(hi[i]), step=0.01 if hi[i] - lo[i] < 20 else 0.1,
+                gui.add_slider(f"start {name}", min=float(center[i] - half[i]), max=float(center[i] + half[i]),
+                               step=0.001 if units[i] == "rad" else 0.01 if half[i] < 10 else 0.1,
                                initial_value=float(self.start[i]), hint="initial state of the animation")
                 for i, name in enumerate(self.system.state_names)]
             self.restart_button = gui.add_button("restart animation")
@@ -188,7 +192,13 @@ class AnimatedPlantView(View):
 
     def _draw_trajectory(self) -> None:
         """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
-        traj = sc.normalize(np.array(self.trajectory[-(sc.TRAIL + 1):])[:, self.map_axes], self.low, self.high)
+        states = np.array(self.trajectory[-(sc.TRAIL + 1):])[:, self.map_axes]
+        units = getattr(self.system, "state_units", ())
+        center = (self.low + self.high) / 2
+        for j, axis in enumerate(self.map_axes):  # an angle is drawn at its turn nearest to the map's centre
+            if axis < len(units) and units[axis] == "rad":
+                states[:, j] = center[j] + (states[:, j] - center[j] + np.pi) % (2 * np.pi) - np.pi
+        traj = sc.normalize(states, self.low, self.high)
         if len(traj) < 2:
             return
         seg = np.stack([traj[:-1], traj[1:]], axis=1)
