@@ -14,7 +14,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from lab.systems import SYSTEMS
 
 SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator", "cartpole",
-                     "planar_quadrotor", "acrobot"]
+                     "planar_quadrotor", "acrobot", "quadrotor"]
 AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
                         "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp",
                         "q_learning", "sarsa", "actor_critic", "reinforce"]
@@ -184,8 +184,8 @@ class ExperimentConfig(Strict):
         return self
 
     def _fits_lqr(self, system, n: int):
-        if self.system not in ("pendulum", "cartpole", "planar_quadrotor", "acrobot", "scalar", "aircraft",
-                               "double_integrator"):
+        if self.system not in ("pendulum", "cartpole", "planar_quadrotor", "quadrotor", "acrobot", "scalar",
+                               "aircraft", "double_integrator"):
             raise ValueError(f"{self.algorithm.name} needs a plant with a linear model, not {self.system}")
         if self.algorithm.name in LEARNERS and not getattr(system, "linear", False):
             raise ValueError(f"{self.algorithm.name} learns on a linear plant (scalar, aircraft, double_integrator)")

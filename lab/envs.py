@@ -1,5 +1,5 @@
 """The lab's plants as Gymnasium environments (`lab/Pendulum-v0`, `lab/Acrobot-v0`, `lab/CartPole-v0`,
-`lab/PlanarQuadrotor-v0`), for students' own RL code.
+`lab/PlanarQuadrotor-v0`, `lab/Quadrotor-v0`), for students' own RL code.
 
 Each environment steps the same batch-vectorized numpy model the lessons plan with, one state at a
 time, and pays the reward of a lesson: `import lab.envs` registers them, then
@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from lab.systems import Acrobot, CartPole, Pendulum, PlanarQuadrotor
+from lab.systems import Acrobot, CartPole, Pendulum, PlanarQuadrotor, Quadrotor
 
 
 class PlantEnv(gym.Env):
@@ -113,9 +113,25 @@ class AcrobotEnv(PlantEnv):
         return bool(self.tip_height(x) > 1.0)  # the goal reached
 
 
+class QuadrotorEnv(PlantEnv):
+    """Hover the 3-D quadrotor: starts within ±0.1 m and ±0.1 rad of hover at rest; ends if it tilts past 1 rad
+    or leaves the 2-m box; thrusts T₁…T₄ ∈ [0, 0.15] N; reward of the hover lesson (Q on 12 states, r = 1000)."""
+
+    def __init__(self, render_mode=None):
+        p = Quadrotor()
+        high = np.array([np.inf] * 3 + [np.pi] * 3 + [np.inf] * 6)
+        super().__init__(p, p.reward("quadratic", q=(10.0,) * 3 + (1.0,) * 6 + (0.1,) * 3, r=1000.0), -high, high)
+
+    def initial_state(self) -> np.ndarray:
+        return np.concatenate([self.np_random.uniform(-0.1, 0.1, size=6), np.zeros(6)])
+
+    def terminated(self, x: np.ndarray) -> bool:
+        return bool(np.abs(x[4:6]).max() > 1.0 or np.abs(x[:3]).max() > 2)
+
+
 ENVIRONMENTS = {"lab/Pendulum-v0": (PendulumEnv, 600), "lab/Acrobot-v0": (AcrobotEnv, 500),
                 "lab/CartPole-v0": (CartPoleEnv, 500),
-                "lab/PlanarQuadrotor-v0": (PlanarQuadrotorEnv, 1000)}
+                "lab/PlanarQuadrotor-v0": (PlanarQuadrotorEnv, 1000), "lab/Quadrotor-v0": (QuadrotorEnv, 1000)}
 
 for env_id, (cls, steps) in ENVIRONMENTS.items():
     if env_id not in gym.registry:

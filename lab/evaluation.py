@@ -75,11 +75,12 @@ def final_states_inside(system, policy, x0: np.ndarray, duration_s: float, goal:
     hold = int(round(hold_s / system.dt))
     x = np.array(x0, float)
     inside = np.ones(len(x), bool)
-    for k in range(steps):
-        x = system.step(x, np.atleast_2d(policy(x)))
-        if k >= steps - hold - 1:
-            inside &= goal.contains(x)
-    return inside & np.all(np.isfinite(x), axis=1)
+    with np.errstate(all="ignore"):  # starts that diverge (to inf or nan) are simply outside
+        for k in range(steps):
+            x = system.step(x, np.atleast_2d(policy(x)))
+            if k >= steps - hold - 1:
+                inside &= goal.contains(x)
+        return inside & np.all(np.isfinite(x), axis=1)
 
 
 def batched_returns(system, policy, reward, x0: np.ndarray, duration_s: float, gamma: float) -> np.ndarray:

@@ -151,8 +151,9 @@ class LQRExperiment:
         A, B = self.model
         return np.linalg.eigvals(A - B @ self.applied_gain(K))
 
-    def deviation(self, x: np.ndarray) -> np.ndarray:
-        d = np.atleast_2d(x) - self.system.upright
+    def deviation(self, x: np.ndarray, x_ref: np.ndarray | None = None) -> np.ndarray:
+        """x − x_ref (the equilibrium by default, or a setpoint), angles wrapped."""
+        d = np.atleast_2d(x) - (self.system.upright if x_ref is None else x_ref)
         for i, unit in enumerate(self.system.state_units):
             if unit == "rad":
                 d[:, i] = wrap_angle(d[:, i])
@@ -163,16 +164,17 @@ class LQRExperiment:
         """The input that holds the equilibrium (the hover thrust of a quadrotor; 0 for the others)."""
         return np.asarray(getattr(self.system, "u_hover", np.zeros(self.m)), float)
 
-    def unsaturated_input(self, x: np.ndarray, K: np.ndarray) -> np.ndarray:
-        """u_eq − s K (x − x_eq): what the regulator asks for, before the input limits."""
-        return self.u_eq - self.deviation(x) @ self.applied_gain(K).T
+    def unsaturated_input(self, x: np.ndarray, K: np.ndarray, x_ref: np.ndarray | None = None) -> np.ndarray:
+        """u_eq − s K (x − x_ref): what the regulator asks for, before the input limits."""
+        return self.u_eq - self.deviation(x, x_ref) @ self.applied_gain(K).T
 
-    def policy(self, K: np.ndarray):
-        """u = u_eq − s K (x − x_eq), saturated to the plant's input bounds where it has them."""
+    def policy(self, K: np.ndarray, x_ref: np.ndarray | None = None):
+        """u = u_eq − s K (x − x_ref), saturated to the plant's input bounds where it has them. x_ref is the
+        equilibrium, or a setpoint that is one too (a hovering quadrotor's position)."""
         low, high = getattr(self.system, "u_low", None), getattr(self.system, "u_high", None)
 
         def h(x: np.ndarray) -> np.ndarray:
-            u = self.unsaturated_input(x, K)
+            u = self.unsaturated_input(x, K, x_ref)
             return u if low is None else np.clip(u, low, high)
 
         return h

@@ -308,3 +308,21 @@ def test_reinforce_page_shows_the_learned_gain_beside_the_lqr_gain(app, open_tab
     k = float(text.split("k = ")[1].split(",")[0])
     assert "discounted LQR k* = 0.8720" in text and abs(k - 0.872) < 0.3
     assert page.locator("#lqr-cost-chart circle.marker").count() == 2  # k* and k_j (no own k in this lesson)
+
+
+def test_quadrotor_page_flies_to_a_moved_target_and_the_push_button_kicks_it(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "quadrotor-lqr-hover")
+    wait_until(lambda: session.run.lesson_id == "quadrotor-lqr-hover" and session.run.summary is not None,
+               what="the hover gain")
+    view = session.view
+    page.get_by_text("animate plant").click()
+    session.post(lambda: view._move_target(np.array([-1.4, 0, 0.45]) + view.scale * np.array([0.2, 0.1, 0.1])))
+    readout_ = page.locator("#flight-readout")
+    wait_until(lambda: readout_.count() and "target (0.20, 0.10, 0.10)" in readout_.inner_text(), what="the new target")
+    distance = lambda: float(readout_.inner_text().split("distance ")[1].split(" cm")[0])  # noqa: E731
+    wait_until(lambda: distance() < 1.0, timeout=90, what="the quadrotor at the target")
+    page.get_by_role("button", name="push it").click()
+    wait_until(lambda: distance() > 1.0, what="the push")
+    wait_until(lambda: distance() < 1.0, timeout=90, what="the recovery")
+    page.get_by_text("animate plant").click()

@@ -25,6 +25,8 @@ BINDINGS = {
                         angles=("hinge",)),
     "acrobot": Binding(positions=("shoulder", "elbow"), velocities=("shoulder", "elbow"), actuators=("elbow",),
                        angles=("shoulder", "elbow")),
+    "quadrotor": Binding(positions=("x", "y", "z", "yaw", "pitch", "roll"), velocities=("x", "y", "z", "yaw", "pitch", "roll"),
+                         actuators=("T1", "T2", "T3", "T4"), angles=("yaw", "pitch", "roll")),
     "planar_quadrotor": Binding(positions=("x", "z", "pitch"), velocities=("x", "z", "pitch"), actuators=("T1", "T2"),
                                 angles=("pitch",)),
 }

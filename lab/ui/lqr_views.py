@@ -319,11 +319,64 @@ class BalanceView(AnimatedPlantView):
         return self.panel.readout_rows(self.run)
 
 
+class QuadrotorView(BalanceView):
+    """The quadrotor under LQR about a setpoint the learner drags in the scene; a push knocks it off course."""
+
+    loop_animation = False
+    PUSH = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, -0.4, 0.3, 0.0, 3.0, -4.0])  # a kick to the velocities
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        self.target = np.zeros(3)
+        self.scale = self.system.scene_scale
+        s = self.client.scene
+        self.gizmo = self.put(s.add_transform_controls("/target", scale=0.35, disable_rotations=True,
+                                                       position=tuple(np.array(sc.PLANT_ORIGIN) + self.scale * self.target)))
+        self.put(s.add_icosphere("/target/ball", radius=0.04, color=(40, 180, 90)))
+        self.gizmo.on_update(lambda e: session.post(lambda p=tuple(e.target.position): self._move_target(p)))
+        with self.client.gui.add_folder("Flight", order=840) as folder:
+            self.gui.append(folder)
+            self.push_button = self.client.gui.add_button("push it", hint="knock the quadrotor: a kick to its velocities")
+            self.home_button = self.client.gui.add_button("target back to hover", hint="the setpoint back to the origin")
+            self.flight = self.client.gui.add_html("")
+        self.push_button.on_click(lambda _: session.post(self._push))
+        self.home_button.on_click(lambda _: session.post(lambda: self._move_target(sc.PLANT_ORIGIN, move_gizmo=True)))
+
+    def _move_target(self, scene_position, move_gizmo: bool = False) -> None:
+        self.target = (np.asarray(scene_position, float) - sc.PLANT_ORIGIN) / self.scale
+        if move_gizmo:
+            self.gizmo.position = tuple(scene_position)
+
+    def _push(self) -> None:
+        if self.sim is not None:
+            self.sim.set_state(self.sim.state() + self.PUSH)
+            self.pushed_at = self.t_anim
+
+    def setpoint(self) -> np.ndarray:
+        x_ref = np.zeros(len(self.system.state_names))
+        x_ref[:3] = self.target
+        return x_ref
+
+    def policy_of(self, run):
+        return run.exp.policy(run.last.K, self.setpoint())
+
+    def frame(self, dt: float) -> None:
+        super().frame(dt)
+        if self.sim is not None:
+            x = self.sim.state()
+            error = float(np.linalg.norm(x[:3] - self.target))
+            self.flight.content = (f'<div id="flight-readout" style="font-size:12px">target ({", ".join(f"{v:.2f}" for v in self.target)}) m; '
+                                   f'distance {100 * error:.1f} cm; thrusts {", ".join(f"{u:.3f}" for u in self.policy_of(self.run)(x[None])[0])} N</div>'
+                                   if self.run is not None and self.run.last is not None else "")
+
+
 def lqr_view_for(session, lesson, config) -> View:
     if config.system == "scalar":
         return ScalarLQRView(session, lesson, config)
     from lab.sim import BINDINGS
 
+    if config.system == "quadrotor":
+        return QuadrotorView(session, lesson, config)
     if config.system in BINDINGS:  # a MuJoCo model to balance
         return BalanceView(session, lesson, config)
     return LQRView(session, lesson, config)

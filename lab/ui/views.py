@@ -88,6 +88,7 @@ class AnimatedPlantView(View):
     """
 
     trail_origin = sc.POLICY_ORIGIN
+    loop_animation = True  # start again from the start sliders after the rollout's duration
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
@@ -183,7 +184,7 @@ class AnimatedPlantView(View):
             self.sim.step(policy(x[None])[0])
             self.trajectory.append(self.sim.state())
         self.t_anim += steps * self.system.dt
-        if self.t_anim > run.exp.config.evaluation.duration_s + 1.0:
+        if self.loop_animation and self.t_anim > run.exp.config.evaluation.duration_s + 1.0:
             self._restart_animation()
         self.plant.update(self.sim.data)
         if time.monotonic() - self.trail_at >= SURFACE_PERIOD_S:
