@@ -21,6 +21,15 @@ from lab.systems.held import Held
 from lab.systems.rewards import quadratic_reward_one
 
 MODEL_BASED = ("q_iteration", "fuzzy_q_iteration")
+SLICE_SHAPE = (41, 41)
+
+
+@dataclass(frozen=True)
+class Slice:
+    """A 2-D cut through a state space: `axes` vary over their bounds, the other states stay at `values`."""
+
+    axes: tuple[int, int]
+    values: tuple[float, ...]
 FROM_SAMPLES = ("fitted_q_iteration", "lspi")
 
 
@@ -180,18 +189,37 @@ class Experiment:
 
     @cached_property
     def plot_grid(self) -> Grid:
-        """Where the page evaluates Q: the basis grid itself for interpolation, else a fine grid."""
+        """Where the page evaluates Q on a 2-D plant: the basis grid itself for interpolation, else a fine grid.
+        (Plants of more dimensions are drawn on slices: `slice_grid`.)"""
         if self.config.approximator.type == "interpolation" or len(self.grid.shape) != 2:
             return self.grid
         return Grid(self.system.x_low, self.system.x_high, (61, 41))
 
-    def q_on_plot_grid(self, theta: np.ndarray) -> np.ndarray:
-        """Q̂(x, u_j) on the plot grid, shape (n0, n1, m)."""
-        return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
+    @property
+    def default_slice(self) -> Slice:
+        n = len(self.system.x_low)
+        axes = tuple(getattr(self.system, "roa_axes", (0, 1)))
+        values = tuple(float(v) for v in getattr(self.system, "upright", np.zeros(n)))
+        return Slice(axes, values)
 
-    def surfaces(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """V = max_u Q and the greedy action index on the plot grid, as (plot_grid.shape) arrays."""
-        q = self.q_on_plot_grid(theta)
+    def slice_grid(self, cut: Slice, shape: tuple[int, int] = SLICE_SHAPE) -> tuple[Grid, np.ndarray]:
+        """A 2-D grid over the slice's two axes, and its points in the full state space (other states fixed)."""
+        axes = list(cut.axes)
+        grid = Grid(self.system.x_low[axes], self.system.x_high[axes], shape)
+        points = np.tile(np.array(cut.values, float), (grid.size, 1))
+        points[:, axes] = grid.centers
+        return grid, points
+
+    def q_on_plot_grid(self, theta: np.ndarray, cut: Slice | None = None) -> np.ndarray:
+        """Q̂(x, u_j) on the plot grid (2-D plants) or on a slice (default: `default_slice`), shape (n0, n1, m)."""
+        if len(self.system.x_low) == 2:
+            return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
+        grid, points = self.slice_grid(cut or self.default_slice)
+        return self.q_function(theta)(points).reshape(*grid.shape, -1)
+
+    def surfaces(self, theta: np.ndarray, cut: Slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """V = max_u Q and the greedy action index on the plot grid or slice, as 2-D arrays."""
+        q = self.q_on_plot_grid(theta, cut)
         return q.max(axis=2), q.argmax(axis=2)
 
     # -- what the run records ---------------------------------------------------------------
@@ -206,14 +234,18 @@ class Experiment:
         if self.is_actor_critic:
             V, h = self.critic_and_actor(it.theta)
             rec.log_critic_actor(it.k, V, h, float(self.system.u_low[0]), float(self.system.u_high[0]))
-        elif len(self.grid.shape) == 2:
-            V, h = self.surfaces(it.theta)
+        elif len(self.system.x_low) >= 2:
+            V, h = self.surfaces(it.theta)  # on the default slice for plants of more than 2 states
             rec.log_surfaces(it.k, V, h, self.problem.actions)
         else:
             rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
 
-    def record_final(self, rec, it: Iterate) -> dict:
-        return {}
+    def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
+        """Extra summary entries: for a plant with a tip (the acrobot), when it first gets above the line and
+        for how much of the rollout it stays there."""
+        if rollout is None or not hasattr(self.system, "tip_height"):
+            return {}
+        return {"above_the_line": above_the_line(self.system, rollout)}
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         out = {} if it is None or it.theta is None else {"theta": it.theta}
@@ -224,6 +256,13 @@ class Experiment:
         else:
             out["validation_points"] = self.validation_points
         return out
+
+
+def above_the_line(system, rollout: Rollout) -> dict:
+    """The acrobot's goals: touch the line one link over the pivot (h > 1), and stay above it."""
+    above = system.tip_height(rollout.x[1:]) > 1.0
+    first = float(rollout.t[1:][np.argmax(above)]) if above.any() else None
+    return {"first_above_s": first, "time_above_fraction": float(above.mean())}
 
 
 @lru_cache(maxsize=2)

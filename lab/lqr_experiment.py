@@ -248,8 +248,8 @@ class LQRExperiment:
     def record_snapshot(self, rec, it: Iterate) -> None:
         pass
 
-    def record_final(self, rec, it: Iterate) -> dict:
-        """The region of attraction of the final gain, where there is one; summary entries."""
+    def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
+        """The summary's `lqr` entry (and the region of attraction of the final gain, where there is one)."""
         K_star, P_star, _ = self.optimum
         eig = self.closed_loop_eigenvalues(it.K)
         out = {"K": it.K.tolist(), "P": it.P.tolist(), "K_star": K_star.tolist(), "P_star": P_star.tolist(),
@@ -261,7 +261,7 @@ class LQRExperiment:
             rec.log_region_of_attraction(inside)
             out["region_of_attraction"] = {"grid": list(ROA_SHAPE), "fraction": float(inside.mean()),
                                            "state_names": [self.system.state_names[i] for i in self.roa_axes]}
-        return out
+        return {"lqr": out}
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         K_star, P_star, _ = self.optimum

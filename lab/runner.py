@@ -123,7 +123,7 @@ class Run:
                 self.recorder.log_rollout(ro, exp.system.state_names, exp.system.input_names, exp.system.name)
                 evaluation.update({"return": ro.discounted_return, "success": ro.success,
                                    "time_to_goal_s": ro.time_to_goal_s})
-                extra = exp.record_final(self.recorder, last)
+                extra = exp.record_final(self.recorder, last, ro)
             if not exp.is_control:
                 evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
             self.summary = {
@@ -139,7 +139,7 @@ class Run:
                 "wall_time_s": time.perf_counter() - self.t0,
                 "versions": versions(),
                 "recording": str(self.recording),
-                **({"lqr": extra} if extra else {}),
+                **extra,
             }
             (self.out_dir / "summary.json").write_text(json.dumps(self.summary, indent=2))
             self._save_params(self.out_dir / "params.npz")

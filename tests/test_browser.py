@@ -326,3 +326,17 @@ def test_quadrotor_page_flies_to_a_moved_target_and_the_push_button_kicks_it(app
     wait_until(lambda: distance() > 1.0, what="the push")
     wait_until(lambda: distance() < 1.0, timeout=90, what="the recovery")
     page.get_by_text("animate plant").click()
+
+
+def test_acrobot_reward_designs_fill_the_comparison_table_and_the_slice_can_be_chosen(app, open_tab):
+    _, page, session = open_tab()
+    choose(page, "lesson", "acrobot-reward-design")
+    table = page.locator("#design-table")
+    wait_until(lambda: table.count() and "height" in table.inner_text(), timeout=120, what="the height design's row")
+    choose(page, "reward design", "linf")
+    wait_until(lambda: "linf" in table.inner_text(), timeout=120, what="the ℓ∞ design's row")
+    assert table.locator("tr").count() == 3  # header + two designs
+    assert readout(page, "first-above").endswith(" s")
+    choose(page, "slice: up", "theta1_dot")
+    wait_until(lambda: session.view.cut is not None and session.view.cut.axes == (0, 2), what="the new slice")
+    wait_until(lambda: session.view.shown_k is not None, what="the slice drawn")

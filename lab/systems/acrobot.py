@@ -28,7 +28,16 @@ Input
 
 Rewards
 -------
-`quadratic`: ρ = −(x − x_up)ᵀ Q (x − x_up) − r τ², deviations from upright (θ₁ = π, θ₂ = 0), angles wrapped.
+The four designs compared in the course (Lawrence), with h = −cos θ₁ − cos(θ₁ + θ₂) the tip's
+height over the pivot (in link lengths, −2 … 2) and the velocities normalized by their bounds:
+
+- `sparse` (the default task): 0 when the tip is above the line h > 1, −1 otherwise;
+- `l2`: −‖(cos π − cos θ₁, cos 0 − cos θ₂, θ̇₁ / 4π, θ̇₂ / 9π)‖₂;
+- `height`: h, the tip's height;
+- `linf`: −max((2 − h) / 4, |θ̇₁| / 4π, |θ̇₂| / 9π).
+
+And `quadratic`: ρ = −(x − x_up)ᵀ Q (x − x_up) − r τ², deviations from upright (θ₁ = π, θ₂ = 0),
+angles wrapped (the LQR lesson's cost).
 
 Parameters
 ----------
@@ -66,7 +75,7 @@ class Acrobot:
     state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
     state_units = ("rad", "rad", "rad/s", "rad/s")
     input_names = ("tau",)
-    rewards = ("quadratic",)
+    rewards = ("sparse", "l2", "height", "linf", "quadratic")
     upright = np.array([np.pi, 0.0, 0.0, 0.0])
     max_speed = np.array([4 * np.pi, 9 * np.pi])
     x_low = np.array([-np.pi, -np.pi, -4 * np.pi, -9 * np.pi])
@@ -123,7 +132,24 @@ class Acrobot:
         B[2:, 0] = np.linalg.solve(M, [0.0, 1.0])
         return A, B
 
+    @staticmethod
+    def tip_height(x: np.ndarray) -> np.ndarray:
+        """h = −cos θ₁ − cos(θ₁ + θ₂): the outer tip over the pivot in link lengths (l₁ = l₂ = 1 m)."""
+        return -np.cos(x[..., 0]) - np.cos(x[..., 0] + x[..., 1])
+
     def reward(self, kind: str, q=(1.0, 1.0, 0.1, 0.1), r=1.0):
+        """The named reward ρ(x, u, x_next), batched; the designs judge the state reached, x_next."""
+        w1, w2 = 4 * np.pi, 9 * np.pi
+        designs = {
+            "sparse": lambda x, u, xn: np.where(self.tip_height(xn) > 1.0, 0.0, -1.0),
+            "l2": lambda x, u, xn: -np.sqrt((-1 - np.cos(xn[:, 0])) ** 2 + (1 - np.cos(xn[:, 1])) ** 2
+                                            + (xn[:, 2] / w1) ** 2 + (xn[:, 3] / w2) ** 2),
+            "height": lambda x, u, xn: self.tip_height(xn),
+            "linf": lambda x, u, xn: -np.maximum.reduce([(2 - self.tip_height(xn)) / 4, np.abs(xn[:, 2]) / w1,
+                                                          np.abs(xn[:, 3]) / w2]),
+        }
+        if kind in designs:
+            return designs[kind]
         if kind != "quadratic":
             raise ValueError(f"acrobot has no reward {kind!r}; allowed: {list(self.rewards)}")
         Q = np.diag(q)

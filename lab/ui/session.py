@@ -180,7 +180,9 @@ class Session:
         self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
         state_names = self._state_names()
         with self.params_folder:
-            self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed)
+            rewards = list(self._system().rewards)
+            self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed,
+                                                options=rewards if c.key == "reward.type" else None)
                              for c in lesson.controls}
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
@@ -190,10 +192,13 @@ class Session:
         self.playing = True
         self._start_run(self.config)
 
-    def _state_names(self) -> tuple[str, ...]:
+    def _system(self):
         from lab.systems import SYSTEMS
 
-        return SYSTEMS[self.config.system].state_names
+        return SYSTEMS[self.config.system]
+
+    def _state_names(self) -> tuple[str, ...]:
+        return self._system().state_names
 
     def _value_of(self, key: str):
         node = self.config

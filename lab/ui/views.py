@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from lab.colors import action_colors, to_uint8, viridis
+from lab.experiment import Slice
 from lab.sim import BINDINGS, MujocoPlant
 from lab.systems import SYSTEMS
 from lab.ui import scene as sc
@@ -220,8 +221,7 @@ class StateSpaceView(AnimatedPlantView):
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         s = self.client.scene
-        self.put(s.add_label("/labels/surface", "V = max_u Q  (x: " + self.system.state_names[0] + ", y: "
-                             + self.system.state_names[1] + ")", position=(0, -0.65, 0)))
+        self._label_surface()
         self.put(s.add_label("/labels/policy", "greedy policy", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
 
     def _view_controls(self, gui) -> None:
@@ -231,6 +231,41 @@ class StateSpaceView(AnimatedPlantView):
         self.legend = gui.add_html("")
         self.surface_choice.on_update(lambda _: self.session.post(self._invalidate))
         self.show_centers.on_update(lambda _: self.session.post(self._invalidate))
+        self.cut = None
+        names = list(self.system.state_names)
+        if len(names) > 2:  # a plant of more states: the surface and the map show a 2-D slice
+            axes = getattr(self.system, "roa_axes", (0, 1))
+            values = getattr(self.system, "upright", np.zeros(len(names)))
+            self.cut = Slice(tuple(axes), tuple(float(v) for v in values))
+            self.slice_x = gui.add_dropdown("slice: right", options=names, initial_value=names[axes[0]],
+                                            hint="the state along the maps' horizontal axis")
+            self.slice_y = gui.add_dropdown("slice: up", options=names, initial_value=names[axes[1]],
+                                            hint="the state along the maps' vertical axis")
+            lo, hi = self.system.x_low, self.system.x_high
+            self.slice_values = [gui.add_slider(f"slice {name}", min=float(lo[i]), max=float(hi[i]),
+                                                step=float((hi[i] - lo[i]) / 200), initial_value=float(values[i]),
+                                                hint="the value of this state on the slice (when it is not an axis)")
+                                 for i, name in enumerate(names)]
+            for handle in (self.slice_x, self.slice_y, *self.slice_values):
+                handle.on_update(lambda _: self.session.post(self._set_slice))
+
+    def _label_surface(self) -> None:
+        names = [self.system.state_names[i] for i in self.map_axes]
+        where = "" if self.cut is None else " on a slice"
+        self.put(self.client.scene.add_label("/labels/surface", f"V = max_u Q{where}  (x: {names[0]}, y: {names[1]})",
+                                             position=(0, -0.65, 0)))
+
+    def _set_slice(self) -> None:
+        names = list(self.system.state_names)
+        i, j = names.index(self.slice_x.value), names.index(self.slice_y.value)
+        if i == j:
+            return  # two different states are needed; wait for the other dropdown
+        self.cut = Slice((i, j), tuple(float(h.value) for h in self.slice_values))
+        self.map_axes = [i, j]
+        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
+        self.trajectory = self.trajectory[-1:]
+        self._label_surface()
+        self._invalidate()
 
     def policy_of(self, run):
         return run.exp.q_function(run.last.theta).policy
@@ -245,7 +280,7 @@ class StateSpaceView(AnimatedPlantView):
 
     def _draw_surfaces(self, run) -> None:
         exp = run.exp
-        q = exp.q_on_plot_grid(run.last.theta)
+        q = exp.q_on_plot_grid(run.last.theta, self.cut)
         choice = self.surface_choice.value
         values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
         lo, hi = float(values.min()), float(values.max())
@@ -255,7 +290,7 @@ class StateSpaceView(AnimatedPlantView):
         # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
         self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
         self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
-        if self.show_centers.value and hasattr(exp.basis, "centers"):
+        if self.show_centers.value and hasattr(exp.basis, "centers") and self.cut is None:
             pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
             self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
                                                 point_shape="circle", position=sc.POLICY_ORIGIN))
@@ -375,5 +410,53 @@ def view_for(session, lesson, config) -> View:
         return ApproximationView(session, lesson, config)
     if config.system == "cleaning_robot":
         return CleaningRobotView(session, lesson, config)
+    if config.system == "acrobot":
+        return AcrobotDesignView(session, lesson, config)
     return StateSpaceView(session, lesson, config)
 
+
+
+class AcrobotDesignView(StateSpaceView):
+    """The reward-design lesson: the acrobot's Q on a slice, MuJoCo under the greedy policy, and a table of every
+    design this tab has tried: when the tip first got above the line and how long it stayed there."""
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        with self.client.gui.add_folder("Reward designs tried", order=900) as folder:
+            self.gui.append(folder)
+            self.table = self.client.gui.add_html("")
+        self.tried: dict[tuple, tuple] = {}
+        self.recorded = set()
+
+    def frame(self, dt: float) -> None:
+        super().frame(dt)
+        run = self.run
+        if run is None or run.summary is None or id(run) in self.recorded or "above_the_line" not in run.summary:
+            return
+        self.recorded.add(id(run))
+        c, s = run.config, run.summary
+        key = (c.reward.type, c.gamma, tuple(c.approximator.grid))
+        self.tried[key] = (s["above_the_line"]["first_above_s"], s["above_the_line"]["time_above_fraction"],
+                           s["evaluation"]["return"], s["iterations"])
+        self._draw_table(key)
+
+    def _draw_table(self, current) -> None:
+        rows = []
+        for key, (first, above, ret, sweeps) in sorted(self.tried.items(), key=lambda kv: -kv[1][1]):
+            design, gamma, grid = key
+            style = ' style="font-weight:bold"' if key == current else ""
+            rows.append(f"<tr{style}><td>{html.escape(design)}</td><td>{gamma:g}</td><td>{'×'.join(map(str, grid))}</td>"
+                        f"<td>{'never' if first is None else f'{first:.1f} s'}</td><td>{100 * above:.1f} %</td>"
+                        f"<td>{sweeps}</td></tr>")
+        self.table.content = ('<table id="design-table" style="font-size:11px" cellpadding="2"><tr><th>design</th>'
+                              '<th>γ</th><th>grid</th><th>first above the line</th><th>time above</th><th>sweeps</th></tr>'
+                              + "".join(rows) + "</table>")
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        s = self.run.summary if self.run is not None else None
+        if not s or "above_the_line" not in s:
+            return []
+        a = s["above_the_line"]
+        first = "never" if a["first_above_s"] is None else f"{a['first_above_s']:.1f} s"
+        return [("first above the line", "readout-first-above", first),
+                ("time above the line", "readout-time-above", f"{100 * a['time_above_fraction']:.1f} %")]

@@ -31,6 +31,7 @@ LABELS = {
     "online.episode_s": "episode length (s)",
     "online.replay": "experience replay",
     "online.start": "episodes start",
+    "reward.type": "reward design",
 }
 
 
@@ -52,7 +53,8 @@ def _is_int(info) -> bool:
 class ControlView:
     """One config field's widgets plus its message line."""
 
-    def __init__(self, gui, control, value, state_names, on_change: Callable[[str, Any], None]):
+    def __init__(self, gui, control, value, state_names, on_change: Callable[[str, Any], None],
+                 options: list[str] | None = None):
         self.key = control.key
         info = field_paths()[self.key]
         self.hint = info.description
@@ -66,7 +68,10 @@ class ControlView:
         integer = _is_int(info)
         step = control.step or (1 if integer else (hi - lo) / 100 if lo is not None and hi is not None else None)
         cast = int if integer else float
-        if self.key == "actions":
+        if options is not None:  # a string field with the plant's own choices (reward.type)
+            self.kind = "choice"
+            self.handles.append(gui.add_dropdown(label, options=options, initial_value=value, hint=self.hint))
+        elif self.key == "actions":
             self.kind = "list-text"
             self.handles.append(gui.add_text(label, ", ".join(f"{a:g}" for a in value), hint=self.hint + " (comma-separated)"))
         elif isinstance(value, list):
