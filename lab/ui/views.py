@@ -216,7 +216,10 @@ class AnimatedPlantView(View):
 
 
 class StateSpaceView(AnimatedPlantView):
-    """A 2-D plant: MuJoCo animation, V or Q(·, u) surface, greedy policy map with the live trajectory."""
+    """MuJoCo animation, the V or Q(·, u) surface and the greedy policy map with the live trajectory; over the
+    state space of a 2-D plant, over a 2-D slice (chosen in the page) of a larger one."""
+
+    cut: Slice | None = None  # the slice drawn, for plants of more than 2 states
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
@@ -231,7 +234,6 @@ class StateSpaceView(AnimatedPlantView):
         self.legend = gui.add_html("")
         self.surface_choice.on_update(lambda _: self.session.post(self._invalidate))
         self.show_centers.on_update(lambda _: self.session.post(self._invalidate))
-        self.cut = None
         names = list(self.system.state_names)
         if len(names) > 2:  # a plant of more states: the surface and the map show a 2-D slice
             axes = getattr(self.system, "roa_axes", (0, 1))
