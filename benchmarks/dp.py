@@ -25,20 +25,12 @@ from lab.algorithms import fuzzy_q_iteration, lspi
 from lab.approximators import RBF, Grid, Interpolation
 from lab.problem import Problem
 from lab.systems import Pendulum
+from timing import best_of
 
 QUOTED = {  # peers.md, measured on a machine of this kind
     "drake_41": 0.06, "drake_201": 1.60, "mushroom_features": 7.6, "mushroom_iter": 0.084, "numpy_lspi_total": 1.1,
 }
 ACTIONS5 = np.array([[-3.0], [-1.0], [0.0], [1.0], [3.0]])
-
-
-def best_of(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def pendulum_problem(actions):

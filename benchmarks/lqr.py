@@ -13,19 +13,10 @@ Rows:
 import argparse
 import time
 
-
 from lab.evaluation import final_states_inside
 from lab.lessons import resolve
 from lab.lqr_experiment import LQRExperiment
-
-
-def best_of(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
+from timing import best_of
 
 
 def run_lesson(lesson: str, **overrides):

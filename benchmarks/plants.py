@@ -18,14 +18,7 @@ from lab.approximators import Grid, Interpolation
 from lab.problem import Problem
 from lab.sim import BINDINGS, MujocoPlant
 from lab.systems import SYSTEMS
-
-
-def rate(fn, seconds: float = 0.5) -> float:
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        fn()
-        n += 1
-    return n / (time.perf_counter() - t0)
+from timing import rate
 
 
 def input_near_equilibrium(p) -> np.ndarray:
