@@ -22,6 +22,12 @@ class GoalRegion:
         return np.all(np.abs(d) <= self.radius, axis=-1)
 
 
+def goal_region(system, center, radius) -> GoalRegion:
+    """The lesson's goal box around `center`, with the plant's angles (unit "rad") compared wrapped."""
+    angular = tuple(unit == "rad" for unit in getattr(system, "state_units", ()))
+    return GoalRegion(np.array(center, float), np.array(radius, float), angular)
+
+
 @dataclass(frozen=True)
 class Rollout:
     t: np.ndarray  # (T+1,) times of the states

@@ -14,7 +14,7 @@ from lab.algorithms.online import Environment, Schedule
 from lab.algorithms.iterate import Iterate
 from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction, TileCoding
 from lab.config import ONLINE, ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, batched_returns, evaluate
+from lab.evaluation import GoalRegion, Rollout, batched_returns, evaluate, goal_region
 from lab.problem import Problem
 from lab.systems import SYSTEMS
 from lab.systems.held import Held
@@ -177,8 +177,7 @@ class Experiment:
     @cached_property
     def goal(self) -> GoalRegion:
         e = self.config.evaluation
-        angular = tuple(unit == "rad" for unit in self.system.state_units)
-        return GoalRegion(np.array(e.goal_center), np.array(e.goal_radius), angular)
+        return goal_region(self.system, e.goal_center, e.goal_radius)
 
     def evaluate(self, theta: np.ndarray, x0=None) -> Rollout:
         """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""

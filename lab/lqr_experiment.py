@@ -17,7 +17,7 @@ from lab.algorithms import adp_lqr, lqr, reinforce
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
 from lab.config import ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, evaluate, final_states_inside
+from lab.evaluation import GoalRegion, Rollout, evaluate, final_states_inside, goal_region
 from lab.systems import SYSTEMS
 from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold
@@ -182,8 +182,7 @@ class LQRExperiment:
     @cached_property
     def goal(self) -> GoalRegion:
         e = self.config.evaluation
-        angular = tuple(unit == "rad" for unit in self.system.state_units)
-        return GoalRegion(np.array(e.goal_center), np.array(e.goal_radius), angular)
+        return goal_region(self.system, e.goal_center, e.goal_radius)
 
     def evaluate(self, K: np.ndarray, x0=None) -> Rollout:
         e = self.config.evaluation

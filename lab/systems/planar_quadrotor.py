@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
+from lab.systems.rewards import quadratic_reward
 
 
 @dataclass(frozen=True)
@@ -108,10 +109,4 @@ class PlanarQuadrotor:
     def reward(self, kind: str, q=(1.0,) * 6, r=1.0):
         if kind != "quadratic":
             raise ValueError(f"planar_quadrotor has no reward {kind!r}; allowed: {list(self.rewards)}")
-        Q, u0 = np.diag(q), self.u_hover
-
-        def rho(x, u, x_next=None):
-            du = u - u0
-            return -np.einsum("ni,ij,nj->n", x, Q, x) - r * np.einsum("ni,ni->n", du, du)
-
-        return rho
+        return quadratic_reward(np.diag(q), r * np.eye(len(self.input_names)), self.u_hover)
