@@ -5,19 +5,55 @@ package versions; scalars per iterate go to the `iteration` timeline (buffered, 
 with `send_columns`); V and the greedy policy as images every few iterates; the
 final rollout on the `sim_time` timeline. `close()` flushes and finalizes the file;
 use the recorder as a context manager so that this also happens on exceptions and Ctrl-C.
+
+A server makes thousands of recordings a day, so a recording gives back what it took.
+rerun-sdk 0.41 keeps two native threads alive for every stream created with its default
+`send_properties=True` and for every blueprint stream that `save(default_blueprint=...)`
+makes; neither is released by `disconnect()` or by dropping the stream. The recorder
+therefore opens its streams without the automatic properties (it sends the name, the start
+time and its own properties itself), draws each layout's blueprint from one long-lived
+blueprint stream per layout, and sweeps the dropped stream with the SDK's orphan cleanup.
+The file is written as `run.rrd.part` and renamed to `run.rrd` once finalized, so a
+`run.rrd` is always complete; a write failure (a full disk) raises `RecordingError`.
 """
 
 import json
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+import rerun_bindings
+from rerun.recording_stream import RecordingStream
 
 from lab.colors import action_colors, image_of, to_uint8, viridis
 
 FLUSH_EVERY_S = 0.25
+APPLICATION_ID = "bellman-lab"
+
+
+class RecordingError(OSError):
+    """The recording could not be written (e.g. the disk is full); the partial file has been removed."""
+
+
+_blueprint_streams: dict[str, RecordingStream] = {}
+_blueprint_lock = threading.Lock()
+
+
+def _blueprint_storage(layout: str):
+    """The layout's default blueprint as in-memory storage, drawn from that layout's one blueprint stream."""
+    with _blueprint_lock:
+        stream = _blueprint_streams.get(layout)
+        if stream is None:
+            stream = RecordingStream._from_native(rerun_bindings.new_blueprint(
+                application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
+            _blueprint_streams[layout] = stream
+        memory = stream.memory_recording()
+        stream.set_time("blueprint", sequence=0)
+        default_blueprint(layout)._log_to_stream(stream)
+        return memory.storage
 
 
 def flatten(d: dict, prefix: str = "") -> dict[str, object]:
@@ -89,10 +125,13 @@ class RunRecorder:
     def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q",
                  timeline: str = "iteration"):
         self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.rec = rr.RecordingStream("bellman-lab", recording_id=f"{name}-{time.time_ns()}")
-        self.rec.save(str(self.path), default_blueprint=default_blueprint(layout))
+        self.rec = RecordingStream(APPLICATION_ID, recording_id=f"{name}-{time.time_ns()}", send_properties=False)
+        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout),
+                            recording=self.rec.to_native(), write_footer=True)
         self.rec.send_recording_name(name)
+        self.rec.send_recording_start_time_nanos(time.time_ns())
         self.rec.send_property("config", rr.AnyValues(**flatten(config)))
         self.rec.send_property("versions", rr.AnyValues(**versions))
         self.timeline = timeline  # "episode" for the online learners
@@ -213,12 +252,29 @@ class RunRecorder:
 
     # -- lifetime -------------------------------------------------------------------
     def close(self) -> None:
+        """Flush, finalize and rename the file; release the stream's threads. Raises RecordingError if the
+        file could not be written (its partial file is removed). Idempotent."""
         if self.closed:
             return
-        self.flush()
-        self.rec.flush()
-        self.rec.disconnect()
         self.closed = True
+        error = None
+        try:
+            self.flush()
+            self.rec.flush()
+        except Exception as err:  # the SDK's file writer died, e.g. "File-writer thread shut down prematurely"
+            error = err
+        finally:
+            self.rec.disconnect()
+            self.rec = None
+            rerun_bindings.flush_and_cleanup_orphaned_recordings()
+        try:
+            if error is None and rerun_bindings.check_for_rrd_footer(str(self.part)):
+                self.part.replace(self.path)
+                return
+        except Exception as err:
+            error = error or err
+        self.part.unlink(missing_ok=True)
+        raise RecordingError(f"could not write the recording {self.path}: {_reason(error, self.path.parent)}")
 
     def __enter__(self):
         return self
@@ -226,6 +282,17 @@ class RunRecorder:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+def _reason(error: Exception | None, folder: Path) -> str:
+    import shutil
+
+    try:
+        if shutil.disk_usage(folder).free < 1 << 20:
+            return "no space left on the device"
+    except OSError:
+        pass
+    return str(error) if error else "the file is incomplete"
 
 
 def read_recording(path: Path) -> dict[str, list]:
