@@ -7,10 +7,12 @@ and tooltips from the same `Field(description=..., ge=..., le=...)` declarations
 import difflib
 import json
 import math
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from lab import budget
 from lab.systems import SYSTEMS
 
 SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator", "cartpole",
@@ -24,10 +26,16 @@ ONLINE = ("q_learning", "sarsa", "actor_critic")
 ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
 
 MAX_GRID_POINTS = 250_000
+MAX_WEIGHT = 1e6
+
+Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
+Gain = Annotated[float, Field(ge=-1e4, le=1e4)]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    """No unknown keys, no NaN or ±inf anywhere (lists included), no silent coercion (true is not 1, "3" is not 3)."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True, allow_inf_nan=False)
 
 
 class AlgorithmConfig(Strict):
@@ -40,6 +48,13 @@ class AlgorithmConfig(Strict):
         min_length=1,
         description="approximators compared side by side (function_approximation)",
     )
+
+    @field_validator("compare")
+    @classmethod
+    def _distinct(cls, compare):
+        if len(set(compare)) != len(compare):
+            raise ValueError(f"each approximator at most once, got {compare}")
+        return compare
 
 
 class ApproximatorConfig(Strict):
@@ -66,21 +81,15 @@ class ApproximatorConfig(Strict):
 
 class RewardConfig(Strict):
     type: str = Field("quadratic", description="named reward of the plant")
-    q: list[float] = Field([5.0, 0.1], description="diagonal of the state weight Q (quadratic reward)")
-    r: float = Field(1.0, ge=0, le=1e6, description="input weight R (quadratic reward)")
-
-    @field_validator("q")
-    @classmethod
-    def _nonnegative(cls, q):
-        if any(w < 0 for w in q):
-            raise ValueError(f"weights must be >= 0, got {q}")
-        return q
+    q: list[Weight] = Field([5.0, 0.1], description="diagonal of the state weight Q (quadratic reward), each in "
+                            "[0, 1e6]")
+    r: float = Field(1.0, ge=0, le=MAX_WEIGHT, description="input weight R (quadratic reward)")
 
 
 class LQRConfig(Strict):
     """The LQR family: cost Σ γᵗ (xᵀQx + uᵀRu) with Q = diag(reward.q), R = reward.r · I, u = −Kx."""
 
-    initial_gain: list[float] = Field(
+    initial_gain: list[Gain] = Field(
         [], description="K₀ of policy iteration, row-major (inputs × states); empty = the zero gain")
     gain_scale: float = Field(1.0, ge=0, le=10, description="factor on the gain in the closed loop: u = −s K x")
     k: float | None = Field(None, ge=-10, le=10, description="a gain k of your own (one state, one input), "
@@ -123,8 +132,8 @@ class SwingUpConfig(Strict):
     k_d: float = Field(2.0, ge=0, le=200, description="elbow damping k_d of θ̈₂ = −k_p θ₂ − k_d θ̇₂, 1/s")
     k_e: float = Field(2.0, ge=0, le=200, description="energy gain k_e of τ_e = −k_e (E − E_top) θ̇₂")
     catch: float = Field(1000.0, gt=0, le=1e6, description="the LQR acts where (x − x_up)ᵀ P (x − x_up) < this")
-    q: list[float] = Field([10.0, 10.0, 1.0, 1.0], min_length=4, max_length=4,
-                           description="diagonal of the catching LQR's Q")
+    q: list[Weight] = Field([10.0, 10.0, 1.0, 1.0], min_length=4, max_length=4,
+                            description="diagonal of the catching LQR's Q")
     r: float = Field(1.0, gt=0, le=1e6, description="the catching LQR's R")
 
 
@@ -132,7 +141,8 @@ class EvaluationConfig(Strict):
     initial_state: list[float] = Field([-3.141592653589793, 0.0], description="start of the greedy rollout")
     duration_s: float = Field(3.0, gt=0, le=600, description="length of the greedy rollout, s")
     goal_center: list[float] = Field([0.0, 0.0], description="center of the goal region")
-    goal_radius: list[float] = Field([0.3, 3.0], description="half-widths of the goal box around its center")
+    goal_radius: list[Annotated[float, Field(ge=0)]] = Field([0.3, 3.0], description="half-widths of the goal box "
+                                                             "around its center, each ≥ 0")
     hold_s: float = Field(0.5, ge=0, le=600, description="success = inside the goal for the whole last hold_s")
 
 
@@ -191,13 +201,12 @@ class ExperimentConfig(Strict):
                 raise ValueError(f"actions must lie in [{lo:g}, {hi:g}] for {self.system}, got {bad}")
             if len(set(self.actions)) != len(self.actions):
                 raise ValueError(f"actions must be distinct, got {self.actions}")
-            for name in ("initial_state", "goal_center", "goal_radius"):
-                if len(getattr(self.evaluation, name)) != n:
-                    raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
+            self._fits_the_state_box(system, n)
         if system.rewards and self.reward.type not in system.rewards:
             raise ValueError(f"reward.type {self.reward.type!r} unknown for {self.system}; allowed: {list(system.rewards)}")
         if self.reward.type == "quadratic" and len(self.reward.q) != n:
             raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
+        budget.check(self, system)
         return self
 
     def _fits_lqr(self, system, n: int):
@@ -218,10 +227,28 @@ class ExperimentConfig(Strict):
                              f"got {len(self.lqr.initial_gain)}")
         if self.lqr.k is not None and (m, n) != (1, 1):
             raise ValueError(f"lqr.k is for a plant with one state and one input; {self.system} has {n} and {m}")
-        for name in ("initial_state", "goal_center", "goal_radius"):
-            if len(getattr(self.evaluation, name)) != n:
-                raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
+        self._fits_the_state_box(system, n)
+        budget.check(self, system)
         return self
+
+    def _fits_the_state_box(self, system, n: int) -> None:
+        """Starts and goals where the plant can be: within its state box widened by the box's width on each side
+        (so 1e308 is refused, a start a little outside the plotted box is not); goal half-widths up to the box's width."""
+        e = self.evaluation
+        for name in ("initial_state", "goal_center", "goal_radius"):
+            if len(getattr(e, name)) != n:
+                raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
+        width = system.x_high - system.x_low
+        low, high = system.x_low - width, system.x_high + width
+        for name in ("initial_state", "goal_center"):
+            x = np.array(getattr(e, name))
+            if np.any(x < low) | np.any(x > high):
+                box = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(low, high))
+                raise ValueError(f"evaluation.{name}: each state must lie in {box} for {self.system}, "
+                                 f"got {getattr(e, name)}")
+        if np.any(np.array(e.goal_radius) > width):
+            raise ValueError(f"evaluation.goal_radius: half-widths at most the state box's width "
+                             f"{[float(f'{w:.3g}') for w in width]} for {self.system}, got {e.goal_radius}")
 
 
 class ConfigError(ValueError):
@@ -270,7 +297,7 @@ def apply_overrides(data: dict, overrides: dict[str, Any]) -> dict:
 def describe_error(err: ValidationError) -> str:
     """The first problem of a pydantic error as one line: 'field: what is allowed (got value)'."""
     e = err.errors()[0]
-    loc = ".".join(str(p) for p in e["loc"])
+    loc = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in e["loc"]).lstrip(".")
     msg = e["msg"].removeprefix("Value error, ")
     got = e.get("input")
     shown = "" if isinstance(got, dict) or got is None or "got" in msg else f" (got {json.dumps(got, default=str)})"

@@ -16,6 +16,7 @@ from lab import LESSONS_DIR
 from lab.config import ConfigError, ExperimentConfig, describe_error, field_paths, make_config
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
+DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"
 
 
 class Control(BaseModel):

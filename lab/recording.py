@@ -276,6 +276,14 @@ class RunRecorder:
         self.part.unlink(missing_ok=True)
         raise RecordingError(f"could not write the recording {self.path}: {_reason(error, self.path.parent)}")
 
+    def discard(self) -> None:
+        """Close and delete the recording (a run that never started)."""
+        try:
+            self.close()
+        except RecordingError:
+            pass
+        self.path.unlink(missing_ok=True)
+
     def __enter__(self):
         return self
 

@@ -4,7 +4,6 @@
 browser session (paced, paused, stepped) drive the same code. `run_lesson` is the headless loop.
 """
 
-import json
 import platform
 import time
 from importlib.metadata import PackageNotFoundError, version
@@ -16,8 +15,11 @@ from lab import __version__
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
 from lab.experiment import make_experiment
+from lab.files import OutputError, npz_bytes, prepare_output, remove_if_empty, strict_json, write_atomic
 from lab.progress import Progress
 from lab.recording import RunRecorder
+from lab.signals import check as check_signals
+from lab.signals import deferred_signals, exit_code
 
 PACKAGES = ("numpy", "scipy", "control", "pydantic", "mujoco", "rerun-sdk", "viser")
 
@@ -51,21 +53,25 @@ class Run:
     def __init__(self, lesson_id: str, config, out_dir: Path):
         self.lesson_id, self.config = lesson_id, config
         self.exp = make_experiment(config)
-        self.out_dir = Path(out_dir)
-        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.out_dir = prepare_output(Path(out_dir), force=True)
         self.history: list[dict] = []
         self.last: Iterate | None = None
         self.rollout: Rollout | None = None  # the greedy rollout at the last snapshot
         self.stopped = self.converged = self.interrupted = False
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
-        self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
-                                    versions=versions(), layout=self.exp.layout,
-                                    timeline="episode" if config.is_online else "iteration")
+        try:
+            self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
+                                        versions=versions(), layout=self.exp.layout,
+                                        timeline="episode" if config.is_online else "iteration")
+        except Exception as err:
+            remove_if_empty(self.out_dir)
+            raise OutputError(f"could not start the recording in {self.out_dir}: {err}") from None
         try:
             self._iterates = self.exp.iterates()
-        except Exception:
-            self.recorder.close()
+        except BaseException:
+            self.recorder.discard()
+            remove_if_empty(self.out_dir)
             raise
 
     @property
@@ -107,9 +113,16 @@ class Run:
         self.history[-1]["return"] = self.rollout.discounted_return
 
     def finish(self, interrupted: bool = False) -> dict:
-        """Evaluate the last iterate, write summary.json and params.npz, close the recording. Idempotent."""
+        """Evaluate the last iterate, write summary.json and params.npz, close the recording. Idempotent.
+
+        Ctrl-C and SIGTERM wait until the files are written. Each file is written whole or not at all; if the
+        folder cannot take them (a full disk), none of the three is left and OutputError says why."""
         if self.summary is not None:
             return self.summary
+        with deferred_signals():
+            return self._finish(interrupted)
+
+    def _finish(self, interrupted: bool) -> dict:
         exp, cfg, last = self.exp, self.config, self.last
         self.interrupted = interrupted
         try:
@@ -141,10 +154,18 @@ class Run:
                 "recording": str(self.recording),
                 **extra,
             }
-            (self.out_dir / "summary.json").write_text(json.dumps(self.summary, indent=2))
-            self._save_params(self.out_dir / "params.npz")
-        finally:
+            write_atomic(self.out_dir / "params.npz", npz_bytes(exp.params(last)))
             self.recorder.close()
+            write_atomic(self.out_dir / "summary.json", strict_json(self.summary).encode())
+        except OSError as err:
+            for name in ("summary.json", "params.npz", "run.rrd"):
+                (self.out_dir / name).unlink(missing_ok=True)
+            raise OutputError(f"could not write the run into {self.out_dir}: {err.strerror or err}") from None
+        finally:
+            try:
+                self.recorder.close()
+            except OSError:
+                pass  # reported above
         return self.summary
 
     def close(self) -> None:
@@ -152,28 +173,36 @@ class Run:
         if self.summary is None:
             self.finish(interrupted=True)
 
-    def _save_params(self, path: Path) -> None:
-        np.savez(path, **self.exp.params(self.last))
-
 
 class Interrupted(Exception):
-    """Ctrl-C during a headless run; its files are written and hold every iterate so far."""
+    """Ctrl-C or SIGTERM during a headless run; its files are written and hold every iterate so far
+    (`summary` is None when the signal came before the run existed: nothing was written)."""
 
-    def __init__(self, summary: dict):
+    def __init__(self, summary: dict | None, signal: KeyboardInterrupt):
         super().__init__("interrupted")
         self.summary = summary
+        self.code = exit_code(signal)
+        self.reason = "terminated (SIGTERM)" if self.code == 143 else "interrupted"
 
 
 def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True) -> Run:
-    """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C."""
-    run = Run(lesson_id, config, out_dir)
+    """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C and SIGTERM."""
+    try:
+        run = Run(lesson_id, config, out_dir)
+    except KeyboardInterrupt as stop:
+        raise Interrupted(None, stop) from None
     progress = Progress(lesson_id, enabled=show_progress)
     try:
         while (it := run.step()) is not None:
             progress.update(it.k, it.delta)
-    except KeyboardInterrupt:
+            check_signals()
+    except KeyboardInterrupt as stop:
         progress.close()
-        raise Interrupted(run.finish(interrupted=True)) from None
+        try:
+            summary = run.finish(interrupted=True)
+        except KeyboardInterrupt:  # a second Ctrl-C while writing: the files are complete all the same
+            summary = run.summary
+        raise Interrupted(summary, stop) from None
     except BaseException:
         run.finish(interrupted=True)
         raise

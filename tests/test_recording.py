@@ -64,9 +64,9 @@ def test_recording_is_finalized_when_the_algorithm_raises(tmp_path, monkeypatch)
 @pytest.mark.slow
 def test_sigint_mid_run_leaves_a_readable_file_with_the_iterates_so_far(tmp_path):
     out = tmp_path / "run"
-    # A run that would take minutes: γ close to 1, tolerance 0 on a fine grid.
+    # A run that would take a minute: γ close to 1, tolerance 0 on a fine grid (within the run budget).
     cmd = [sys.executable, "-m", "lab", "run", "pendulum-fuzzy-q-iteration", "--out", str(out),
-           "--set", "gamma=0.9999", "--set", "algorithm.tol=0", "--set", "algorithm.max_iter=1000000",
+           "--set", "gamma=0.9999", "--set", "algorithm.tol=0", "--set", "algorithm.max_iter=100000",
            "--set", "approximator.grid=[201,101]"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})

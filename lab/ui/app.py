@@ -4,29 +4,48 @@ Binds 127.0.0.1 unless asked otherwise. viser silently moves to the next port wh
 requested one is busy; the lab refuses instead, so that the printed URL is the served one.
 """
 
+import errno
 import socket
 import threading
 from pathlib import Path
 
 import viser
 
-from lab.lessons import all_lessons
+from lab.lessons import DEFAULT_LESSON, all_lessons
 from lab.ui.session import Session
-
-DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"
 
 
 class PortInUse(RuntimeError):
     pass
 
 
-def check_port_free(host: str, port: int) -> None:
-    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
+class BadAddress(ValueError):
+    pass
+
+
+def check_address(host: str, port: int) -> None:
+    """Refuse a port out of range, an address that is not one of this machine's, and a port in use.
+
+    The probe binds as the web server does (SO_REUSEADDR), so the sockets a stopped server leaves in
+    TIME_WAIT do not count as "in use": a restart right after a stop works."""
+    if not 1 <= port <= 65535:
+        raise BadAddress(f"--port: must be in 1…65535 (got {port})")
+    try:
+        infos = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (socket.gaierror, UnicodeError) as err:
+        raise BadAddress(f"--host: {host!r} is not an address or a host name this machine knows "
+                         f"({getattr(err, 'strerror', None) or err}); e.g. 127.0.0.1 or 0.0.0.0") from None
+    family, _, _, _, sockaddr = infos[0]
+    with socket.socket(family, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
-            s.bind((host, port))
+            s.bind(sockaddr)
         except OSError as err:
-            raise PortInUse(f"port {port} on {host} is already in use ({err.strerror}); "
-                            f"stop the other server or pass --port with a free port") from None
+            if err.errno == errno.EADDRINUSE:
+                raise PortInUse(f"port {port} on {host} is already in use ({err.strerror}); "
+                                f"stop the other server or pass --port with a free port") from None
+            raise BadAddress(f"--host: cannot serve on {host} port {port} ({err.strerror}); use an address of "
+                             f"this machine, e.g. 127.0.0.1 or 0.0.0.0") from None
 
 
 class LabApp:
@@ -35,7 +54,7 @@ class LabApp:
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         if lesson not in self.lessons:
             raise ValueError(f"unknown lesson {lesson!r}; known lessons: {', '.join(self.lessons)}")
-        check_port_free(host, port)
+        check_address(host, port)
         self.default_lesson, self.runs_dir, self.animate = lesson, Path(runs_dir), animate
         self.server = viser.ViserServer(host=host, port=port, label="Bellman Lab", verbose=False)
         if self.server.get_port() != port:

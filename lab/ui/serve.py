@@ -1,18 +1,22 @@
-"""Command line of the web server (server.py and `lab serve`)."""
+"""Command line of the web server (server.py and `lab serve`).
+
+SIGTERM stops the server as Ctrl-C does: every open tab's run is finished into its folder
+(summary.json, params.npz, run.rrd) before the process exits.
+"""
 
 import argparse
 import sys
 import time
 from pathlib import Path
 
-from lab.config import ConfigError
-from lab.ui.app import DEFAULT_LESSON, LabApp, PortInUse
+from lab import signals
+from lab.lessons import DEFAULT_LESSON
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     parser = parser or argparse.ArgumentParser(prog="server.py", description="Serve Bellman Lab in the browser")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
-    parser.add_argument("--port", type=int, default=8080, help="port (default 8080); a busy port is an error")
+    parser.add_argument("--port", type=int, default=8080, help="port, 1…65535 (default 8080); a busy port is an error")
     parser.add_argument("--lesson", default=DEFAULT_LESSON, help=f"lesson a new tab opens (default {DEFAULT_LESSON})")
     parser.add_argument("--runs-dir", type=Path, default=Path("runs"), help="where each run's recording goes")
     parser.add_argument("--no-animation", action="store_true", help="start tabs with the plant animation off")
@@ -20,22 +24,35 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
 
 
 def serve(args) -> int:
+    from lab.config import ConfigError
+    from lab.files import OutputError, prepare_runs_dir
+    from lab.ui.app import LabApp, PortInUse
+
     try:
-        app = LabApp(args.host, args.port, args.lesson, args.runs_dir, animate=not args.no_animation)
-    except (PortInUse, ValueError, ConfigError) as err:
+        runs_dir = prepare_runs_dir(args.runs_dir)
+        app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation)
+    except (PortInUse, ValueError, ConfigError, OutputError) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
-    print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {args.runs_dir}/; Ctrl-C stops)",
+    print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/; Ctrl-C stops)",
           flush=True)
+    code = 0
     try:
         while True:
             time.sleep(1.0)
-    except KeyboardInterrupt:
-        print("stopping: closing sessions and their recordings", file=sys.stderr)
+    except KeyboardInterrupt as stop:
+        code = 0 if not isinstance(stop, signals.Terminated) else signals.exit_code(stop)
+        print("stopping: finishing every tab's run and its recording", file=sys.stderr, flush=True)
     finally:
-        app.stop()
-    return 0
+        with signals.deferred_signals():
+            app.stop()
+    return code
 
 
 def main(argv: list[str] | None = None) -> int:
-    return serve(build_parser().parse_args(argv))
+    signals.install()
+    try:
+        return serve(build_parser().parse_args(argv))
+    except KeyboardInterrupt as stop:
+        print("lab: interrupted before the server started", file=sys.stderr)
+        return signals.exit_code(stop)

@@ -1,0 +1,117 @@
+"""What one run may cost, estimated from the config's sizes before it starts.
+
+A server shared by a class and a teacher's batch of runs both need every run bounded: a
+run is refused when its estimate exceeds MEMORY_BUDGET_BYTES of memory or TIME_BUDGET_S
+of compute on this kind of machine (2 cores). The estimates are upper bounds from the sizes
+that drive the work (grid points × actions, samples × features × actions, episodes × steps,
+iterations); the rates are conservative figures of `benchmarks/` (e.g. fuzzy Q-iteration
+moves 6e8 interpolation weights per second, online Q-learning 57 000 steps per second).
+The message names the fields that size the work and the budget.
+"""
+
+import math
+from dataclasses import dataclass
+
+MEMORY_BUDGET_BYTES = 4 << 30
+TIME_BUDGET_S = 30 * 60
+FLOPS = 1e8            # multiply-adds per second of the batched numpy/scipy kernels (conservative)
+STEPS_PER_S = 2e4      # online environment steps per second, learning included (conservative; 57 000 measured)
+REPLAYED_PER_S = 2e5   # replayed transitions per second (conservative; 32 per step at 15 700 steps/s measured)
+HISTORY_BYTES = 600    # one iterate's entry in summary.json's history, in memory
+
+
+@dataclass(frozen=True)
+class Estimate:
+    bytes: float
+    seconds: float
+    memory_driver: str   # "samples × features × actions" in words, with the fields to lower
+    time_driver: str
+
+
+def _features(config) -> tuple[int, int]:
+    """(number of features, nonzeros per state) of the configured basis."""
+    a = config.approximator
+    points = math.prod(a.grid)
+    if a.type == "tiles":
+        per_tiling = math.prod(g + 1 for g in a.grid)
+        return a.tilings * per_tiling, a.tilings
+    if a.type == "interpolation":
+        return points, 2 ** len(a.grid)
+    if a.type == "tabular":
+        return points, 1
+    if a.type == "mlp":
+        return a.hidden * (len(a.grid) + 2) + 1, a.hidden * (len(a.grid) + 2) + 1
+    if a.type == "llr":
+        return a.k * (len(a.grid) + 1), a.k * (len(a.grid) + 1)
+    return points, points  # rbf: dense
+
+
+def estimate(config, system) -> Estimate:
+    name = config.algorithm.name
+    max_iter = config.algorithm.max_iter
+    m = len(config.actions)
+    history = HISTORY_BYTES * max_iter
+    if name in ("q_iteration", "fuzzy_q_iteration"):
+        n, nnz = _features(config)
+        per_sweep = n * m * nnz
+        return Estimate(history + 40.0 * per_sweep + 24.0 * n * m, max_iter * per_sweep / FLOPS,
+                        f"approximator.grid ({n} points) × {m} actions × {nnz} interpolation weights",
+                        f"algorithm.max_iter ({max_iter}) sweeps of {n} points × {m} actions")
+    if name in ("fitted_q_iteration", "lspi"):
+        n, nnz = _features(config)
+        s = config.samples
+        width = 8.0 if nnz == n else 12.0  # a dense float, or a sparse entry with its index
+        per_iter = s * nnz * (2 + m) + (n * m) ** 2 * (1 + n * m / max(s, 1))
+        return Estimate(history + width * s * nnz * (2 + m) + 8.0 * (n * m) ** 2,
+                        max_iter * per_iter / FLOPS,
+                        f"samples ({s}) × {nnz} active features × ({m} actions + 2)",
+                        f"algorithm.max_iter ({max_iter}) least-squares fits of {s} samples × {n * m} weights")
+    if name == "function_approximation":
+        n, nnz = _features(config)
+        s = config.samples
+        epochs = config.approximator.epochs if "mlp" in config.algorithm.compare else 1
+        return Estimate(8.0 * s * n * 3, s * n * epochs / FLOPS,
+                        f"samples ({s}) × {n} features", f"samples ({s}) × {n} features × {epochs} MLP epochs")
+    if name in ("q_learning", "sarsa", "actor_critic"):
+        o = config.online
+        steps = max_iter * math.ceil(o.episode_s / system.dt)
+        replayed = steps * o.replay_batch if o.replay and name == "q_learning" else 0
+        return Estimate(history + 8.0 * math.prod(config.approximator.grid) * m + 64.0 * min(steps, 100_000),
+                        steps / STEPS_PER_S + replayed / REPLAYED_PER_S, "the basis",
+                        f"algorithm.max_iter ({max_iter}) episodes × {math.ceil(o.episode_s / system.dt)} steps"
+                        + (f" with online.replay_batch ({o.replay_batch}) replayed per step" if replayed else ""))
+    if name == "reinforce":
+        o = config.online
+        steps = math.ceil(o.episode_s / system.dt)
+        return Estimate(history + 8.0 * o.batch * steps * 4, max_iter * o.batch * steps * 20 / FLOPS,
+                        f"online.batch ({o.batch}) episodes × {steps} steps",
+                        f"algorithm.max_iter ({max_iter}) gradient steps × online.batch ({o.batch}) episodes × "
+                        f"{steps} steps")
+    if name in ("lqr_q_learning", "hdp"):
+        c = config.lqr
+        n = len(system.x_low) + len(system.input_names)
+        per_iter = c.samples_per_iter * n ** 4 + (c.actor_steps if name == "hdp" else 0) * n ** 2
+        return Estimate(history + 8.0 * c.samples_per_iter * n ** 2, max_iter * per_iter / FLOPS,
+                        f"lqr.samples_per_iter ({c.samples_per_iter})",
+                        f"algorithm.max_iter ({max_iter}) iterations × lqr.samples_per_iter ({c.samples_per_iter})")
+    n = len(system.x_low)
+    return Estimate(history, max_iter * n ** 3 / FLOPS, "the plant", f"algorithm.max_iter ({max_iter}) iterations")
+
+
+def check(config, system) -> None:
+    """Raise ValueError, naming what sizes the work and the budget, if the run would exceed it."""
+    e = estimate(config, system)
+    if e.bytes > MEMORY_BUDGET_BYTES:
+        raise ValueError(f"{e.memory_driver} need ≈ {_bytes(e.bytes)} of memory; one run may use at most "
+                         f"{_bytes(MEMORY_BUDGET_BYTES)} (make one of them smaller)")
+    if e.seconds > TIME_BUDGET_S:
+        raise ValueError(f"{e.time_driver} may take up to ≈ {_duration(e.seconds)} on this machine; one run may "
+                         f"take at most {_duration(TIME_BUDGET_S)} (make one of them smaller)")
+
+
+def _bytes(b: float) -> str:
+    return f"{b / 2**30:.1f} GiB" if b >= 2**30 else f"{b / 2**20:.0f} MiB"
+
+
+def _duration(s: float) -> str:
+    return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min" if s >= 60 else f"{s:.0f} s"

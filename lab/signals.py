@@ -1,0 +1,63 @@
+"""SIGTERM handled like Ctrl-C, and both held back while a run's files are written.
+
+`timeout`, systemd, docker and batch schedulers stop a process with SIGTERM; the lab treats it
+as Ctrl-C (raising `Terminated`, a KeyboardInterrupt), so the same code writes the partial run.
+While `deferred_signals()` is active (writing summary.json, params.npz and the recording) both
+signals are only noted, and raised as soon as the files are complete.
+"""
+
+import contextlib
+import signal
+import threading
+
+STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
+EXIT_CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
+
+
+requested: int | None = None  # the first stop signal received; some libraries swallow KeyboardInterrupt
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM: stop as Ctrl-C does (exit code 143 instead of 130)."""
+
+
+def _raise(signum, frame):
+    global requested
+    requested = requested or signum
+    raise Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
+
+
+def check() -> None:
+    """Raise the stop signal received earlier, in case an import or a library caught its KeyboardInterrupt."""
+    if requested is not None:
+        raise Terminated() if requested == signal.SIGTERM else KeyboardInterrupt()
+
+
+def install() -> None:
+    """Ctrl-C and SIGTERM raise in the main thread, whatever a library imported before set them to."""
+    for s in STOP_SIGNALS:
+        signal.signal(s, _raise)
+
+
+def exit_code(err: KeyboardInterrupt) -> int:
+    return EXIT_CODES[signal.SIGTERM if isinstance(err, Terminated) else signal.SIGINT]
+
+
+@contextlib.contextmanager
+def deferred_signals():
+    """Note Ctrl-C and SIGTERM instead of raising them for the duration; the first one noted is raised after."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # Python runs signal handlers in the main thread only
+        return
+    noted: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    if noted:
+        handler = previous[noted[0]]
+        if callable(handler):
+            handler(noted[0], None)
+        raise KeyboardInterrupt()
