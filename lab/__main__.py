@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     from lab.config import ConfigError
-    from lab.files import OutputError
+    from lab.files import BadOutput, OutputError
 
     try:
         if args.command == "serve":
@@ -125,9 +125,9 @@ def _main(argv: list[str] | None) -> int:
     except ConfigError as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
-    except OutputError as err:
+    except OutputError as err:  # a bad path is invalid input; a full or unwritable disk is not
         print(f"lab: {err}", file=sys.stderr)
-        return 2
+        return 2 if isinstance(err, BadOutput) else 1
 
 
 if __name__ == "__main__":

@@ -19,7 +19,11 @@ MIN_FREE_BYTES = 64 << 20  # a run's summary, parameters and recording fit easil
 
 
 class OutputError(OSError):
-    """The output folder cannot take the run's files: one line saying which folder and why."""
+    """The output folder cannot take the run's files (full, unwritable): one line saying which folder and why."""
+
+
+class BadOutput(OutputError):
+    """The output path itself is wrong (empty, a file, a folder that already holds a run): invalid input."""
 
 
 def finite_or_none(obj):
@@ -71,14 +75,14 @@ def prepare_output(out: Path, force: bool = False) -> Path:
     MIN_FREE_BYTES free.
     """
     if str(out).strip() == "":
-        raise OutputError("--out: an empty path; name a folder, e.g. --out runs/my-run")
+        raise BadOutput("--out: an empty path; name a folder, e.g. --out runs/my-run")
     out = Path(out)
     try:
         return _prepare(out, force)
     except OutputError:
         raise
     except OSError as err:
-        raise OutputError(f"--out {_short(out)}: cannot use it ({err.strerror or err})") from None
+        raise BadOutput(f"--out {_short(out)}: cannot use it ({err.strerror or err})") from None
 
 
 def _short(path: Path) -> str:
@@ -90,14 +94,14 @@ def _prepare(out: Path, force: bool) -> Path:
     for parent in [out, *out.parents]:
         if parent.exists() and not parent.is_dir():
             where = "is" if parent == out else f"lies under {parent}, which is"
-            raise OutputError(f"--out {out}: {where} a file, not a folder")
+            raise BadOutput(f"--out {out}: {where} a file, not a folder")
     if (out / "summary.json").exists() and not force:
-        raise OutputError(f"--out {out}: already holds a run (summary.json); pass --force to overwrite it "
+        raise BadOutput(f"--out {out}: already holds a run (summary.json); pass --force to overwrite it "
                           f"or choose another folder")
     existing = next(p for p in [out, *out.parents, Path(".")] if p.exists())
     usage = shutil.disk_usage(existing)
     if usage.total == 0:
-        raise OutputError(f"--out {out}: {existing} is a virtual file system (like /proc or /sys), not a disk")
+        raise BadOutput(f"--out {out}: {existing} is a virtual file system (like /proc or /sys), not a disk")
     free = usage.free
     if free < MIN_FREE_BYTES:
         raise OutputError(f"--out {out}: only {free / 2**20:.1f} MiB free on its disk; a run needs at least "
@@ -115,7 +119,7 @@ def prepare_runs_dir(runs_dir: Path) -> Path:
     try:
         return prepare_output(runs_dir, force=True)
     except OutputError as err:
-        raise OutputError(str(err).replace("--out", "--runs-dir", 1)) from None
+        raise type(err)(str(err).replace("--out", "--runs-dir", 1)) from None
 
 
 def remove_if_empty(folder: Path) -> None:

@@ -44,6 +44,42 @@ class Control(BaseModel):
                 raise ValueError(f"control {self.key!r}: options must be some of {list(allowed)}, got {self.options}")
         return self
 
+    def bounds(self) -> tuple[float | None, float | None]:
+        """The page's range of this control: the lesson's min/max, else the config field's bounds."""
+        lo, hi = field_bounds(field_paths()[self.key])
+        return (self.min if self.min is not None else lo), (self.max if self.max is not None else hi)
+
+    def check(self, value: Any) -> None:
+        """The page accepts only what the lesson's control offers (the server checks it; the widget may not):
+        numbers, and each number of a list, within `bounds()`; one of `options`. Raises ValueError."""
+        if self.options is not None and isinstance(value, str):
+            if value not in self.options:
+                raise ValueError(f"must be one of {self.options} on this page (got {value!r})")
+            return
+        lo, hi = self.bounds()
+        numbers = value if isinstance(value, list) else [value]
+        for v in numbers:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue  # booleans and texts are the config's to check
+            if (lo is not None and v < lo) or (hi is not None and v > hi):
+                where = f"[{lo:g}, {hi:g}]" if lo is not None and hi is not None else \
+                    f"≥ {lo:g}" if lo is not None else f"≤ {hi:g}"
+                raise ValueError(f"must lie in {where} on this page (got {v:g}; `lab run` takes the field's "
+                                 f"full range)")
+
+
+def field_bounds(info) -> tuple[float | None, float | None]:
+    """(lower, upper) bounds of a pydantic field from its ge/gt/le/lt metadata."""
+    from annotated_types import Ge, Gt, Le, Lt
+
+    lo = hi = None
+    for m in info.metadata:
+        if isinstance(m, (Ge, Gt)):
+            lo = m.ge if isinstance(m, Ge) else m.gt
+        if isinstance(m, (Le, Lt)):
+            hi = m.le if isinstance(m, Le) else m.lt
+    return lo, hi
+
 
 class Lesson(BaseModel):
     model_config = ConfigDict(extra="forbid")

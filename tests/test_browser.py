@@ -130,17 +130,18 @@ def test_bad_input_shows_a_message_and_the_run_goes_on(app, open_tab):
     message.wait_for(timeout=30_000)
 
     type_into(text_box(page, "actions"), "-3, 0, 7")
-    page.get_by_text("actions must lie in [-3, 3] for pendulum, got [7.0] — the previous run goes on").wait_for(timeout=30_000)
+    page.get_by_text("actions must lie in [-3, 3] for pendulum, got [7.0] — kept the previous value; the previous "
+                     "run goes on").first.wait_for(timeout=30_000)
 
     assert session.run is run and session.runs_started == 2 and readout(page, "recording") == recording
     assert run.summary["converged"] and len(read_recording(run.recording)["/convergence/delta"]) >= 1
     assert readout(page, "state") == "converged" and session.thread.is_alive()
-    type_into(number_box(page, "tolerance"), "-1")  # a number box with a bound below
-    page.get_by_text("algorithm.tol: Input should be greater than or equal to 0 (got -1.0) — the previous run goes on").wait_for(
+    type_into(text_box(page, "tolerance"), "-1")  # a number box with a bound below
+    page.get_by_text("tolerance: algorithm.tol: must lie in [0, 1e+06] on this page (got -1").first.wait_for(
         timeout=30_000)
     assert session.run is run
-    type_into(number_box(page, "γ (discount)"), "1.5")  # out of the field's range [0, 1), as typed
-    page.get_by_text("gamma: Input should be less than or equal to 1 (got 1.5) — the previous run goes on").wait_for(timeout=30_000)
+    type_into(number_box(page, "γ (discount)"), "1.5")  # beyond the slider, typed into its number box
+    page.get_by_text("γ (discount): must lie in [0.5, 0.999] (got 1.5); kept 0.98").first.wait_for(timeout=30_000)
     type_into(number_box(page, "γ (discount)"), "0.97")  # and a good value still works afterwards
     wait_until(lambda: readout(page, "gamma") == "0.97", what="a run after the bad input")
     assert session.config.algorithm.tol == 1e-5  # the bad tolerance never reached a run

@@ -333,17 +333,24 @@ class QuadrotorView(BalanceView):
         self.gizmo = self.put(s.add_transform_controls("/target", scale=0.35, disable_rotations=True,
                                                        position=tuple(np.array(sc.PLANT_ORIGIN) + self.scale * self.target)))
         self.put(s.add_icosphere("/target/ball", radius=0.04, color=(40, 180, 90)))
-        self.gizmo.on_update(lambda e: session.post(lambda p=tuple(e.target.position): self._move_target(p)))
+        self.gizmo.on_update(lambda e: session.post(lambda p=tuple(e.target.position): self._move_target(p)))  # checked in _move_target
         with self.client.gui.add_folder("Flight", order=840) as folder:
             self.gui.append(folder)
             self.push_button = self.client.gui.add_button("push it", hint="knock the quadrotor: a kick to its velocities")
             self.home_button = self.client.gui.add_button("target back to hover", hint="the setpoint back to the origin")
             self.flight = self.client.gui.add_html("")
-        self.push_button.on_click(lambda _: session.post(self._push))
-        self.home_button.on_click(lambda _: session.post(lambda: self._move_target(sc.PLANT_ORIGIN, move_gizmo=True)))
+        session.guard.on_update(self.push_button, lambda _: session.post(self._push))
+        session.guard.on_update(self.home_button,
+                                lambda _: session.post(lambda: self._move_target(sc.PLANT_ORIGIN, move_gizmo=True)))
 
     def _move_target(self, scene_position, move_gizmo: bool = False) -> None:
-        self.target = (np.asarray(scene_position, float) - sc.PLANT_ORIGIN) / self.scale
+        target = (np.asarray(scene_position, float) - sc.PLANT_ORIGIN) / self.scale
+        if target.shape != (3,) or not np.all(np.abs(target) <= self.system.x_high[:3]):  # NaN fails too
+            self.session.guard.report(f"target: must lie within ±{self.system.x_high[0]:g} m of the start "
+                                      f"(got {np.round(target, 3).tolist()}); kept the previous target")
+            self.gizmo.position = tuple(np.asarray(self.target) * self.scale + sc.PLANT_ORIGIN)
+            return
+        self.target = target
         if move_gizmo:
             self.gizmo.position = tuple(scene_position)
 

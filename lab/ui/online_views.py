@@ -2,11 +2,13 @@
 against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
 
 import html
+from collections import deque
 
 import numpy as np
 
 from lab.colors import to_uint8, viridis
 from lab.ui import scene as sc
+from lab.ui.session import decimated
 from lab.ui.views import StateSpaceView, legend_html
 
 MOVING_AVERAGE = 20
@@ -43,7 +45,7 @@ class OnlineView(StateSpaceView):
             c = np.cumsum(np.concatenate([[0.0], r]))
             lo = np.maximum(0, np.arange(len(r)) + 1 - MOVING_AVERAGE)
             mean = (c[1:] - c[lo]) / (np.arange(1, len(r) + 1) - lo)
-            self.curve.data = (k, r, mean, np.full(len(r), self.reference))
+            self.curve.data = decimated(k, r, mean, np.full(len(r), self.reference))
 
     def _step_plant(self, run, dt: float) -> None:
         """Replay the newest finished episode's states in MuJoCo at the animation speed, then take the next one."""
@@ -51,7 +53,7 @@ class OnlineView(StateSpaceView):
             return
         if self.replay is None or self.replay_at >= len(self.replay):
             self.replay, self.replay_at, self.replay_of = run.last.trajectory, 0, run.last.k
-            self.trajectory = []
+            self.trajectory = deque(maxlen=sc.TRAIL + 1)
         steps = max(1, int(round(dt * self.anim_speed / run.exp.system.dt)))  # states are one control period apart
         chunk = self.replay[self.replay_at:self.replay_at + steps]
         self.replay_at += steps

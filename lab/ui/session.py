@@ -22,6 +22,7 @@ import numpy as np
 from lab.config import ConfigError
 from lab.narrative import to_html
 from lab.runner import Run, default_out_dir
+from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView
 from lab.ui.views import view_for
 
@@ -29,6 +30,7 @@ DEBOUNCE_S = 0.3
 FRAME_S = 0.05
 WORK_BUDGET_S = 0.03
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
+MAX_PLOT_POINTS = 1000  # points sent per chart series: a chart is a few hundred pixels wide
 _run_numbers = itertools.count(1)
 
 
@@ -43,12 +45,21 @@ def check_page_cap(lesson, config) -> None:
 def merge_changes(lesson, overrides: dict, staged: dict):
     """Apply staged control values one by one on top of the accepted overrides.
 
-    Returns (accepted overrides, config of the last good change or None, {key: error}); a bad
-    value is skipped, so that it cannot swallow a good one staged in the same debounce window.
+    Each value must be one the lesson's control offers (its min/max, its options: checked here, at
+    the server, whatever the widget sent) and give a valid config. Returns (accepted overrides,
+    config of the last good change or None, {key: error}); a bad value is skipped, so that it
+    cannot swallow a good one staged in the same debounce window.
     """
+    controls = {c.key: c for c in lesson.controls}
     accepted, config, errors = dict(overrides), None, {}
     for key, value in staged.items():
         try:
+            if key not in controls:
+                raise ConfigError(f"{key}: this lesson's page has no such control")
+            try:
+                controls[key].check(value)
+            except ValueError as err:
+                raise ConfigError(f"{key}: {err}") from None
             candidate = lesson.experiment_config({**accepted, key: value})
             check_page_cap(lesson, candidate)
         except ConfigError as err:
@@ -56,6 +67,15 @@ def merge_changes(lesson, overrides: dict, staged: dict):
             continue
         accepted[key], config = value, candidate
     return accepted, config, errors
+
+
+def decimated(x: np.ndarray, *ys: np.ndarray, points: int = MAX_PLOT_POINTS) -> tuple[np.ndarray, ...]:
+    """At most `points` evenly spaced samples of a series (the first and the last kept): what a chart can show."""
+    n = len(x)
+    if n <= points:
+        return (x, *ys)
+    keep = np.unique(np.linspace(0, n - 1, points).round().astype(int))
+    return (x[keep], *(y[keep] for y in ys))
 
 
 class Session:
@@ -81,6 +101,8 @@ class Session:
         self.started_at = self.changed_at = 0.0
         self.frames = 0
         self._plotted = self._readout_html = None
+        self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
+        self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
         self.post(lambda: self._build(lesson_id))
         self.thread.start()
@@ -118,16 +140,31 @@ class Session:
                 self._guarded(lambda: self._advance(deadline=min(next_frame, time.monotonic() + WORK_BUDGET_S)))
         finally:
             if self.run is not None:
-                self.run.close()
+                try:
+                    self.run.close()
+                except OSError as err:
+                    print(f"lab: tab {self.client.client_id}: {err}", file=sys.stderr)
             self.closed.set()
 
     def _guarded(self, fn: Callable[[], None]) -> None:
-        """Run one piece of the session's work; a failure is reported in the page, the session lives on."""
+        """Run one piece of the session's work; a failure is reported in the page, the session lives on.
+        A failure that repeats (a frame that fails 20 times a second) is logged and shown once."""
         try:
             fn()
         except Exception as err:
+            key = f"{type(err).__name__}: {err}"
+            if key in self.failures:
+                return
+            self.failures.add(key)
             traceback.print_exc(file=sys.stderr)
             self.status.content = f"⚠ internal error: {html.escape(repr(err))} (details in the server's log)"
+
+    def _refuse_input(self, text: str) -> None:
+        """A value no widget of the page could have sent (a crafted message): refused, said once in the log."""
+        self.status.content = f"⚠ {html.escape(text)}"
+        if text not in self.failures:
+            self.failures.add(text)
+            print(f"lab: tab {self.client.client_id}: refused {text}", file=sys.stderr)
 
     def _busy(self) -> bool:
         return self.run is not None and self.playing and not self.run.stopped
@@ -160,11 +197,12 @@ class Session:
             self.return_plot = gui.add_uplot(
                 data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "return", "stroke": "#c0392b", "width": 2}),
                 scales={"x": {"time": False, "auto": True}}, title="return of the greedy policy", aspect=1.6)
-        self.picker.on_update(lambda e: self.post(lambda: self._load(e.target.value)))
-        self.play_button.on_click(lambda _: self.post(self._toggle_play))
-        self.step_button.on_click(lambda _: self.post(self._step_once))
-        self.reset_button.on_click(lambda _: self.post(lambda: self._start_run(self.config)))
-        self.speed_box.on_update(lambda e: self.post(lambda: self._set_speed(e.target.value)))
+        guard = self.guard
+        guard.on_update(self.picker, lambda e: self.post(lambda: self._load(e.target.value)))
+        guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
+        guard.on_update(self.step_button, lambda _: self.post(self._step_once))
+        guard.on_update(self.reset_button, lambda _: self.post(lambda: self._start_run(self.config)))
+        guard.on_update(self.speed_box, lambda e: self.post(lambda: self._set_speed(e.target.value)))
         self._load(lesson_id)
 
     def _load(self, lesson_id: str) -> None:
@@ -182,6 +220,7 @@ class Session:
         with self.params_folder:
             rewards = list(self._system().rewards)
             self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed,
+                                                self.guard,
                                                 options=c.options or (rewards if c.key == "reward.type" else None))
                              for c in lesson.controls}
         with self.lab_tab:
@@ -236,9 +275,13 @@ class Session:
                         self._show_error(key, f"{key}: {reason}")
 
     def _show_error(self, key: str, message: str) -> None:
-        """A bad value: say so beside its control; the running run and its recording go on untouched."""
-        if key in self.controls:
-            self.controls[key].show_error(message + " — the previous run goes on.")
+        """A bad value: say so beside its control, and put the control back to the value in use, so that the
+        refused value is not sent again with the next change; the running run and its recording go on untouched."""
+        control = self.controls.get(key)
+        if control is not None:
+            message = f"{control.label}: {message}"
+            control.show_error(message + " — kept the previous value; the previous run goes on.")
+            control.set(self.overrides.get(key, self._value_of(key)))
         self.status.content = f"⚠ {html.escape(message)}"
 
     # -- runs ------------------------------------------------------------------------------
@@ -248,15 +291,15 @@ class Session:
         tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
         try:
             run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
-        except (ValueError, np.linalg.LinAlgError) as err:
+        except (ValueError, np.linalg.LinAlgError, OSError) as err:  # OSError: the runs folder is full or unwritable
             return self._refused(str(err))
         try:
             first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
-            run.finish(interrupted=True)
-            return self._refused(str(err))
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as err:
+            self._finish_quietly(run, interrupted=True)
+            return self._refused(str(err) or type(err).__name__)
         if self.run is not None:
-            self.run.close()
+            self._finish_quietly(self.run, interrupted=True)
         self.run, self.config = run, config
         self.runs_started += 1
         self.started_at = time.monotonic()
@@ -266,10 +309,17 @@ class Session:
         if first is not None:
             self.view.on_iterate(first)
         if run.stopped:
-            run.finish()
+            self._finish_quietly(run)
         self._plots()
         self._readout()
         return None
+
+    def _finish_quietly(self, run: Run, interrupted: bool = False) -> None:
+        """Finish a run; a failure to write its files (a full disk) is reported in the page, the session goes on."""
+        try:
+            run.finish(interrupted=interrupted)
+        except OSError as err:
+            self.status.content = f"⚠ {html.escape(str(err))}"
 
     def _refused(self, reason: str) -> str:
         keeps = " — the previous run goes on." if self.run is not None else ""
@@ -293,15 +343,15 @@ class Session:
     def _step(self, run: Run) -> None:
         try:
             it = run.step()
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as err:
             run.stopped = True
-            run.finish(interrupted=True)  # keep what was recorded
-            self.status.content = f"⚠ the algorithm stopped: {html.escape(str(err))}"
+            self._finish_quietly(run, interrupted=True)  # keep what was recorded
+            self.status.content = f"⚠ the algorithm stopped: {html.escape(str(err) or type(err).__name__)}"
             return
         if it is not None:
             self.view.on_iterate(it)
         if run.stopped:
-            run.finish()
+            self._finish_quietly(run)
 
     def _step_once(self) -> None:
         self.playing = False
@@ -333,9 +383,10 @@ class Session:
             return
         self._plotted = (id(self.run), n)
         positive = [e for e in h if e["delta"] > 0]  # a log axis has no 0 (an exact fixed point)
-        self.delta_plot.data = (np.array([e["k"] for e in positive], float), np.array([e["delta"] for e in positive]))
+        self.delta_plot.data = decimated(np.array([e["k"] for e in positive], float),
+                                         np.array([e["delta"] for e in positive], float))
         ret = [(e["k"], e["return"]) for e in h if "return" in e]
-        self.return_plot.data = (np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
+        self.return_plot.data = decimated(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
 
     def _readout(self) -> None:
         run = self.run

@@ -7,6 +7,7 @@ A view is built for one lesson and removed when the learner picks another. The s
 
 import html
 import time
+from collections import deque
 
 import numpy as np
 
@@ -101,7 +102,7 @@ class AnimatedPlantView(View):
         self.animate = session.animate_default
         self.anim_speed = 1.0
         self.start = np.array(config.evaluation.initial_state, float)
-        self.trajectory: list[np.ndarray] = []
+        self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
         gui = self.client.gui
         post = session.post
         with gui.add_folder("View") as folder:
@@ -119,11 +120,12 @@ class AnimatedPlantView(View):
                                initial_value=float(self.start[i]), hint="initial state of the animation")
                 for i, name in enumerate(self.system.state_names)]
             self.restart_button = gui.add_button("restart animation")
-        self.animate_box.on_update(lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
-        self.speed_box.on_update(lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
+        guard = session.guard
+        guard.on_update(self.animate_box, lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
+        guard.on_update(self.speed_box, lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
         for slider in self.start_sliders:
-            slider.on_update(lambda _: post(self._restart_from_sliders))
-        self.restart_button.on_click(lambda _: post(self._restart_animation))
+            guard.on_update(slider, lambda _: post(self._restart_from_sliders))
+        guard.on_update(self.restart_button, lambda _: post(self._restart_animation))
         s = self.client.scene
         self.sim = MujocoPlant(self.system.name, self.system.dt) if self.system.name in BINDINGS else None
         if self.sim is not None:
@@ -154,7 +156,7 @@ class AnimatedPlantView(View):
         self._restart_animation()
 
     def _restart_animation(self) -> None:
-        self.trajectory = [self.start.copy()]
+        self.trajectory = deque([self.start.copy()], maxlen=sc.TRAIL + 1)
         self.t_anim = 0.0
         if self.sim is not None:
             self.sim.set_state(self.start)
@@ -194,7 +196,7 @@ class AnimatedPlantView(View):
 
     def _draw_trajectory(self) -> None:
         """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
-        states = np.array(self.trajectory[-(sc.TRAIL + 1):])[:, self.map_axes]
+        states = np.array(self.trajectory)[:, self.map_axes]
         units = getattr(self.system, "state_units", ())
         center = (self.low + self.high) / 2
         for j, axis in enumerate(self.map_axes):  # an angle is drawn at its turn nearest to the map's centre
@@ -232,8 +234,8 @@ class StateSpaceView(AnimatedPlantView):
                                                hint="what the 3D surface shows")
         self.show_centers = gui.add_checkbox("basis centers", False, hint="show the basis centers on the policy map")
         self.legend = gui.add_html("")
-        self.surface_choice.on_update(lambda _: self.session.post(self._invalidate))
-        self.show_centers.on_update(lambda _: self.session.post(self._invalidate))
+        self.session.guard.on_update(self.surface_choice, lambda _: self.session.post(self._invalidate))
+        self.session.guard.on_update(self.show_centers, lambda _: self.session.post(self._invalidate))
         names = list(self.system.state_names)
         if len(names) > 2:  # a plant of more states: the surface and the map show a 2-D slice
             axes = getattr(self.system, "roa_axes", (0, 1))
@@ -249,7 +251,7 @@ class StateSpaceView(AnimatedPlantView):
                                                 hint="the value of this state on the slice (when it is not an axis)")
                                  for i, name in enumerate(names)]
             for handle in (self.slice_x, self.slice_y, *self.slice_values):
-                handle.on_update(lambda _: self.session.post(self._set_slice))
+                self.session.guard.on_update(handle, lambda _: self.session.post(self._set_slice))
 
     surface_name = "V = max_u Q"
 
@@ -267,7 +269,7 @@ class StateSpaceView(AnimatedPlantView):
         self.cut = Slice((i, j), tuple(float(h.value) for h in self.slice_values))
         self.map_axes = [i, j]
         self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
-        self.trajectory = self.trajectory[-1:]
+        self.trajectory = deque([self.trajectory[-1]], maxlen=sc.TRAIL + 1)
         self._label_surface()
         self._invalidate()
 

@@ -2,15 +2,15 @@
 
 Each control calls `on_change(key, value)` with the whole value of its config field (a list
 for the grid, the actions and the Q weights). A message line under each control shows what
-was wrong with the last value typed there.
+was wrong with the last value typed there. Number boxes are text boxes read by the server
+(`parse_number`): the browser's own number input rewrites "1e-5" and "1e308".
 """
 
 from collections.abc import Callable
 from typing import Any, Literal, get_args, get_origin
 
-from annotated_types import Ge, Gt, Le, Lt
-
 from lab.config import field_paths
+from lab.ui.inputs import Guard, parse_number
 
 LABELS = {
     "gamma": "γ (discount)",
@@ -39,16 +39,6 @@ LABELS = {
 }
 
 
-def bounds(info) -> tuple[float | None, float | None]:
-    lo = hi = None
-    for m in info.metadata:
-        if isinstance(m, (Ge, Gt)):
-            lo = m.ge if isinstance(m, Ge) else m.gt
-        if isinstance(m, (Le, Lt)):
-            hi = m.le if isinstance(m, Le) else m.lt
-    return lo, hi
-
-
 def _is_int(info) -> bool:
     ann = info.annotation
     return ann is int or (get_origin(ann) is list and get_args(ann) == (int,))
@@ -57,7 +47,7 @@ def _is_int(info) -> bool:
 class ControlView:
     """One config field's widgets plus its message line."""
 
-    def __init__(self, gui, control, value, state_names, on_change: Callable[[str, Any], None],
+    def __init__(self, gui, control, value, state_names, on_change: Callable[[str, Any], None], guard: Guard,
                  options: list[str] | None = None):
         self.key = control.key
         info = field_paths()[self.key]
@@ -65,13 +55,13 @@ class ControlView:
         self.on_change = on_change
         self.handles = []
         self.muted = False
-        label = control.label or LABELS.get(self.key, self.key.split(".")[-1])
-        lo, hi = bounds(info)
-        lo = control.min if control.min is not None else lo
-        hi = control.max if control.max is not None else hi
-        integer = _is_int(info)
+        self.label = label = control.label or LABELS.get(self.key, self.key.split(".")[-1])
+        lo, hi = control.bounds()
+        integer = self.integer = _is_int(info)
         step = control.step or (1 if integer else (hi - lo) / 100 if lo is not None and hi is not None else None)
         cast = int if integer else float
+        allowed = f" [{lo:g}, {hi:g}]" if lo is not None and hi is not None else f" (≥ {lo:g})" if lo is not None \
+            else f" (≤ {hi:g})" if hi is not None else ""
         if options is not None:  # a string field with the plant's own choices (reward.type)
             self.kind = "choice"
             self.handles.append(gui.add_dropdown(label, options=options, initial_value=value, hint=self.hint))
@@ -97,15 +87,19 @@ class ControlView:
                 self.handles.append(gui.add_slider(label, min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(value), hint=self.hint))
             else:
-                # No min/max in the box: the browser would clamp silently; the server says what is allowed instead.
-                self.handles.append(gui.add_number(label, initial_value=cast(value), step=step, hint=self.hint))
+                # A text box the server reads: the browser's number box rewrites what is typed ("1e-5" → −15).
+                self.kind = "number-text"
+                self.handles.append(gui.add_text(label, format_number(value), hint=f"{self.hint}{allowed}; "
+                                                 f"e.g. 0.5, 1e-5"))
         self.message = gui.add_markdown("", visible=False)
         for h in self.handles:
-            h.on_update(self._changed)
+            guard.on_update(h, self._changed, label, refused=self.show_error)
 
     def value(self) -> Any:
         if self.kind == "list-text":
             return parse_list(self.handles[0].value)
+        if self.kind == "number-text":
+            return parse_number(self.handles[0].value, self.integer)
         if self.kind == "list":
             return [h.value for h in self.handles]
         return self.handles[0].value
@@ -116,7 +110,7 @@ class ControlView:
         try:
             value = self.value()
         except ValueError as err:
-            self.show_error(f"{self.key}: {err}")
+            self.show_error(f"{self.label}: {err} — the previous run goes on.")
             return
         self.on_change(self.key, value)
 
@@ -130,6 +124,8 @@ class ControlView:
         try:
             if self.kind == "list-text":
                 self.handles[0].value = ", ".join(f"{a:g}" for a in value)
+            elif self.kind == "number-text":
+                self.handles[0].value = format_number(value)
             elif self.kind == "list":
                 for h, v in zip(self.handles, value):
                     h.value = v
@@ -139,9 +135,13 @@ class ControlView:
             self.muted = False
 
 
+def format_number(value) -> str:
+    return "" if value is None else f"{value:g}" if isinstance(value, float) else str(value)
+
+
 def parse_list(text: str) -> list[float]:
     parts = [p for p in text.replace(";", ",").replace("[", "").replace("]", "").split(",") if p.strip()]
     try:
-        return [float(p.replace("−", "-")) for p in parts]
+        return [float(parse_number(p)) for p in parts]
     except ValueError:
-        raise ValueError(f"{text!r} is not a comma-separated list of numbers") from None
+        raise ValueError(f"{text!r} is not a comma-separated list of numbers (e.g. -3, 0, 3)") from None

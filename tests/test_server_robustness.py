@@ -1,0 +1,132 @@
+"""A server shared by a class for a day: hostile values from the page are refused at the server, nothing leaks.
+
+The students here are browser-less websocket clients (tests/student.py) that send exactly the
+messages a page sends, or messages crafted by hand.
+"""
+
+import math
+import os
+import threading
+import time
+
+import pytest
+
+from browser import free_port, wait_until
+from lab.ui.app import LabApp
+from student import Student
+
+pytestmark = pytest.mark.slow
+
+
+def threads() -> int:
+    return len(os.listdir("/proc/self/task"))
+
+
+def open_files() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def rss_mib() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+@pytest.fixture
+def app(tmp_path):
+    lab = LabApp(port=free_port(), runs_dir=tmp_path / "runs", animate=False)
+    yield lab
+    lab.stop()
+
+
+def connect(app) -> tuple[Student, object]:
+    before = set(app.sessions)
+    student = Student(app.url)
+    session = wait_until(lambda: next((s for c, s in app.sessions.items() if c not in before), None),
+                         what="the student's session")
+    wait_until(lambda: session.run is not None and session.run.stopped, what="the default run to finish")
+    return student, session
+
+
+def control_handle(session, key: str, i: int = 0):
+    return session.controls[key].handles[i]
+
+
+def test_values_beyond_the_lesson_controls_are_refused_at_the_server(app):
+    student, session = connect(app)
+    try:
+        first = session.run
+        gamma = control_handle(session, "gamma")
+        assert gamma.max == 0.999
+        student.send_value(gamma, 0.3)  # below the slider's minimum 0.5: the widget cannot send it, a script can
+        wait_until(lambda: "γ (discount)" in session.status.content, what="the refusal")
+        assert "must lie in [0.5, 0.999]" in session.status.content
+        time.sleep(0.5)
+        assert session.run is first and session.config.gamma == 0.98 and gamma.value == 0.98  # put back
+        student.send_value(gamma, 0.95)  # a good value after a refused one: accepted, nothing merged
+        wait_until(lambda: session.run is not first and session.config.gamma == 0.95, what="the accepted change")
+    finally:
+        student.close()
+
+
+@pytest.mark.parametrize("what, value", [("speed", "nan×"), ("start alpha", math.nan), ("lesson", "no-such-lesson"),
+                                         ("start alpha", 1e308), ("iterations/s", "1e9")])
+def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, what, value):
+    student, session = connect(app)
+    try:
+        handles = {"speed": session.view.speed_box, "start alpha": session.view.start_sliders[0],
+                   "lesson": session.picker, "iterations/s": session.speed_box}
+        handle = handles[what]
+        before = handle.value
+        frames = session.frames
+        for _ in range(5):
+            student.send_value(handle, value)
+        wait_until(lambda: "⚠" in session.status.content, what="the refusal in the page")
+        wait_until(lambda: session.frames > frames + 20, what="a second of frames")
+        assert handle.value == before
+        assert session.lesson.id == "pendulum-fuzzy-q-iteration" and math.isfinite(session.view.anim_speed)
+        err = capfd.readouterr().err
+        assert "Traceback" not in err
+        assert err.count("refused") == 1, err
+    finally:
+        student.close()
+
+
+def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
+    student, session = connect(app)
+    gamma = control_handle(session, "gamma")
+    for value in (0.95, 0.96):  # warm up: the first runs of a layout open its blueprint stream
+        run = session.run
+        student.send_value(gamma, value)
+        wait_until(lambda: session.run is not run and session.run.stopped, what="a warm-up run")
+    t0, f0, m0 = threads(), open_files(), rss_mib()
+    for j in range(50):
+        run = session.run
+        student.send_value(gamma, 0.9 + 0.001 * j)
+        wait_until(lambda: session.run is not run and session.run.stopped, timeout=60, what=f"change {j}")
+    assert session.runs_started >= 52
+    assert threads() <= t0 + 2 and open_files() <= f0 + 2, (threads(), t0, open_files(), f0)
+    assert rss_mib() < m0 + 60, (rss_mib(), m0)
+    student.close()
+    assert session.closed.wait(30), "the session's thread ends when its tab closes"
+    unfinished = [sorted(p.name for p in run.iterdir()) for run in app.runs_dir.iterdir()
+                  if sorted(p.name for p in run.iterdir()) != ["params.npz", "run.rrd", "summary.json"]]
+    assert not unfinished, f"every run folder holds a finished run: {unfinished}"
+
+
+def test_fifty_headless_runs_in_one_process_leave_threads_and_files_flat(tmp_path):
+    from lab.lessons import resolve
+    from lab.runner import run_lesson
+
+    configs = [(name, resolve(name).experiment_config({"algorithm.max_iter": 3}))
+               for name in ("pendulum-fuzzy-q-iteration", "aircraft-riccati", "pendulum-q-learning",
+                            "acrobot-reward-design", "rosenbrock-approximation")]
+    for name, config in configs:  # warm up each layout
+        run_lesson(name, config, tmp_path / f"warm-{name}", show_progress=False)
+    t0, f0, m0 = threads(), open_files(), rss_mib()
+    for j in range(50):
+        name, config = configs[j % len(configs)]
+        run_lesson(name, config, tmp_path / f"{j}-{name}", show_progress=False)
+    assert threads() == t0 and open_files() == f0, (threads(), t0, open_files(), f0)
+    assert rss_mib() < m0 + 60, (rss_mib(), m0)
+    assert not list(tmp_path.rglob("*.part"))
+    assert threading.active_count() < 10
