@@ -7,7 +7,8 @@ import time
 class Progress:
     """Shows `iteration k  delta d  t s` after `after_s`; redraws in place on a terminal, a line per `every_s` otherwise."""
 
-    def __init__(self, label: str, stream=sys.stderr, after_s: float = 0.5, every_s: float = 1.0, enabled: bool = True):
+    def __init__(self, label: str, stream=None, after_s: float = 0.5, every_s: float = 1.0, enabled: bool = True):
+        stream = stream or sys.stderr
         self.label, self.stream, self.after_s, self.enabled = label, stream, after_s, enabled
         self.every_s = 0.1 if stream.isatty() else every_s
         self.t0 = time.monotonic()

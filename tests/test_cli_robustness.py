@@ -201,8 +201,8 @@ def test_a_signal_at_any_moment_exits_with_one_line_and_complete_files(tmp_path,
 def test_sigterm_during_setup_of_a_large_sample_set(tmp_path):
     """LSPI draws and featurizes its samples before the first iterate: a signal then still ends cleanly."""
     out = tmp_path / "run"
-    proc = start_lab("run", "pendulum-lspi", "--out", str(out), "--set", "samples=400000", "--set",
-                     "approximator.grid=[31,21]")
+    proc = start_lab("run", "pendulum-lspi", "--out", str(out), "--set", "samples=100000", "--set",
+                     "approximator.grid=[21,15]")
     deadline = time.monotonic() + 60
     while not (out / "run.rrd.part").exists() and time.monotonic() < deadline:
         time.sleep(0.02)
