@@ -354,3 +354,25 @@ def test_acrobot_reward_designs_and_the_energy_baseline_fill_the_comparison_tabl
     choose(page, "method", "fuzzy_q_iteration")  # back to learning: the Q surfaces and the 1-N m motor again
     wait_until(lambda: session.view.surface_choice.value == "V = max_u Q", what="the Q surface back")
     assert tuple(session.view.sim.model.actuator("elbow").ctrlrange) == (-1.0, 1.0)
+
+
+def test_number_boxes_take_what_people_type(app, open_tab):
+    _, page, session = open_tab()
+    first = session.run
+    type_into(text_box(page, "tolerance"), "1e-4")  # scientific notation: the browser's number box made this −14
+    wait_until(lambda: session.config.algorithm.tol == 1e-4 and session.run is not first, what="the 1e-4 run")
+    run = session.run
+    for typed, says in [("-2.5E3", "tolerance: algorithm.tol: must lie in [0, 1e+06] on this page (got -2500"),
+                        ("abc", "tolerance: 'abc' is not a number"),
+                        ("", "tolerance: empty: type a number"),
+                        ("0.5.5", "tolerance: '0.5.5' is not a number")]:
+        type_into(text_box(page, "tolerance"), typed)
+        page.get_by_text(says).first.wait_for(timeout=30_000)
+    type_into(number_box(page, "γ (discount)"), "0.3")  # below the slider's minimum, typed into its box
+    page.get_by_text("γ (discount): must lie in [0.5, 0.999] (got 0.3); kept 0.98").first.wait_for(timeout=30_000)
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "number-boxes.png"))
+    assert session.run is run and session.config.algorithm.tol == 1e-4 and session.config.gamma == 0.98
+    type_into(number_box(page, "γ (discount)"), "0.95")  # the refused values are not merged into the next change
+    wait_until(lambda: session.config.gamma == 0.95, what="the γ = 0.95 run")
+    assert session.config.algorithm.tol == 1e-4

@@ -14,6 +14,7 @@ import pytest
 from browser import free_port, wait_until
 from lab.ui.app import LabApp
 from student import Student
+from test_cli_robustness import fill, small_disk  # noqa: F401 (a fixture)
 
 pytestmark = pytest.mark.slow
 
@@ -130,3 +131,24 @@ def test_fifty_headless_runs_in_one_process_leave_threads_and_files_flat(tmp_pat
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     assert not list(tmp_path.rglob("*.part"))
     assert threading.active_count() < 10
+
+
+def test_a_full_runs_folder_is_reported_beside_the_control_and_the_server_goes_on(small_disk):
+    lab = LabApp(port=free_port(), runs_dir=small_disk / "runs", animate=False)
+    student = None
+    try:
+        student, session = connect(lab)
+        first = session.run
+        ballast = fill(small_disk, leave=8 << 20)
+        student.send_value(control_handle(session, "gamma"), 0.95)
+        wait_until(lambda: "MiB free" in session.status.content, what="the full disk reported")
+        message = session.controls["gamma"].message
+        assert message.visible and "MiB free" in message.content and session.run is first
+        ballast.unlink()
+        student.send_value(control_handle(session, "gamma"), 0.96)
+        wait_until(lambda: session.run is not first and session.config.gamma == 0.96, what="a run once there is room")
+        assert not [p for p in (small_disk / "runs").iterdir() if not any(p.iterdir())], "no empty run folders"
+    finally:
+        if student is not None:
+            student.close()
+        lab.stop()
