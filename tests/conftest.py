@@ -1,3 +1,8 @@
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -26,3 +31,46 @@ def lesson_experiment():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def every_summary_the_suite_writes_is_strict_json(tmp_path_factory):
+    """After the last test: each summary.json written under the suite's temporary folders parses with a strict
+    parser (no NaN or Infinity tokens), and is whole."""
+    import json
+
+    yield
+    def refuse(token):
+        raise ValueError(f"{token} is not JSON")
+
+    bad, count = [], 0
+    for path in tmp_path_factory.getbasetemp().rglob("summary.json"):
+        count += 1
+        try:
+            json.loads(path.read_text(), parse_constant=refuse)
+        except ValueError as err:
+            bad.append(f"{path}: {err}")
+    assert not bad, bad
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 72 MiB tmpfs (root only): just above the 64 MiB a run asks for before it starts."""
+    if os.geteuid() != 0 or shutil.which("mount") is None:
+        pytest.skip("mounting a tmpfs needs root")
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=72m", "tmpfs", str(mnt)], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip()}")
+    yield mnt
+    subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def fill(disk: Path, leave: int = 0) -> Path:
+    """Fill the disk up to `leave` free bytes."""
+    ballast = disk / "ballast"
+    with open(ballast, "ab") as f:
+        while (free := shutil.disk_usage(disk).free) > leave:
+            f.write(b"\0" * min(free - leave, 1 << 20))
+    return ballast

@@ -6,7 +6,6 @@ input, 130 Ctrl-C, 143 SIGTERM. Every summary.json is strict JSON.
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -20,6 +19,7 @@ from hypothesis import strategies as st
 
 from lab.__main__ import main
 from lab.config import field_paths
+from conftest import fill
 from lab.recording import read_recording
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -160,6 +160,18 @@ def start_lab(*args) -> subprocess.Popen:
                             text=True, cwd=ROOT, env={**os.environ, "PYTHONUNBUFFERED": "1"})
 
 
+def wait_for_handlers(proc, timeout: float = 30) -> None:
+    """Until the process catches SIGTERM (bit 15 of SigCgt): `lab` installs its handlers before any heavy import."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        status = Path(f"/proc/{proc.pid}/status").read_text()
+        caught = int(next(line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:")), 16)
+        if caught & (1 << (signal.SIGTERM - 1)):
+            return
+        time.sleep(0.005)
+    raise AssertionError("the lab never installed its signal handlers")
+
+
 def wait_for_progress(proc, iterations: int = 3, timeout: float = 120) -> int:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -182,7 +194,7 @@ def test_a_signal_at_any_moment_exits_with_one_line_and_complete_files(tmp_path,
     out = tmp_path / "run"
     proc = start_lab(*LONG_RUN, "--out", str(out))
     if moment == "imports":
-        time.sleep(0.3)  # the interpreter is up, numpy, pydantic, rerun and mujoco are still loading
+        wait_for_handlers(proc)  # the lab's handlers are in; numpy, pydantic, rerun and mujoco are still loading
     else:
         wait_for_progress(proc)
     proc.send_signal(sig)
@@ -215,29 +227,6 @@ def test_sigterm_during_setup_of_a_large_sample_set(tmp_path):
 
 
 # -- a full disk ----------------------------------------------------------------------------------------
-
-@pytest.fixture
-def small_disk(tmp_path):
-    """A 72 MiB tmpfs (root only): just above the 64 MiB a run asks for before it starts."""
-    if os.geteuid() != 0 or shutil.which("mount") is None:
-        pytest.skip("mounting a tmpfs needs root")
-    mnt = tmp_path / "disk"
-    mnt.mkdir()
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=72m", "tmpfs", str(mnt)], capture_output=True, text=True)
-    if r.returncode != 0:
-        pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip()}")
-    yield mnt
-    subprocess.run(["umount", "-l", str(mnt)], check=False)
-
-
-def fill(disk: Path, leave: int = 0) -> Path:
-    """Fill the disk up to `leave` free bytes."""
-    ballast = disk / "ballast"
-    with open(ballast, "ab") as f:
-        while (free := shutil.disk_usage(disk).free) > leave:
-            f.write(b"\0" * min(free - leave, 1 << 20))
-    return ballast
-
 
 def test_a_run_into_a_full_disk_is_refused_before_it_starts(small_disk, capfd):
     fill(small_disk, leave=8 << 20)

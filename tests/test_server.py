@@ -60,7 +60,8 @@ def start_server(tmp_path, port: int) -> subprocess.Popen:
     for _ in range(20):  # viser prints its banner first
         if "Bellman Lab serving" in proc.stdout.readline():
             return proc
-    raise AssertionError("the server never said it was serving")
+    proc.kill()
+    raise AssertionError(f"the server never said it was serving: {proc.communicate(timeout=30)[1]}")
 
 
 @pytest.mark.slow
@@ -71,11 +72,14 @@ def test_sigterm_finishes_every_tabs_run_and_a_restart_takes_the_same_port(tmp_p
 
     port = free_port()
     proc = start_server(tmp_path, port)
-    students = [Student(f"http://127.0.0.1:{port}") for _ in range(2)]
-    runs = tmp_path / "runs"
-    wait_until(lambda: runs.exists() and len(list(runs.iterdir())) >= 2, what="a run for each tab")
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    try:
+        students = [Student(f"http://127.0.0.1:{port}") for _ in range(2)]
+        runs = tmp_path / "runs"
+        wait_until(lambda: runs.exists() and len(list(runs.iterdir())) >= 2, what="a run for each tab")
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
     assert proc.returncode == 143 and "Traceback" not in err, err
     folders = list(runs.iterdir())
     assert len(folders) >= 2

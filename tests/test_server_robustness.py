@@ -14,7 +14,7 @@ import pytest
 from browser import free_port, wait_until
 from lab.ui.app import LabApp
 from student import Student
-from test_cli_robustness import fill, small_disk  # noqa: F401 (a fixture)
+from conftest import fill
 
 pytestmark = pytest.mark.slow
 
@@ -94,17 +94,22 @@ def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, 
 
 def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
     student, session = connect(app)
+    student.send_value(session.picker, "cleaning-robot-q-iteration")  # runs of a fraction of a second
+    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run.stopped, what="the robot")
+    student.send_value(session.speed_box, "max")
     gamma = control_handle(session, "gamma")
-    for value in (0.95, 0.96):  # warm up: the first runs of a layout open its blueprint stream
+
+    def change(value: float, what: str) -> None:
         run = session.run
         student.send_value(gamma, value)
-        wait_until(lambda: session.run is not run and session.run.stopped, what="a warm-up run")
+        wait_until(lambda: session.run is not run and session.run.stopped, timeout=60, what=what)
+
+    for value in (0.95, 0.96):  # warm up
+        change(value, "a warm-up run")
     t0, f0, m0 = threads(), open_files(), rss_mib()
     for j in range(50):
-        run = session.run
-        student.send_value(gamma, 0.9 + 0.001 * j)
-        wait_until(lambda: session.run is not run and session.run.stopped, timeout=60, what=f"change {j}")
-    assert session.runs_started >= 52
+        change(0.9 + 0.001 * j, f"change {j}")
+    assert session.runs_started >= 53
     assert threads() <= t0 + 2 and open_files() <= f0 + 2, (threads(), t0, open_files(), f0)
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     student.close()
@@ -118,9 +123,14 @@ def test_fifty_headless_runs_in_one_process_leave_threads_and_files_flat(tmp_pat
     from lab.lessons import resolve
     from lab.runner import run_lesson
 
-    configs = [(name, resolve(name).experiment_config({"algorithm.max_iter": 3}))
-               for name in ("pendulum-fuzzy-q-iteration", "aircraft-riccati", "pendulum-q-learning",
-                            "acrobot-reward-design", "rosenbrock-approximation")]
+    short = {  # one lesson of each recording layout and timeline, each run a fraction of a second
+        "pendulum-fuzzy-q-iteration": {"algorithm.max_iter": 3, "evaluation.duration_s": 0.2},
+        "aircraft-riccati": {"algorithm.max_iter": 3},
+        "pendulum-q-learning": {"algorithm.max_iter": 3, "online.episode_s": 0.5},
+        "acrobot-reward-design": {"algorithm.name": "energy_swing_up", "evaluation.duration_s": 1.0},
+        "rosenbrock-approximation": {"algorithm.compare": ["tabular", "rbf"]},
+    }
+    configs = [(name, resolve(name).experiment_config(o)) for name, o in short.items()]
     for name, config in configs:  # warm up each layout
         run_lesson(name, config, tmp_path / f"warm-{name}", show_progress=False)
     t0, f0, m0 = threads(), open_files(), rss_mib()

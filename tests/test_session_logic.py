@@ -16,9 +16,10 @@ def test_a_bad_value_does_not_swallow_a_good_one_staged_with_it():
 def test_only_bad_values_start_nothing_and_keep_the_accepted_overrides():
     accepted, config, errors = merge_changes(LESSON, {"gamma": 0.95}, {"gamma": 1.5})
     assert config is None and accepted == {"gamma": 0.95}
-    assert errors["gamma"] == "gamma: Input should be less than or equal to 1 (got 1.5)"
-    _, config, errors = merge_changes(LESSON, {}, {"gamma": 1.0})  # 1 is allowed for LQR only
-    assert config is None and errors["gamma"] == "gamma: must be below 1 for fuzzy_q_iteration (got 1.0)"
+    assert errors["gamma"] == ("gamma: must lie in [0.5, 0.999] on this page (got 1.5; `lab run` takes the field's "
+                               "full range)")
+    _, config, errors = merge_changes(LESSON, {}, {"gamma": 1.0})  # 1 is allowed for LQR only, and not on this page
+    assert config is None and errors["gamma"].startswith("gamma: must lie in [0.5, 0.999] on this page (got 1;")
 
 
 def test_the_page_cap_is_checked_against_the_whole_grid():

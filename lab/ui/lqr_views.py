@@ -5,6 +5,7 @@ balance with its region of attraction beside fuzzy Q-iteration's policy.
 
 import html
 import time
+from collections import deque
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.views import SURFACE_PERIOD_S, AnimatedPlantView, View, action_swatches
 
+TRAIL_ITERATES = 200  # the eigenvalues of the last iterates drawn as a grey path (and all that is kept)
 SERIES_COLORS = ["#3b6fd4", "#c0392b", "#27ae60", "#8e44ad", "#e67e22", "#16a085", "#7f8c8d"]
 STABLE, UNSTABLE = (60, 170, 90), (200, 70, 60)
 
@@ -92,7 +94,7 @@ class LQRView(View):
         self.panel = LQRPanel(self, self.system)
         self.shown = None
         self.drawn_at = 0.0
-        self.trail: list[np.ndarray] = []
+        self.trail: deque[np.ndarray] = deque(maxlen=TRAIL_ITERATES)
         s = self.client.scene
         t = np.linspace(0, 2 * np.pi, 97)
         circle = np.column_stack([np.cos(t), np.sin(t), np.zeros_like(t)])
@@ -104,7 +106,7 @@ class LQRView(View):
 
     def on_run(self, run) -> None:
         super().on_run(run)
-        self.shown, self.trail = None, []
+        self.shown, self.trail = None, deque(maxlen=TRAIL_ITERATES)
 
     def on_iterate(self, it) -> None:
         self.trail.append(self.run.exp.closed_loop_eigenvalues(it.K))
@@ -130,7 +132,7 @@ class LQRView(View):
         self.put(s.add_point_cloud("/plane/eigenvalues", pts.astype(np.float32), colors=colors, point_size=0.07,
                                    point_shape="circle"))
         if len(self.trail) > 1:
-            path = np.concatenate(self.trail[-200:])
+            path = np.concatenate(self.trail)
             trail = np.column_stack([path.real, path.imag, np.zeros(len(path))]) / [scale, scale, 1]
             self.put(s.add_point_cloud("/plane/trail", trail.astype(np.float32), colors=(150, 150, 150), point_size=0.02,
                                        point_shape="circle"))
