@@ -18,6 +18,7 @@ The file is written as `run.rrd.part` and renamed to `run.rrd` once finalized, s
 """
 
 import json
+import shutil
 import threading
 import time
 from pathlib import Path
@@ -293,8 +294,6 @@ class RunRecorder:
 
 
 def _reason(error: Exception | None, folder: Path) -> str:
-    import shutil
-
     try:
         if shutil.disk_usage(folder).free < 1 << 20:
             return "no space left on the device"

@@ -43,9 +43,8 @@ def every_summary_the_suite_writes_is_strict_json(tmp_path_factory):
     def refuse(token):
         raise ValueError(f"{token} is not JSON")
 
-    bad, count = [], 0
+    bad = []
     for path in tmp_path_factory.getbasetemp().rglob("summary.json"):
-        count += 1
         try:
             json.loads(path.read_text(), parse_constant=refuse)
         except ValueError as err:

@@ -36,7 +36,7 @@ def complete_run(out: Path) -> dict:
     """The three files of a finished (or interrupted) run, each whole and readable."""
     summary = strict_load(out / "summary.json")
     with np.load(out / "params.npz") as params:
-        assert all(params[k].size >= 0 for k in params.files)
+        assert params.files and all(np.isfinite(params[k]).all() for k in params.files), params.files
     read_recording(out / "run.rrd")  # Rerun's own reader
     assert not list(out.glob("*.part")) and not list(out.glob(".*.tmp"))
     return summary

@@ -104,13 +104,14 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
         student.send_value(gamma, value)
         wait_until(lambda: session.run is not run and session.run.stopped, timeout=60, what=what)
 
-    for value in (0.95, 0.96):  # warm up
+    for value in (0.95, 0.96, 0.97, 0.98, 0.99):  # warm up (viser's callback pool grows to what it needs)
         change(value, "a warm-up run")
     t0, f0, m0 = threads(), open_files(), rss_mib()
     for j in range(50):
         change(0.9 + 0.001 * j, f"change {j}")
-    assert session.runs_started >= 53
-    assert threads() <= t0 + 2 and open_files() <= f0 + 2, (threads(), t0, open_files(), f0)
+    assert session.runs_started >= 56
+    # A leak of even one thread or file per run would show as +50; the margin is for viser's own pools.
+    assert threads() <= t0 + 4 and open_files() <= f0 + 4, (threads(), t0, open_files(), f0)
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     student.close()
     assert session.closed.wait(30), "the session's thread ends when its tab closes"

@@ -55,10 +55,6 @@ def refusal(handle, value) -> str | None:
         lo, hi = handle.min, handle.max
         if (lo is not None and value < lo) or (hi is not None and value > hi):
             return f"must lie in [{lo:g}, {hi:g}]"
-        return None
-    if isinstance(value, tuple):  # vectors, transform-control positions
-        return None if all(isinstance(v, (int, float)) and math.isfinite(v) for v in value) else \
-            "must be finite numbers"
     return None
 
 
