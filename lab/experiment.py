@@ -224,8 +224,8 @@ class Experiment:
         return q.max(axis=2), q.argmax(axis=2)
 
     # -- what the run records ---------------------------------------------------------------
-    def evaluate_iterate(self, it: Iterate) -> Rollout:
-        return self.evaluate(it.theta)
+    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
+        return self.evaluate(it.theta, x0)
 
     def record_iterate(self, rec, it: Iterate) -> None:
         pass

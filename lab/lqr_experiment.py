@@ -190,8 +190,8 @@ class LQRExperiment:
         x0 = e.initial_state if x0 is None else x0
         return evaluate(self.system, self.policy(K), self.reward, x0, e.duration_s, self.config.gamma, self.goal, e.hold_s)
 
-    def evaluate_iterate(self, it: Iterate) -> Rollout:
-        return self.evaluate(it.K)
+    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
+        return self.evaluate(it.K, x0)
 
     @property
     def has_region_of_attraction(self) -> bool:

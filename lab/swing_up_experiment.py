@@ -58,9 +58,10 @@ class SwingUpExperiment:
         e = self.config.evaluation
         return goal_region(self.system, e.goal_center, e.goal_radius)
 
-    def evaluate_iterate(self, it: Iterate) -> Rollout:
+    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
         e = self.config.evaluation
-        return evaluate(self.system, self.controller(it), self.reward, e.initial_state, e.duration_s,
+        x0 = e.initial_state if x0 is None else x0
+        return evaluate(self.system, self.controller(it), self.reward, x0, e.duration_s,
                         self.config.gamma, self.goal, e.hold_s)
 
     # -- what the page and the recording draw --------------------------------------------

@@ -75,6 +75,7 @@ class Acrobot:
     state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
     state_units = ("rad", "rad", "rad/s", "rad/s")
     input_names = ("tau",)
+    input_units = ("N m",)
     rewards = ("sparse", "l2", "height", "linf", "quadratic")
     upright = np.array([np.pi, 0.0, 0.0, 0.0])
     max_speed = np.array([4 * np.pi, 9 * np.pi])

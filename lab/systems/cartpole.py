@@ -61,6 +61,7 @@ class CartPole:
     state_names = ("x", "theta", "x_dot", "theta_dot")
     state_units = ("m", "rad", "m/s", "rad/s")
     input_names = ("F",)
+    input_units = ("N",)
     rewards = ("quadratic",)
     upright = np.zeros(4)
     x_low = np.array([-2.4, -np.pi, -3.0, -4.0])

@@ -47,6 +47,7 @@ class CleaningRobot:
     state_names = ("x",)
     state_units = ("cell",)
     input_names = ("u",)
+    input_units = ("cell",)
     rewards = ("lecture",)
 
     @property

@@ -23,6 +23,10 @@ class DiscreteLinear:
         return ("–",) * len(self.A)
 
     @property
+    def input_units(self) -> tuple[str, ...]:
+        return ("–",) * self.B.shape[1]
+
+    @property
     def x_low(self) -> np.ndarray:
         return np.full(len(self.A), -self.plot_box)
 

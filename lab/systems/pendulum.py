@@ -63,6 +63,7 @@ class Pendulum:
     state_names = ("alpha", "alpha_dot")
     state_units = ("rad", "rad/s")
     input_names = ("u",)
+    input_units = ("V",)
     rewards = ("quadratic",)
     upright = np.array([0.0, 0.0])
 

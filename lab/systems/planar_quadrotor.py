@@ -64,6 +64,7 @@ class PlanarQuadrotor:
     state_names = ("x", "z", "phi", "x_dot", "z_dot", "phi_dot")
     state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s")
     input_names = ("T1", "T2")
+    input_units = ("N", "N")
     rewards = ("quadratic",)
     upright = np.zeros(6)
     x_low = np.array([-1.0, -1.0, -np.pi, -2.0, -2.0, -10.0])

@@ -64,6 +64,7 @@ class Quadrotor:
     state_names = ("x", "y", "z", "psi", "theta", "phi", "x_dot", "y_dot", "z_dot", "psi_dot", "theta_dot", "phi_dot")
     state_units = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
     input_names = ("T1", "T2", "T3", "T4")
+    input_units = ("N", "N", "N", "N")
     rewards = ("quadratic",)
     upright = np.zeros(12)
     x_low = np.array([-1.0] * 3 + [-np.pi] * 3 + [-2.0] * 3 + [-10.0] * 3)

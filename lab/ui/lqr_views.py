@@ -12,6 +12,7 @@ import numpy as np
 from lab.lqr_experiment import swing_up_reference
 from lab.ui import scene as sc
 from lab.ui import svg
+from lab.ui.plots import Plot, Series
 from lab.ui.views import SURFACE_PERIOD_S, AnimatedPlantView, View, action_swatches
 
 TRAIL_ITERATES = 200  # the eigenvalues of the last iterates drawn as a grey path (and all that is kept)
@@ -36,17 +37,17 @@ class LQRPanel:
             view.gui.append(folder)
             self.status = gui.add_html("")
             self.matrices = gui.add_html("")
-            self.error_plot = gui.add_uplot(
-                data=(np.zeros(0), np.zeros(0), np.zeros(0)),
-                series=({"label": "iteration"}, {"label": "‖P_j − P*‖", "stroke": "#3b6fd4", "width": 2},
-                        {"label": "policy iteration", "stroke": "#c0392b", "width": 2}),
-                scales={"x": {"time": False, "auto": True}, "y": {"distr": 3}}, title="‖P_j − P*‖_F (log)", aspect=1.6)
-            names = [*system.state_names, *system.input_names]
-            self.rollout_plot = gui.add_uplot(
-                data=tuple(np.zeros(0) for _ in range(len(names) + 1)),
-                series=({"label": "t"}, *({"label": n, "stroke": SERIES_COLORS[i % 7], "width": 1.5}
-                                          for i, n in enumerate(names))),
-                scales={"x": {"time": False, "auto": True}}, title="closed-loop rollout (states, inputs)", aspect=1.6)
+            self.error_plot = Plot(gui, "lqr-error-chart", "‖P_j − P*‖_F per iteration (log axis)", "iteration j",
+                                   "‖P_j − P*‖_F", [Series("this algorithm", "#3b6fd4", 2.0),
+                                                    Series("policy iteration", "#c0392b", 2.0, "5 3")],
+                                   log_y=True, x_integer=True, empty_text="P_j = P* exactly (nothing to draw on a log axis)")
+            units = system.state_units
+            self.state_plot = Plot(gui, "lqr-states-chart", "closed loop from the lesson's start: states", "t (s)",
+                                   "x(t)", [Series(svg.with_unit(n, u), SERIES_COLORS[i % 7], 1.5)
+                                            for i, (n, u) in enumerate(zip(system.state_names, units))])
+            self.input_plot = Plot(gui, "lqr-inputs-chart", "closed loop from the lesson's start: inputs", "t (s)",
+                                   "u(t)", [Series(svg.with_unit(n, u), SERIES_COLORS[(i + 3) % 7], 1.5)
+                                            for i, (n, u) in enumerate(zip(system.input_names, system.input_units))])
 
     def update(self, run) -> None:
         exp, it = run.exp, run.last
@@ -55,22 +56,21 @@ class LQRPanel:
         color = "#1e8449" if ok else "#c0392b"
         self.status.content = f'<div id="lqr-status" style="font-size:12px;color:{color}">{html.escape(text)}</div>'
         s = self.system
-        parts = [svg.matrix_table(exp.applied_gain(it.K), "lqr-K", f"gain s·K<sub>{it.k}</sub> (u = −s K x)",
-                                  list(s.input_names), list(s.state_names)),
-                 svg.matrix_table(K_star, "lqr-K-star", "K* (discounted DARE)", list(s.input_names), list(s.state_names)),
-                 svg.matrix_table(it.P, "lqr-P", f"P<sub>{it.k}</sub>", list(s.state_names), list(s.state_names), 3)]
+        x_names, u_names = list(s.state_names), list(s.input_names)
+        parts = [svg.matrix_table(exp.applied_gain(it.K), "lqr-K", f"gain s·K<sub>{it.k}</sub> (u = −s K x)", u_names, x_names),
+                 svg.matrix_table(K_star, "lqr-K-star", "K* (discounted DARE)", u_names, x_names),
+                 svg.matrix_table(it.P, "lqr-P", f"P<sub>{it.k}</sub>", x_names, x_names, 3)]
         if len(P_star) > 1:
-            parts.append(svg.matrix_table(P_star, "lqr-P-star", "P*", list(s.state_names), list(s.state_names), 3))
+            parts.append(svg.matrix_table(P_star, "lqr-P-star", "P*", x_names, x_names, 3))
         parts.append(svg.eigenvalue_plot(exp.closed_loop_eigenvalues(it.K), "lqr-eigenvalues"))
         self.matrices.content = "".join(parts)
-        h = [e for e in run.history if e.get("error", 0) > 0]
-        ks = np.array([e["k"] for e in h], float)
-        self.error_plot.data = (ks, np.array([e["error"] for e in h]),
-                                np.array([e.get("error_pi", np.nan) or np.nan for e in h], float))
+        h = [e for e in run.history if "error" in e]
+        self.error_plot.set(np.array([e["k"] for e in h], float), np.array([e["error"] for e in h], float),
+                            np.array([e.get("error_pi") if e.get("error_pi") is not None else np.nan for e in h], float))
         ro = run.rollout
         if ro is not None:
-            u = np.vstack([ro.u, ro.u[-1:]])
-            self.rollout_plot.data = (ro.t, *ro.x.T, *u.T)
+            self.state_plot.set(ro.t, *ro.x.T)
+            self.input_plot.set(ro.t[:-1], *ro.u.T)
 
     @staticmethod
     def readout_rows(run) -> list[tuple[str, str, str]]:
@@ -84,7 +84,8 @@ class LQRPanel:
 class LQRView(View):
     """A linear plant with no 3-D model: the complex plane in the scene, eigenvalues of A − BK_j moving per iteration."""
 
-    camera = ((0.0, -1.2, 3.2), (0.0, 0.0, 0.0))
+    scene_box = ((-1.35, -1.6, 0.0), (1.35, 1.35, 0.05))
+    elevation = 1.25  # nearly from above: the complex plane
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
@@ -102,7 +103,9 @@ class LQRView(View):
                                      colors=(80, 80, 80), thickness=2, thickness_units="screen"))
         axes = np.array([[[-1.3, 0, 0], [1.3, 0, 0]], [[0, -1.3, 0], [0, 1.3, 0]]], np.float32)
         self.put(s.add_line_segments("/plane/axes", axes, colors=(190, 190, 190), thickness=1, thickness_units="screen"))
-        self.put(s.add_label("/plane/label", "eigenvalues of A − BK_j (grey: earlier iterations)", position=(-0.9, -1.45, 0)))
+        self.caption("/captions/plane", "eigenvalues of A − BK_j (grey: earlier j)", (0, -1.38, 0))
+        self.caption("/captions/re", "Re", (1.32, 0, 0), "center-left")
+        self.caption("/captions/im", "Im", (0, 1.32, 0), "bottom-center")
 
     def on_run(self, run) -> None:
         super().on_run(run)
@@ -146,6 +149,10 @@ class ScalarLQRView(LQRView):
 
     GAMMAS = np.linspace(0.05, 1.0, 96)
     GAINS = np.linspace(-1.0, 5.0, 241)
+    session_plots = ("delta",)
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        return []  # the lesson is J(k) and the closed loop from x₀, drawn in its own charts
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
@@ -228,7 +235,7 @@ class BalanceView(AnimatedPlantView):
     swing-up policy beside the map."""
 
     trail_origin = sc.SURFACE_ORIGIN
-    camera = ((0.0, -2.9, 1.9), (0.0, 0.0, 0.1))
+    scene_box = ((-2.0, -0.85, 0.0), (0.65, 0.65, 1.05))  # plant and region of attraction (the pendulum adds a map)
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
@@ -239,13 +246,10 @@ class BalanceView(AnimatedPlantView):
         self.reference = None
         self.saturation_of = None
         self.with_reference = config.system == "pendulum"
-        names = [self.system.state_names[i] for i in self.map_axes]
-        s = self.client.scene
-        self.put(s.add_label("/labels/roa", f"LQR region of attraction over ({names[0]}, {names[1]}) (green: caught)",
-                             position=(0, -0.65, 0)))
+        self.caption("/captions/roa", "LQR region of attraction", (sc.SURFACE_ORIGIN[0], -0.72, 0))
         if self.with_reference:
-            self.put(s.add_label("/labels/policy", "fuzzy Q-iteration policy (swing-up)",
-                                 position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+            self.scene_box = ((-2.0, -0.85, 0.0), (2.0, 0.65, 1.05))
+            self.caption("/captions/policy", "fuzzy Q-iteration (swing-up)", (sc.POLICY_ORIGIN[0], -0.72, 0))
 
     def _view_controls(self, gui) -> None:
         self.legend = gui.add_html("")
@@ -268,6 +272,7 @@ class BalanceView(AnimatedPlantView):
         self.panel.update(run)
         s = self.client.scene
         self.low, self.high = exp.roa_box  # the trail is drawn on the map's own extent
+        self.map_captions("roa", exp.roa_axes, self.low, self.high, sc.SURFACE_ORIGIN)
         inside = exp.region_of_attraction(exp.policy(run.last.K))
         img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
         self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
@@ -283,6 +288,7 @@ class BalanceView(AnimatedPlantView):
             if self.reference is None:
                 self.reference = swing_up_reference(exp)
             ref = self.reference
+            self.map_captions("policy", (0, 1), exp.system.x_low, exp.system.x_high, sc.POLICY_ORIGIN)
             self.put(s.add_image("/policy/map", sc.policy_image(ref["policy_map"], ref["actions"]), render_width=1.0,
                                  render_height=1.0, position=sc.POLICY_ORIGIN))
             legend += action_swatches(ref["actions"])
@@ -294,17 +300,22 @@ class BalanceView(AnimatedPlantView):
         exp, system = run.exp, run.exp.system
         self.saturation_of = (id(run), tuple(self.start))
         ro = exp.evaluate(run.last.K, x0=self.start)
-        u_max = float(system.u_high[0])
-        u_name, u_unit = system.input_names[0], {"pendulum": "V", "cartpole": "N"}.get(system.name, "")
+        u_lo, u_hi = float(system.u_low[0]), float(system.u_high[0])
+        u_name, u_unit = system.input_names[0], system.input_units[0]
         unclipped = exp.unsaturated_input(ro.x[:-1], run.last.K)
-        saturated = float(np.mean((unclipped[:, 0] >= u_max) | (unclipped[:, 0] <= float(system.u_low[0]))))
+        saturated = float(np.mean((unclipped[:, 0] >= u_hi) | (unclipped[:, 0] <= u_lo)))
         t = ro.t[:-1]
-        top = max(u_max * 1.3, float(np.abs(unclipped).max()) * 1.05)
-        u_chart = svg.Chart((0, float(ro.t[-1])), (-top, top), f"input {u_name}(t): LQR asks, the actuator gives", "t (s)",
-                            f"{u_name} ({u_unit})",
-                            lines=[svg.Line(t, unclipped[:, 0], "#999", "−sKx", "4 2"),
+        span = u_hi - u_lo  # the axis shows the actuator's range and half as much again either side
+        ylim = (u_lo - 0.5 * span, u_hi + 0.5 * span)
+        asked = float(np.abs(unclipped[:, 0]).max())
+        off = (f"; −sKx reaches {svg.number(float(unclipped[np.abs(unclipped[:, 0]).argmax(), 0]), 3)} {u_unit}, "
+               "off the chart" if asked > ylim[1] or -asked < ylim[0] else "")
+        u_chart = svg.Chart((0, float(ro.t[-1])), ylim, f"input {u_name}(t): LQR asks, the actuator gives", "t (s)",
+                            svg.with_unit(u_name, u_unit),
+                            lines=[svg.Line(t, unclipped[:, 0], "#999999", "−sKx (asked)", "4 2"),
                                    svg.Line(t, ro.u[:, 0], "#c0392b", f"{u_name} applied")],
-                            hlines=[(u_max, "#555", f"+{u_max:g} {u_unit}"), (-u_max, "#555", f"−{u_max:g} {u_unit}")],
+                            hlines=[(u_hi, "#555", f"limit {svg.number(u_hi)} {u_unit}"),
+                                    (u_lo, "#555", f"limit {svg.number(u_lo)} {u_unit}")],
                             id="saturation-chart")
         angle = system.state_units.index("rad")
         a_name = system.state_names[angle]
@@ -314,7 +325,7 @@ class BalanceView(AnimatedPlantView):
         verdict = "held upright" if ro.success else "falls: the saturated LQR cannot catch it"
         start = ", ".join(f"{n} = {v:.2f}" for n, v in zip(system.state_names, self.start))
         self.saturation.content = (f'<div id="saturation-readout" style="font-size:12px">from {start}: {verdict}; '
-                                   f'{u_name} on the limit {100 * saturated:.0f} % of the time</div>'
+                                   f'{u_name} on the limit {100 * saturated:.0f} % of the time{html.escape(off)}</div>'
                                    + u_chart.svg() + a_chart.svg())
 
     def readout_rows(self) -> list[tuple[str, str, str]]:

@@ -8,7 +8,7 @@ import numpy as np
 
 from lab.colors import to_uint8, viridis
 from lab.ui import scene as sc
-from lab.ui.session import decimated
+from lab.ui.plots import Plot, Series
 from lab.ui.views import StateSpaceView, legend_html
 
 MOVING_AVERAGE = 20
@@ -20,12 +20,10 @@ class OnlineView(StateSpaceView):
         gui = self.client.gui
         with gui.add_folder("Learning curve", order=950) as folder:
             self.gui.append(folder)
-            self.curve = gui.add_uplot(
-                data=(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(0)),
-                series=({"label": "episode"}, {"label": "return", "stroke": "#9bb7e8", "width": 1},
-                        {"label": f"mean of {MOVING_AVERAGE}", "stroke": "#3b6fd4", "width": 2},
-                        {"label": "fuzzy Q-iteration", "stroke": "#27ae60", "width": 2, "dash": [6, 4]}),
-                scales={"x": {"time": False, "auto": True}}, title="return per episode (discounted)", aspect=1.6)
+            self.curve = Plot(gui, "learning-curve", f"return per episode (discounted, γ = {config.gamma:g})", "episode",
+                              "return", [Series("return", "#9bb7e8", 1.0), Series(f"mean of {MOVING_AVERAGE}", "#1f4fb0", 2.0),
+                                         Series("fuzzy Q-iteration", "#27ae60", 2.0, "6 4")],
+                              x_integer=True, empty_text="no episode finished yet")
         self.reference = None
         self.replay, self.replay_at, self.replay_of = None, 0, None
         self.curve_of = None
@@ -45,7 +43,7 @@ class OnlineView(StateSpaceView):
             c = np.cumsum(np.concatenate([[0.0], r]))
             lo = np.maximum(0, np.arange(len(r)) + 1 - MOVING_AVERAGE)
             mean = (c[1:] - c[lo]) / (np.arange(1, len(r) + 1) - lo)
-            self.curve.data = decimated(k, r, mean, np.full(len(r), self.reference))
+            self.curve.set(k, r, mean, np.full(len(r), self.reference))
 
     def _step_plant(self, run, dt: float) -> None:
         """Replay the newest finished episode's states in MuJoCo at the animation speed, then take the next one."""
@@ -79,9 +77,8 @@ class ActorCriticView(OnlineView):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        s = self.client.scene
-        self.put(s.add_label("/labels/surface", "critic V̂(x)  (x: alpha, y: alpha_dot)", position=(0, -0.65, 0)))
-        self.put(s.add_label("/labels/policy", "actor ĥ(x)", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+        self.caption("/captions/surface", "critic V̂(x)", (sc.SURFACE_ORIGIN[0], -0.72, 0))
+        self.caption("/captions/policy", "actor ĥ(x)", (sc.POLICY_ORIGIN[0], -0.72, 0))
 
     def _view_controls(self, gui) -> None:
         self.legend = gui.add_html("")

@@ -89,3 +89,71 @@ def policy_image(action_index: np.ndarray, actions: np.ndarray, cell_px: int = 8
     """Greedy action per grid point as an RGB image: state 0 to the right, state 1 up, crisp cells."""
     img = to_uint8(action_colors(actions)[action_index.T[::-1]])
     return np.repeat(np.repeat(img, cell_px, axis=0), cell_px, axis=1)
+
+
+# -- layout: captions and the camera -------------------------------------------------------------
+CAPTION_HEIGHT = 0.06  # captions are sized in scene units: they keep their spacing at any zoom
+CHAR_WIDTH = 0.6  # a caption's width per character, in caption heights (for the layout check)
+DEFAULT_FOV, DEFAULT_ASPECT = 0.873, 1.4  # until the browser reports its camera
+ELEVATION = 0.62  # rad: the camera looks down on the row of objects from the front
+
+
+def caption(scene, name: str, text: str, position, anchor: str = "top-center"):
+    """A caption in the scene: centred under (or over) what it names, sized in scene units."""
+    return scene.add_label(name, text, position=tuple(float(v) for v in position), font_size_mode="scene",
+                           font_scene_height=CAPTION_HEIGHT, anchor=anchor)
+
+
+def caption_box(text: str, position, anchor: str) -> np.ndarray:
+    """The caption's extent in the scene's x-y plane, (x0, y0, x1, y1), from its anchor (estimate of the text width)."""
+    width = CHAR_WIDTH * CAPTION_HEIGHT * len(text)
+    x, y = float(position[0]), float(position[1])
+    horizontal, vertical = anchor.split("-")[1], anchor.split("-")[0]
+    x0 = {"left": x, "center": x - width / 2, "right": x - width}[horizontal]
+    y1 = {"top": y, "center": y + CAPTION_HEIGHT / 2, "bottom": y + CAPTION_HEIGHT}[vertical]
+    return np.array([x0, y1 - CAPTION_HEIGHT, x0 + width, y1])
+
+
+def map_axis_captions(names, units, low, high, origin) -> list[tuple[str, str, tuple, str]]:
+    """(name, text, position, anchor) of a unit-square map's axis captions: the horizontal state under its front
+    edge, the vertical one over its back edge, each with its range and unit."""
+    def span(i):
+        unit = f" {units[i]}" if units[i] and units[i] != "–" else ""
+        return f"{_num(low[i])} … {_num(high[i])}{unit}"
+    x = origin[0]
+    return [("x", f"{names[0]}: {span(0)} →", (x, -0.53, 0.0), "top-center"),
+            ("y", f"↑ {names[1]}: {span(1)}", (x, 0.53, 0.0), "bottom-center")]
+
+
+def _num(v: float) -> str:
+    text = f"{v:.3g}"
+    return text.replace("-", "\u2212", 1) if text.startswith("-") else text
+
+
+def framing(box_low, box_high, fov: float, aspect: float, elevation: float = ELEVATION) -> tuple[tuple, tuple]:
+    """Camera (position, look_at) that shows the box whole in a canvas of this vertical fov and aspect, from the
+    front (−y) and above: the distance is the larger of what the width and the height need."""
+    lo, hi = np.asarray(box_low, float), np.asarray(box_high, float)
+    center, size = (lo + hi) / 2, hi - lo
+    forward = np.array([0.0, np.cos(elevation), -np.sin(elevation)])
+    up = np.array([0.0, np.sin(elevation), np.cos(elevation)])
+    half_width = size[0] / 2
+    half_height = (abs(up[1]) * size[1] + abs(up[2]) * size[2]) / 2
+    half_depth = (abs(forward[1]) * size[1] + abs(forward[2]) * size[2]) / 2
+    tan_v = np.tan(fov / 2)
+    distance = 1.08 * max(half_width / (tan_v * aspect), half_height / tan_v) + half_depth
+    return tuple(center - distance * forward), tuple(center)
+
+
+def project(points, position, look_at, fov: float, aspect: float) -> np.ndarray:
+    """Scene points → normalized device coordinates (−1…1 across the canvas) of a pinhole camera with +z up."""
+    p = np.atleast_2d(np.asarray(points, float))
+    eye, target = np.asarray(position, float), np.asarray(look_at, float)
+    f = (target - eye) / np.linalg.norm(target - eye)
+    r = np.cross(f, [0.0, 0.0, 1.0])
+    r /= np.linalg.norm(r)
+    u = np.cross(r, f)
+    d = p - eye
+    depth = d @ f
+    tan_v = np.tan(fov / 2)
+    return np.column_stack([(d @ r) / (depth * tan_v * aspect), (d @ u) / (depth * tan_v)])

@@ -22,15 +22,19 @@ import numpy as np
 from lab.config import ConfigError
 from lab.narrative import to_html
 from lab.runner import Run, default_out_dir
+from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView
+from lab.ui.plots import Plot, Series
 from lab.ui.views import view_for
 
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
 WORK_BUDGET_S = 0.03
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
-MAX_PLOT_POINTS = 1000  # points sent per chart series: a chart is a few hundred pixels wide
+# The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter
+# shared by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels).
+ORDER = {"Run": 10, "Parameters": 20, "View": 30, "lesson": 100, "Plots": 1000}
 _run_numbers = itertools.count(1)
 
 
@@ -67,15 +71,6 @@ def merge_changes(lesson, overrides: dict, staged: dict):
             continue
         accepted[key], config = value, candidate
     return accepted, config, errors
-
-
-def decimated(x: np.ndarray, *ys: np.ndarray, points: int = MAX_PLOT_POINTS) -> tuple[np.ndarray, ...]:
-    """At most `points` evenly spaced samples of a series (the first and the last kept): what a chart can show."""
-    n = len(x)
-    if n <= points:
-        return (x, *ys)
-    keep = np.unique(np.linspace(0, n - 1, points).round().astype(int))
-    return (x[keep], *(y[keep] for y in ys))
 
 
 class Session:
@@ -172,15 +167,15 @@ class Session:
     # -- building the page ------------------------------------------------------------------
     def _build(self, lesson_id: str) -> None:
         gui = self.client.gui
-        self.client.camera.position = (0.45, -2.7, 1.8)
-        self.client.camera.look_at = (0.55, 0.0, 0.1)
+        self._reframe = False
+        self.client.camera.on_update(lambda _: self.post(self._camera_reported))
         ids = list(self.lessons)
         self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
         tabs = gui.add_tab_group()
         self.lab_tab, self.text_tab = tabs.add_tab("Lab"), tabs.add_tab("Lesson")
         with self.text_tab:
             self.narrative = gui.add_html("")
-        with self.lab_tab, gui.add_folder("Run"):
+        with self.lab_tab, gui.add_folder("Run", order=ORDER["Run"]):
             self.play_button = gui.add_button("Pause", hint="pause or resume the algorithm")
             self.step_button = gui.add_button("Step", hint="one iterate (pauses)")
             self.reset_button = gui.add_button("Reset", hint="start the run again from scratch")
@@ -189,14 +184,14 @@ class Session:
             self.readout = gui.add_html("")
             self.status = gui.add_markdown("")
         with self.lab_tab:
-            self.params_folder = gui.add_folder("Parameters")
-        with self.lab_tab, gui.add_folder("Plots", order=1000):
-            self.delta_plot = gui.add_uplot(
-                data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "delta", "stroke": "#3b6fd4", "width": 2}),
-                scales={"x": {"time": False, "auto": True}, "y": {"distr": 3}}, title="delta per iteration (log)", aspect=1.6)
-            self.return_plot = gui.add_uplot(
-                data=(np.zeros(0), np.zeros(0)), series=({"label": "iteration"}, {"label": "return", "stroke": "#c0392b", "width": 2}),
-                scales={"x": {"time": False, "auto": True}}, title="return of the greedy policy", aspect=1.6)
+            self.params_folder = gui.add_folder("Parameters", order=ORDER["Parameters"])
+        with self.lab_tab, gui.add_folder("Plots", order=ORDER["Plots"]) as self.plots_folder:
+            self.delta_plot = Plot(gui, "delta-chart", "δ per iteration (log axis)", "iteration", "δ",
+                                   [Series("δ", "#3b6fd4", 2.0)], log_y=True, x_integer=True,
+                                   empty_text="no iteration yet (δ = 0 is not drawn on a log axis)")
+            self.return_plot = Plot(gui, "return-chart", "return of the greedy policy", "iteration", "return",
+                                    [Series("return", "#c0392b", 2.0)], x_integer=True,
+                                    empty_text="no greedy rollout yet")
         guard = self.guard
         guard.on_update(self.picker, lambda e: self.post(lambda: self._load(e.target.value)))
         guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
@@ -225,11 +220,30 @@ class Session:
                              for c in lesson.controls}
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
-        self.client.camera.position, self.client.camera.look_at = self.view.camera
+        self.delta_plot.visible = "delta" in self.view.session_plots
+        self.return_plot.visible = "return" in self.view.session_plots
+        self.plots_folder.visible = bool(self.view.session_plots)
+        self._frame_camera()
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.playing = True
         self._start_run(self.config)
+
+    def _frame_camera(self) -> None:
+        """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
+        camera, frame for a default canvas and again once it has."""
+        camera = self.client.camera
+        try:
+            fov, aspect = camera.fov, camera.aspect
+        except AssertionError:  # viser: the client has not sent its camera yet
+            fov, aspect, self._reframe = sc.DEFAULT_FOV, sc.DEFAULT_ASPECT, True
+        camera.position, camera.look_at = sc.framing(*self.view.scene_box, fov, aspect, self.view.elevation)
+        camera.up_direction = (0.0, 0.0, 1.0)
+
+    def _camera_reported(self) -> None:
+        if self._reframe and self.view is not None:
+            self._reframe = False
+            self._frame_camera()
 
     def _system(self):
         from lab.systems import SYSTEMS
@@ -382,38 +396,21 @@ class Session:
         if self._plotted == (id(self.run), n):
             return
         self._plotted = (id(self.run), n)
-        positive = [e for e in h if e["delta"] > 0]  # a log axis has no 0 (an exact fixed point)
-        self.delta_plot.data = decimated(np.array([e["k"] for e in positive], float),
-                                         np.array([e["delta"] for e in positive], float))
-        ret = [(e["k"], e["return"]) for e in h if "return" in e]
-        self.return_plot.data = decimated(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
+        self.delta_plot.set(np.array([e["k"] for e in h], float), np.array([e["delta"] for e in h], float))
+        ret = [(e["k"], e["return"]) for e in h if e.get("return") is not None]
+        self.return_plot.set(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
 
     def _readout(self) -> None:
         run = self.run
         if run is None:
             return
-        last = run.last
         s = run.summary
-        state = ("converged" if run.converged else "stopped (error)" if run.interrupted else
+        state = (self.view.finished_word if run.converged else "stopped (error)" if run.interrupted else
+                 self.view.finished_word if run.stopped and self.view.finished_word != "converged" else
                  "stopped (max_iter)" if run.stopped else "running" if self.playing else "paused")
-        ev = (s or {}).get("evaluation") or {}
-        ro = run.rollout
-        ret = ev.get("return", ro.discounted_return if ro else None)
-        success = ev.get("success", ro.success if ro else None)
-        ttg = ev.get("time_to_goal_s", ro.time_to_goal_s if ro else None)
         wall = s["wall_time_s"] if s else time.perf_counter() - run.t0
-        rows = [
-            ("iteration", "readout-k", str(last.k if last else 0)),
-            ("delta", "readout-delta", f"{last.delta:.3e}" if last else "–"),
-            ("state", "readout-state", state),
-        ]
-        if run.exp.is_control:
-            rows += [
-                ("return", "readout-return", "–" if ret is None else f"{ret:.2f}"),
-                ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
-                ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
-                ("gamma", "readout-gamma", f"{run.config.gamma:g}"),
-            ]
+        rows = [("state", "readout-state", state), *self.view.progress_rows(run)]
+        rows += self.view.evaluation_rows(run, gamma_changed="gamma" in self.overrides)
         rows += self.view.readout_rows()
         rows += [
             ("drawn", "readout-drawn", html.escape(self.view.drawn)),

@@ -1,7 +1,10 @@
-"""Small static charts as inline SVG for `gui.add_html`: lines, markers, shaded bands, and matrices as tables.
+"""The lab's charts: inline SVG for `gui.add_html`, drawn by the server, readable by a person and by a test.
 
-uPlot serves the live convergence plots; these are for pictures uPlot does not draw well:
-a shaded region where a cost is infinite, markers on a curve, the unit circle.
+Every chart the page shows is one of these (viser 1.1.1's uPlot draws nothing for a plot created
+empty and filled later, and labels its ticks without minus signs). A chart draws what it holds
+from the first frame: lines, a dot for a lone point, markers, shaded bands; its axes fit the data,
+ticks fall on 1-2-5 steps and keep their signs (−2.0k, 2e-4), and a log axis labels its decades
+(1e-8 … 100). Tick texts carry the classes `xtick` and `ytick`, series the class `series`.
 """
 
 import html
@@ -10,7 +13,79 @@ from dataclasses import dataclass, field
 import numpy as np
 
 W, H = 300, 170
-PAD_L, PAD_R, PAD_T, PAD_B = 42, 8, 18, 28
+PAD_L, PAD_R, PAD_T, PAD_B = 44, 8, 18, 30
+MINUS = "\u2212"
+
+
+def nice_step(span: float, count: int = 5) -> float:
+    """A 1, 2 or 5 × 10ⁿ step giving about `count` ticks over `span`."""
+    raw = span / max(count, 1)
+    exponent = np.floor(np.log10(raw))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10 ** exponent >= raw * 0.999:
+            return float(m * 10 ** exponent)
+    return float(10 ** (exponent + 1))
+
+
+def linear_ticks(lo: float, hi: float, count: int = 5, integer: bool = False) -> np.ndarray:
+    step = nice_step(hi - lo, count)
+    if integer:
+        step = max(step, 1.0)
+    first = np.ceil(lo / step - 1e-9) * step
+    ticks = np.arange(first, hi + step * 1e-6, step)
+    return np.where(np.abs(ticks) < step * 1e-9, 0.0, ticks)
+
+
+def format_ticks(ticks: np.ndarray) -> list[str]:
+    """Labels for evenly spaced ticks: signs kept (−), thousands as k and M, values below 10⁻³ as 2e-4."""
+    ticks = np.asarray(ticks, float)
+    if len(ticks) == 0:
+        return []
+    step = float(np.min(np.diff(ticks))) if len(ticks) > 1 else max(abs(float(ticks[0])), 1.0)
+    scale = float(np.abs(ticks).max())
+    if scale >= 1e6:
+        unit, suffix = 1e6, "M"
+    elif scale >= 1e3:
+        unit, suffix = 1e3, "k"
+    elif 0 < scale < 1e-3:
+        exponent = int(np.floor(np.log10(scale)))
+        unit, suffix = 10.0 ** exponent, f"e{exponent}"
+    else:
+        unit, suffix = 1.0, ""
+    decimals = max(0, int(-np.floor(np.log10(step / unit) + 1e-9)))
+    out = []
+    for v in ticks:
+        if v == 0:
+            out.append("0")
+            continue
+        text = f"{v / unit:.{decimals}f}{suffix}"
+        out.append(text.replace("-", MINUS, 1) if text.startswith("-") else text)
+    return out
+
+
+def format_decade(exponent: int) -> str:
+    """10ⁿ as a tick label: 0.01 … 1000 written out, 1e-8 and 1e6 beyond."""
+    if -2 <= exponent <= 3:
+        return f"{10.0 ** exponent:.{max(0, -exponent)}f}"
+    return f"1e{exponent}"
+
+
+def log_ticks(lo: float, hi: float, count: int = 7) -> list[int]:
+    """The decades labelled on a log axis over [lo, hi] (every 1, 2, 3, … decades so that at most `count` show)."""
+    first, last = int(np.ceil(np.log10(lo) - 1e-9)), int(np.floor(np.log10(hi) + 1e-9))
+    every = max(1, int(np.ceil((last - first + 1) / count)))
+    return [e for e in range(first, last + 1) if e % every == 0]
+
+
+def number(v: float, digits: int = 4) -> str:
+    """A value for reading: `digits` significant digits, a minus sign, no 1e-16 noise (see `matrix_table`)."""
+    if not np.isfinite(v):
+        return "∞" if v > 0 else f"{MINUS}∞" if v < 0 else "–"
+    text = f"{v:.{digits}g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}e{int(exponent)}"
+    return text.replace("-", MINUS, 1) if text.startswith("-") else text
 
 
 @dataclass
@@ -20,6 +95,7 @@ class Line:
     color: str = "#3b6fd4"
     label: str = ""
     dash: str = ""
+    width: float = 1.6
 
 
 @dataclass
@@ -32,8 +108,10 @@ class Marker:
 
 @dataclass
 class Chart:
-    xlim: tuple[float, float]
-    ylim: tuple[float, float]
+    """One chart. xlim/ylim None: fitted to the data (lines and markers). log_y: a log axis (values ≤ 0 not drawn)."""
+
+    xlim: tuple[float, float] | None = None
+    ylim: tuple[float, float] | None = None
     title: str = ""
     xlabel: str = ""
     ylabel: str = ""
@@ -43,19 +121,47 @@ class Chart:
     vlines: list[tuple[float, str, str]] = field(default_factory=list)  # x, color, label
     hlines: list[tuple[float, str, str]] = field(default_factory=list)  # y, color, label
     id: str = ""
+    log_y: bool = False
+    x_integer: bool = False
+    empty_text: str = "no data yet"
+
+    def __post_init__(self):
+        xs = [np.asarray(ln.x, float) for ln in self.lines] + [np.array([m.x for m in self.markers], float)]
+        ys = [np.asarray(ln.y, float) for ln in self.lines] + [np.array([m.y for m in self.markers], float)]
+        x, y = np.concatenate(xs), np.concatenate(ys)
+        ok = np.isfinite(x) & np.isfinite(y) & ((y > 0) if self.log_y else True)
+        self.has_data = bool(ok.any())
+        if self.xlim is None:
+            self.xlim = _padded(x[ok], integer=self.x_integer)
+        if self.ylim is None:
+            if self.log_y:
+                pos = y[ok]
+                lo, hi = (float(pos.min()), float(pos.max())) if len(pos) else (1e-3, 1.0)
+                self.ylim = (10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi) + (hi == lo)))
+            else:
+                self.ylim = _padded(y[ok], nice=True)
+        if self.log_y:
+            self._ly = (np.log10(self.ylim[0]), np.log10(self.ylim[1]))
 
     def sx(self, x):
         x0, x1 = self.xlim
         return PAD_L + (np.asarray(x, float) - x0) / (x1 - x0) * (W - PAD_L - PAD_R)
 
     def sy(self, y):
-        y0, y1 = self.ylim
-        y = np.clip(np.asarray(y, float), y0 - (y1 - y0), y1 + (y1 - y0))  # keep inf and huge values drawable
+        y = np.asarray(y, float)
+        if self.log_y:
+            y0, y1 = self._ly
+            with np.errstate(divide="ignore", invalid="ignore"):
+                y = np.log10(np.where(y > 0, y, np.nan))
+        else:
+            y0, y1 = self.ylim
+        y = np.clip(y, y0 - (y1 - y0), y1 + (y1 - y0))  # keep inf and huge values drawable
         return PAD_T + (y1 - y) / (y1 - y0) * (H - PAD_T - PAD_B)
 
     def svg(self) -> str:
         e = html.escape
-        out = [f'<svg id="{e(self.id)}" viewBox="0 0 {W} {H}" width="100%" style="font:10px sans-serif;background:#fff">',
+        out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {W} {H}" width="100%" '
+               f'style="font:10px sans-serif;background:#fff">',
                f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T}" width="{W - PAD_L - PAD_R}" '
                f'height="{H - PAD_T - PAD_B}"/></clipPath></defs>',
                f'<text x="{W / 2}" y="11" text-anchor="middle" font-weight="bold">{e(self.title)}</text>']
@@ -76,41 +182,94 @@ class Chart:
             g.append(f'<line x1="{PAD_L}" y1="{py:.1f}" x2="{W - PAD_R}" y2="{py:.1f}" stroke="{color}" '
                      f'stroke-dasharray="3 2"><title>{e(label)}</title></line>')
         for line in self.lines:
-            ok = np.isfinite(line.y)
-            for seg in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok.astype(int))) + 1):
-                seg = seg[ok[seg]]
-                if len(seg) > 1:
-                    pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(self.sx(line.x[seg]), self.sy(line.y[seg])))
-                    dash = f' stroke-dasharray="{line.dash}"' if line.dash else ""
-                    g.append(f'<polyline points="{pts}" fill="none" stroke="{line.color}" stroke-width="1.6"{dash}/>')
+            g += self._series(line)
         for mk in self.markers:
-            if np.isfinite(mk.y):
+            if np.isfinite(mk.y) and (mk.y > 0 or not self.log_y):
                 g.append(f'<circle class="marker" cx="{float(self.sx(mk.x)):.1f}" cy="{float(self.sy(mk.y)):.1f}" r="4" '
                          f'fill="{mk.color}"><title>{e(mk.label)}</title></circle>')
         out += g + ["</g>"]
+        if not self.has_data:
+            out.append(f'<text class="empty" x="{(PAD_L + W - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '
+                       f'fill="#888">{e(self.empty_text)}</text>')
         out += self._legend()
         return "".join(out) + "</svg>"
+
+    def _series(self, line: Line) -> list[str]:
+        x, y = np.asarray(line.x, float), np.asarray(line.y, float)
+        ok = np.isfinite(x) & np.isfinite(y) & ((y > 0) if self.log_y else True)
+        px, py = self.sx(x), self.sy(y)
+        label = html.escape(line.label)
+        out = [f'<g class="series" data-label="{label}">']
+        dash = f' stroke-dasharray="{line.dash}"' if line.dash else ""
+        for seg in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok.astype(int))) + 1):
+            seg = seg[ok[seg]]
+            if len(seg) > 1:
+                pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(px[seg], py[seg]))
+                out.append(f'<polyline points="{pts}" fill="none" stroke="{line.color}" stroke-width="{line.width}"'
+                           f' stroke-linejoin="round"{dash}/>')
+            if len(seg) == 1 or 0 < ok.sum() <= 40:  # a lone point, and the points of a short series, as dots
+                out += [f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{max(2.0, line.width + 0.6):.1f}" fill="{line.color}"/>'
+                        for a, b in zip(px[seg], py[seg])]
+        return out + ["</g>"]
 
     def _axes(self) -> list[str]:
         top, bottom, left, right = PAD_T, H - PAD_B, PAD_L, W - PAD_R
         out = [f'<rect x="{left}" y="{top}" width="{right - left}" height="{bottom - top}" fill="none" stroke="#999"/>']
-        for v in np.linspace(*self.xlim, 5):
-            out.append(f'<text x="{float(self.sx(v)):.1f}" y="{bottom + 11}" text-anchor="middle">{v:.3g}</text>')
-        for v in np.linspace(*self.ylim, 5):
-            out.append(f'<text x="{left - 3}" y="{float(self.sy(v)) + 3:.1f}" text-anchor="end">{v:.3g}</text>')
-        out.append(f'<text x="{(left + right) / 2}" y="{H - 3}" text-anchor="middle">{html.escape(self.xlabel)}</text>')
-        out.append(f'<text x="9" y="{(top + bottom) / 2}" text-anchor="middle" transform="rotate(-90 9 {(top + bottom) / 2})">'
-                   f'{html.escape(self.ylabel)}</text>')
+        xt = linear_ticks(*self.xlim, integer=self.x_integer)
+        for v, text in zip(xt, format_ticks(xt)):
+            px = float(self.sx(v))
+            out.append(f'<line x1="{px:.1f}" y1="{top}" x2="{px:.1f}" y2="{bottom}" stroke="#eee"/>'
+                       f'<text class="xtick" x="{px:.1f}" y="{bottom + 11}" text-anchor="middle">{text}</text>')
+        if self.log_y:
+            decades = log_ticks(*self.ylim)
+            for d in range(int(round(self._ly[0])), int(round(self._ly[1])) + 1):
+                out.append(f'<line x1="{left}" y1="{float(self.sy(10.0 ** d)):.1f}" x2="{right}" '
+                           f'y2="{float(self.sy(10.0 ** d)):.1f}" stroke="#eee"/>')
+            yt = [(10.0 ** d, format_decade(d)) for d in decades]
+        else:
+            ticks = linear_ticks(*self.ylim)
+            yt = list(zip(ticks, format_ticks(ticks)))
+            out += [f'<line x1="{left}" y1="{float(self.sy(v)):.1f}" x2="{right}" y2="{float(self.sy(v)):.1f}" '
+                    f'stroke="#eee"/>' for v, _ in yt]
+        for v, text in yt:
+            out.append(f'<text class="ytick" x="{left - 3}" y="{float(self.sy(v)) + 3:.1f}" text-anchor="end">{text}</text>')
+        out.append(f'<text class="xlabel" x="{(left + right) / 2}" y="{H - 4}" text-anchor="middle">'
+                   f'{html.escape(self.xlabel)}</text>')
+        out.append(f'<text class="ylabel" x="9" y="{(top + bottom) / 2}" text-anchor="middle" '
+                   f'transform="rotate(-90 9 {(top + bottom) / 2})">{html.escape(self.ylabel)}</text>')
         return out
 
     def _legend(self) -> list[str]:
         items = [(ln.color, ln.label) for ln in self.lines if ln.label] + [(m.color, m.label) for m in self.markers if m.label]
-        out, x = [], PAD_L + 4
+        if len(items) == 1 and not self.markers and self.lines[0].label == self.ylabel:
+            return []  # one series named by its axis: no legend over the data
+        out, x, y = [], PAD_L + 4, PAD_T + 4
         for color, label in items:
-            out.append(f'<rect x="{x}" y="{PAD_T + 4}" width="8" height="8" fill="{color}"/>'
-                       f'<text x="{x + 10}" y="{PAD_T + 11}">{html.escape(label)}</text>')
-            x += 16 + 5.5 * len(label)
+            width = 16 + 5.5 * len(label)
+            if x + width > W - PAD_R and x > PAD_L + 4:  # wrap onto a second row
+                x, y = PAD_L + 4, y + 11
+            out.append(f'<rect x="{x}" y="{y}" width="8" height="8" fill="{color}"/>'
+                       f'<text class="legend" x="{x + 10}" y="{y + 7}" paint-order="stroke" stroke="#fff" '
+                       f'stroke-width="3">{html.escape(label)}</text>')
+            x += width
         return out
+
+
+def _padded(v: np.ndarray, integer: bool = False, nice: bool = False) -> tuple[float, float]:
+    """An axis range over the values: a little room either side (a nice step outward for y); 0…1 with no data."""
+    if len(v) == 0:
+        return (0.0, 1.0)
+    lo, hi = float(v.min()), float(v.max())
+    if hi == lo:
+        pad = max(abs(lo) * 0.1, 1.0 if integer else 1e-9 if lo == 0 else abs(lo) * 0.1) or 1.0
+        lo, hi = lo - pad, hi + pad
+    if integer:
+        return (lo, hi) if hi - lo >= 1 else (lo, lo + 1)
+    if nice:
+        step = nice_step(hi - lo)
+        lo2, hi2 = np.floor(lo / step - 1e-9) * step, np.ceil(hi / step + 1e-9) * step
+        return (float(lo2), float(hi2))
+    return (lo, hi)
 
 
 def eigenvalue_plot(z: np.ndarray, id: str, title: str = "eigenvalues of A − BK") -> str:
@@ -130,12 +289,55 @@ def eigenvalue_plot(z: np.ndarray, id: str, title: str = "eigenvalues of A − B
     return "".join(out) + "</g></svg>"
 
 
+def with_unit(name: str, unit: str) -> str:
+    """An axis or series label: "F (N)"; a quantity without a unit keeps its bare name."""
+    return f"{name} ({unit})" if unit and unit != "–" else name
+
+
+def cleaned(M: np.ndarray, rel: float = 1e-9) -> np.ndarray:
+    """Entries below rel × max|M| are rounding noise of a solver (1e-16): shown as 0."""
+    M = np.asarray(M, float)
+    scale = float(np.abs(M[np.isfinite(M)]).max()) if np.isfinite(M).any() else 0.0
+    return np.where(np.abs(M) <= rel * scale, 0.0, M)
+
+
+MAX_TABLE_COLUMNS = 6  # a wider matrix is drawn as a heat map, its numbers folded away
+
+
 def matrix_table(M: np.ndarray, id: str, title: str, rows=None, cols=None, digits: int = 4) -> str:
-    M = np.atleast_2d(M)
+    """A matrix for reading: `digits` significant digits, solver noise as 0; wider than MAX_TABLE_COLUMNS, a heat
+    map (hover a cell for its value) with the table folded under it."""
+    M = cleaned(np.atleast_2d(M))
     rows = rows or [""] * M.shape[0]
     head = "".join(f"<th>{html.escape(c)}</th>" for c in cols) if cols else ""
-    body = "".join(f"<tr><th>{html.escape(rn)}</th>" + "".join(f"<td>{v:.{digits}g}</td>" for v in row) + "</tr>"
+    body = "".join(f"<tr><th>{html.escape(rn)}</th>" + "".join(f"<td>{number(v, digits)}</td>" for v in row) + "</tr>"
                    for rn, row in zip(rows, M))
-    return (f'<div style="font-size:11px;margin:4px 0"><b>{title}</b><table id="{id}" class="matrix" '
-            f'style="border-collapse:collapse;text-align:right" cellpadding="2">'
-            f'{"<tr><th></th>" + head + "</tr>" if head else ""}{body}</table></div>')
+    table = (f'<table id="{id}" class="matrix" style="border-collapse:collapse;text-align:right" cellpadding="2">'
+             f'{"<tr><th></th>" + head + "</tr>" if head else ""}{body}</table>')
+    if M.shape[1] <= MAX_TABLE_COLUMNS:
+        return f'<div style="font-size:11px;margin:4px 0"><b>{title}</b>{table}</div>'
+    return (f'<div style="font-size:11px;margin:4px 0"><b>{title}</b>{heat_map(M, id + "-map", rows, cols or [""] * M.shape[1], digits)}'
+            f'<details><summary>numbers</summary><div style="overflow-x:auto">{table}</div></details></div>')
+
+
+def heat_map(M: np.ndarray, id: str, rows, cols, digits: int = 4) -> str:
+    """Signed entries as colours: red positive, blue negative, white 0, on a symmetric scale ±max|M|."""
+    n, m = M.shape
+    cell, left, top = 16, 34, 30
+    scale = float(np.abs(M).max()) or 1.0
+    out = [f'<svg id="{id}" class="heat-map" viewBox="0 0 {left + m * cell + 4} {top + n * cell + 16}" width="100%" '
+           'style="font:8px sans-serif;background:#fff;max-width:360px">']
+    for j, c in enumerate(cols):
+        x = left + j * cell + cell / 2
+        out.append(f'<text x="{x}" y="{top - 3}" text-anchor="start" transform="rotate(-55 {x} {top - 3})">{html.escape(c)}</text>')
+    for i, r in enumerate(rows):
+        out.append(f'<text x="{left - 2}" y="{top + i * cell + cell / 2 + 3}" text-anchor="end">{html.escape(r)}</text>')
+        for j in range(m):
+            t = M[i, j] / scale
+            color = (255, int(255 * (1 - t)), int(255 * (1 - t))) if t >= 0 else (int(255 * (1 + t)), int(255 * (1 + t)), 255)
+            out.append(f'<rect x="{left + j * cell}" y="{top + i * cell}" width="{cell - 1}" height="{cell - 1}" '
+                       f'fill="rgb{color}"><title>{html.escape(r)}, {html.escape(cols[j])}: {number(M[i, j], digits)}'
+                       '</title></rect>')
+    out.append(f'<text x="{left}" y="{top + n * cell + 11}">blue {MINUS}{number(scale, 3)} · white 0 · red '
+               f'+{number(scale, 3)}</text>')
+    return "".join(out) + "</svg>"

@@ -16,6 +16,7 @@ from lab.experiment import Slice
 from lab.sim import BINDINGS, MujocoPlant
 from lab.systems import SYSTEMS
 from lab.ui import scene as sc
+from lab.ui import svg
 
 SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a second; the plant at the frame rate
 
@@ -39,8 +40,29 @@ def action_swatches(actions: np.ndarray) -> str:
 
 
 
+def rollout_rows(run, ret, success, ttg, where: str, gamma_changed: bool) -> list[tuple[str, str, str]]:
+    """The greedy rollout's readouts, saying where it starts and that returns under different γ do not compare."""
+    return [
+        ("rollout from", "readout-start", html.escape(where)),
+        (f"return (γ = {run.config.gamma:g})", "readout-return", "–" if ret is None else svg.number(ret, 6)),
+        ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
+        ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
+    ] + ([("", "readout-gamma-note", "γ changed: a return is discounted by its own γ, so returns under different "
+           "γ are not comparable; compare success and time to goal")] if gamma_changed else [])
+
+
+def state_text(names, x) -> str:
+    return ", ".join(f"{n} = {svg.number(float(v), 3)}" for n, v in zip(names, x))
+
+
+CAPTION_Y = -0.72  # a caption sits under the front edge of what it names (and under that object's axis caption)
+
+
 class View:
-    camera = ((0.45, -2.7, 1.8), (0.45, 0.0, 0.1))  # position, look-at
+    scene_box = ((-2.0, -0.85, 0.0), (2.0, 0.65, 1.05))  # what the camera frames: plant, surface and map in a row
+    elevation = sc.ELEVATION
+    session_plots: tuple[str, ...] = ("delta", "return")  # which of the session's Plots this lesson shows
+    finished_word = "converged"  # the state readout of a finished run
 
     def __init__(self, session):
         self.session = session
@@ -49,6 +71,7 @@ class View:
         self.drawn = "–"  # which run and iterate the scene shows, for the learner and the latency benchmark
         self.nodes = {}  # scene name → handle; adding a name again replaces the node
         self.gui = []
+        self.captions: dict[str, tuple[str, tuple, str]] = {}  # scene name → (text, position, anchor)
 
     def put(self, handle):
         self.nodes[handle.name] = handle
@@ -57,6 +80,21 @@ class View:
     def drop(self, name: str) -> None:
         if name in self.nodes:
             self.nodes.pop(name).remove()
+        self.captions.pop(name, None)
+
+    def caption(self, name: str, text: str, position, anchor: str = "top-center"):
+        """A caption in the scene, remembered with its place (the page's layout check projects them)."""
+        self.captions[name] = (text, tuple(float(v) for v in position), anchor)
+        return self.put(sc.caption(self.client.scene, name, text, position, anchor))
+
+    def map_captions(self, name: str, axes, low, high, origin) -> None:
+        """The axes of a unit-square map or surface: names, ranges and units along its edges."""
+        units = getattr(self.system, "state_units", ("",) * len(self.system.state_names))
+        names = [self.system.state_names[i] for i in axes]
+        for key, text, pos, anchor in sc.map_axis_captions(names, [units[i] for i in axes], low, high, origin):
+            if key == "y" and name == "surface":
+                pos = (pos[0], pos[1], sc.SURFACE_HEIGHT + 0.05)  # over the surface's back edge, not through it
+            self.caption(f"/captions/{name}-axis-{key}", text, pos, anchor)
 
     def on_run(self, run) -> None:
         self.run = run
@@ -66,6 +104,25 @@ class View:
 
     def frame(self, dt: float) -> None:
         pass
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        """(name, element id, value) rows saying how far the algorithm is."""
+        last = run.last
+        return [("iteration", "readout-k", str(last.k if last else 0)),
+                ("δ, change per iteration", "readout-delta", svg.number(last.delta) if last else "–"),
+                ("γ (discount)", "readout-gamma", f"{run.config.gamma:g}")]
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        """The greedy rollout's readouts, from the lesson's start (the run's own evaluation)."""
+        if not run.exp.is_control:
+            return []
+        ev = (run.summary or {}).get("evaluation") or {}
+        ro = run.rollout
+        ret = ev.get("return", ro.discounted_return if ro else None)
+        success = ev.get("success", ro.success if ro else None)
+        ttg = ev.get("time_to_goal_s", ro.time_to_goal_s if ro else None)
+        where = f"{state_text(run.exp.system.state_names, run.config.evaluation.initial_state)} (the lesson's start)"
+        return rollout_rows(run, ret, success, ttg, where, gamma_changed)
 
     def readout_rows(self) -> list[tuple[str, str, str]]:
         """Extra (name, element id, value) rows of the session's readout table."""
@@ -105,7 +162,7 @@ class AnimatedPlantView(View):
         self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
         gui = self.client.gui
         post = session.post
-        with gui.add_folder("View") as folder:
+        with gui.add_folder("View", order=30) as folder:
             self.gui.append(folder)
             self._view_controls(gui)
             self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
@@ -131,7 +188,7 @@ class AnimatedPlantView(View):
         if self.sim is not None:
             self.plant = sc.PlantView(s, self.sim.model, scale=getattr(self.system, "scene_scale", 10.0))
             self.put(self.plant.root)
-        self.put(s.add_label("/labels/plant", "MuJoCo plant", position=(sc.PLANT_ORIGIN[0], -0.65, 0)))
+        self.caption("/captions/plant", f"MuJoCo {self.system.name.replace('_', ' ')}", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
         self._restart_animation()
 
     def _view_controls(self, gui) -> None:
@@ -139,6 +196,24 @@ class AnimatedPlantView(View):
 
     def policy_of(self, run):
         raise NotImplementedError
+
+    def start_rollout(self, run):
+        """The greedy rollout from the View's start (what the animated plant does), None when that is the lesson's
+        start. Recomputed when the start changes and once more when the run ends (not for every iterate)."""
+        if run.last is None or np.allclose(self.start, run.config.evaluation.initial_state):
+            return None
+        key = (id(run), tuple(self.start), run.stopped)
+        if getattr(self, "_start_rollout_key", None) != key:
+            self._start_rollout = run.exp.evaluate_iterate(run.last, x0=self.start)
+            self._start_rollout_key = key
+        return self._start_rollout
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        ro = self.start_rollout(run)
+        if ro is None:
+            return super().evaluation_rows(run, gamma_changed)
+        where = f"{state_text(self.system.state_names, self.start)} (your start, under View)"
+        return rollout_rows(run, ro.discounted_return, ro.success, ro.time_to_goal_s, where, gamma_changed)
 
     def _draw_surfaces(self, run) -> None:
         raise NotImplementedError
@@ -225,9 +300,8 @@ class StateSpaceView(AnimatedPlantView):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        s = self.client.scene
         self._label_surface()
-        self.put(s.add_label("/labels/policy", "greedy policy", position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+        self.caption("/captions/policy", "greedy policy", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
 
     def _view_controls(self, gui) -> None:
         self.surface_choice = gui.add_dropdown("surface", options=["V = max_u Q"], initial_value="V = max_u Q",
@@ -256,10 +330,10 @@ class StateSpaceView(AnimatedPlantView):
     surface_name = "V = max_u Q"
 
     def _label_surface(self) -> None:
-        names = [self.system.state_names[i] for i in self.map_axes]
         where = "" if self.cut is None else " on a slice"
-        self.put(self.client.scene.add_label("/labels/surface", f"{self.surface_name}{where}  (x: {names[0]}, y: {names[1]})",
-                                             position=(0, -0.65, 0)))
+        self.caption("/captions/surface", f"{self.surface_name}{where}", (sc.SURFACE_ORIGIN[0], CAPTION_Y, 0))
+        self.map_captions("surface", self.map_axes, self.low, self.high, sc.SURFACE_ORIGIN)
+        self.map_captions("policy", self.map_axes, self.low, self.high, sc.POLICY_ORIGIN)
 
     def _set_slice(self) -> None:
         names = list(self.system.state_names)
@@ -312,19 +386,21 @@ class StateSpaceView(AnimatedPlantView):
 class CleaningRobotView(View):
     """The lecture's Q table, one row per iteration, and the robot walking its greedy policy on 6 cells."""
 
-    camera = ((0.8, -4.6, 3.0), (0.8, 0.0, 0.0))
+    scene_box = ((-3.0, -0.65, 0.0), (3.0, 0.5, 0.7))
+    session_plots = ("delta",)
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
         gui = self.client.gui
-        with gui.add_folder("Q table") as folder:
+        with gui.add_folder("Q table", order=100) as folder:
             self.gui.append(folder)
             self.table = gui.add_html("")
         s = self.client.scene
         for i in range(6):
             color = (120, 200, 120) if i == 5 else (120, 160, 220) if i == 0 else (210, 210, 210)
             self.put(s.add_box(f"/robot/cell{i}", color=color, dimensions=(0.9, 0.9, 0.05), position=(i - 2.5, 0, 0)))
-            self.put(s.add_label(f"/robot/label{i}", f"x = {i}", position=(i - 2.5, -0.7, 0)))
+            self.caption(f"/captions/cell{i}", f"x = {i}" + (" (goal)" if i == 5 else " (dock)" if i == 0 else ""),
+                         (i - 2.5, -0.52, 0))
         self.robot = self.put(s.add_icosphere("/robot/body", radius=0.3, color=(230, 120, 40), position=(0, 0, 0.35)))
         self.thetas = []
         self.start = float(config.evaluation.initial_state[0])
@@ -366,11 +442,17 @@ class CleaningRobotView(View):
 class ApproximationView(View):
     """The true function and each approximator's fit, side by side, with the validation MSE of each."""
 
-    camera = ((1.1, -5.6, 3.4), (1.1, 0.0, 0.0))
+    scene_box = ((-3.8, -0.85, 0.0), (3.8, 0.55, 0.55))
+    session_plots = ()
+    finished_word = "done"
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        compared = run.config.algorithm.compare
+        return [("approximators fitted", "readout-k", f"{len(run.history)} of {len(compared)}")]
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
-        with self.client.gui.add_folder("Validation error") as folder:
+        with self.client.gui.add_folder("Validation error", order=100) as folder:
             self.gui.append(folder)
             self.table = self.client.gui.add_html("")
         self.rows = []
@@ -392,7 +474,7 @@ class ApproximationView(View):
         clipped = np.clip(values, self.lo, self.hi)
         self.put(s.add_mesh_trimesh(f"/fits/{i}", sc.surface_mesh(clipped, self.lo, self.hi), position=(x, 0, 0)))
         text = label if mse is None else f"{label}: MSE {mse:.4g}"
-        self.put(s.add_label(f"/fits/{i}/label", text, position=(x, -0.65, 0)))
+        self.caption(f"/captions/fits/{i}", text, (x, CAPTION_Y, 0))
 
     def on_iterate(self, it) -> None:
         exp = self.run.exp
@@ -426,6 +508,10 @@ class AcrobotDesignView(StateSpaceView):
     def surface_name(self) -> str:
         return "E − E_top" if self.baseline else "V = max_u Q"
 
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        """Where the rollout starts and its return; the lesson's measure of success is above the line (readout_rows)."""
+        return [r for r in super().evaluation_rows(run, gamma_changed) if r[1] not in ("readout-success", "readout-ttg")]
+
     def on_run(self, run) -> None:
         self.baseline = run.config.algorithm.name == "energy_swing_up"
         self.system = run.exp.system  # the baseline's plant has a stronger motor
@@ -433,8 +519,8 @@ class AcrobotDesignView(StateSpaceView):
             self.sim.set_input_limits(self.system.u_low, self.system.u_high)
         super().on_run(run)
         self._label_surface()
-        self.put(self.client.scene.add_label("/labels/policy", "energy + LQR: τ(x)" if self.baseline else "greedy policy",
-                                             position=(sc.POLICY_ORIGIN[0], -0.65, 0)))
+        self.caption("/captions/policy", "energy + LQR: τ(x)" if self.baseline else "greedy policy",
+                     (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
 
     def surface_options(self, run) -> list[str]:
         return [self.surface_name] if self.baseline else super().surface_options(run)

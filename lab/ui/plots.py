@@ -1,0 +1,64 @@
+"""A live chart in the panel: an `svg.Chart` in a `gui.add_html`, redrawn only when its data change."""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from lab.ui import svg
+
+MAX_PLOT_POINTS = 1000  # points sent per series: a chart is a few hundred pixels wide
+
+
+@dataclass(frozen=True)
+class Series:
+    label: str
+    color: str
+    width: float = 1.6
+    dash: str = ""
+
+
+def decimated(x: np.ndarray, *ys: np.ndarray, points: int = MAX_PLOT_POINTS) -> tuple[np.ndarray, ...]:
+    """At most `points` evenly spaced samples of a series (the first and the last kept): what a chart can show."""
+    n = len(x)
+    if n <= points:
+        return (x, *ys)
+    keep = np.unique(np.linspace(0, n - 1, points).round().astype(int))
+    return (x[keep], *(y[keep] for y in ys))
+
+
+class Plot:
+    """`set(x, y₁, y₂, …)` draws one line per series; `data` holds what was drawn (decimated)."""
+
+    def __init__(self, gui, id: str, title: str, xlabel: str, ylabel: str, series: list[Series], log_y: bool = False,
+                 x_integer: bool = False, empty_text: str = "no data yet"):
+        self.id, self.title, self.xlabel, self.ylabel, self.series = id, title, xlabel, ylabel, list(series)
+        self.log_y, self.x_integer, self.empty_text = log_y, x_integer, empty_text
+        self.data: tuple[np.ndarray, ...] = (np.zeros(0),) * (len(self.series) + 1)
+        self._html = self._render()
+        self.handle = gui.add_html(self._html)
+
+    def set(self, x, *ys, hlines=(), ylim=None) -> None:
+        if len(ys) != len(self.series):
+            raise ValueError(f"plot {self.id}: {len(self.series)} series, got {len(ys)}")
+        self.data = decimated(np.asarray(x, float), *(np.asarray(y, float) for y in ys))
+        content = self._render(hlines, ylim)
+        if content != self._html:
+            self._html = content
+            self.handle.content = content
+
+    def _render(self, hlines=(), ylim=None) -> str:
+        x, *ys = self.data
+        lines = [svg.Line(x, y, s.color, s.label, s.dash, s.width) for s, y in zip(self.series, ys)]
+        return svg.Chart(None, ylim, self.title, self.xlabel, self.ylabel, lines=lines, hlines=list(hlines), id=self.id,
+                         log_y=self.log_y, x_integer=self.x_integer, empty_text=self.empty_text).svg()
+
+    @property
+    def visible(self) -> bool:
+        return self.handle.visible
+
+    @visible.setter
+    def visible(self, value: bool) -> None:
+        self.handle.visible = value
+
+    def remove(self) -> None:
+        self.handle.remove()

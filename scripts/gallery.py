@@ -1,0 +1,83 @@
+"""Open every lesson in headless Chromium and save one screenshot each: what a learner sees.
+
+    python scripts/gallery.py [--out gallery] [--lessons a,b] [--width 1400 --height 900]
+
+Each lesson is picked in the same tab (as a learner would), its default run is waited for, and the
+page is saved as <out>/<lesson>.png. Uses Debian's `chromium` (never a downloaded browser).
+"""
+
+import argparse
+import shutil
+import socket
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from lab.ui.app import LabApp  # noqa: E402
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync", "--no-first-run"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for(predicate, timeout: float, what: str):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.2)
+    print(f"  (gave up waiting for {what} after {timeout:.0f} s)", file=sys.stderr)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("gallery"))
+    parser.add_argument("--lessons", default="", help="comma-separated lesson ids (default: all)")
+    parser.add_argument("--width", type=int, default=1400)
+    parser.add_argument("--height", type=int, default=900)
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for a lesson's run")
+    args = parser.parse_args(argv)
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        print("gallery: Debian's chromium is not installed (apt-get install chromium)", file=sys.stderr)
+        return 1
+    from playwright.sync_api import sync_playwright
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as runs:
+        app = LabApp(port=free_port(), runs_dir=Path(runs), animate=True)
+        ids = [i for i in args.lessons.split(",") if i] or list(app.lessons)
+        try:
+            with sync_playwright() as p:
+                browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
+                page = browser.new_context(viewport={"width": args.width, "height": args.height}).new_page()
+                page.goto(app.url)
+                wait_for(lambda: app.sessions, 60, "the tab's session")
+                session = next(iter(app.sessions.values()))
+                for lesson_id in ids:
+                    t0 = time.monotonic()
+                    if session.lesson is None or session.lesson.id != lesson_id:
+                        session.post(lambda i=lesson_id: session.picker.__setattr__("value", i) or session._load(i))
+                    wait_for(lambda i=lesson_id: session.run is not None and session.run.lesson_id == i
+                             and session.run.stopped, args.timeout, f"{lesson_id}'s run")
+                    time.sleep(3.0)  # the last frames reach the browser, the plant moves a little
+                    path = args.out / f"{lesson_id}.png"
+                    page.screenshot(path=str(path))
+                    print(f"{lesson_id}: {path} ({time.monotonic() - t0:.0f} s)")
+                browser.close()
+        finally:
+            app.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
