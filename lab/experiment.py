@@ -13,6 +13,7 @@ from lab.algorithms import ALGORITHMS, actor_critic, function_approximation, td_
 from lab.algorithms.online import Environment, Schedule
 from lab.algorithms.iterate import Iterate
 from lab.approximators import GRID_BASES, MLP, Grid, LinearModel, LocalLinearRegression, QFunction, TileCoding
+from lab.colors import action_colors, to_uint8
 from lab.config import ONLINE, ExperimentConfig
 from lab.evaluation import GoalRegion, Rollout, batched_returns, evaluate, goal_region
 from lab.problem import Problem
@@ -231,13 +232,23 @@ class Experiment:
         pass
 
     def record_snapshot(self, rec, it: Iterate) -> None:
-        """V and the greedy policy as images on a 2-D state space, else Q as a table."""
+        """V and the greedy policy as images on a 2-D state space (with their axes and a legend), else Q as a table."""
         if self.is_actor_critic:
             V, h = self.critic_and_actor(it.theta)
-            rec.log_critic_actor(it.k, V, h, float(self.system.u_low[0]), float(self.system.u_high[0]))
+            u_lo, u_hi = float(self.system.u_low[0]), float(self.system.u_high[0])
+            rec.log_critic_actor(it.k, V, h, u_lo, u_hi)
+            record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
+            rec.log_legend(it.k, f"**critic V̂(x)**: viridis, dark violet = {V.min():.4g}, yellow = {V.max():.4g}\n\n"
+                                 f"**actor ĥ(x)**: viridis, dark violet = {u_lo:g}, yellow = {u_hi:g} "
+                                 f"{self.system.input_units[0]}")
         elif len(self.system.x_low) >= 2:
             V, h = self.surfaces(it.theta)  # on the default slice for plants of more than 2 states
             rec.log_surfaces(it.k, V, h, self.problem.actions)
+            record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
+            colors = ", ".join(f"u = {a:g}: #{''.join(f'{c:02x}' for c in to_uint8(col))}"
+                               for a, col in zip(self.problem.actions.ravel(), action_colors(self.problem.actions)))
+            rec.log_legend(it.k, f"**V = max_u Q** (iteration {it.k}): viridis, dark violet = {V.min():.4g}, "
+                                 f"yellow = {V.max():.4g}\n\n**greedy policy**: {colors}")
         else:
             rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
 
@@ -257,6 +268,15 @@ class Experiment:
         else:
             out["validation_points"] = self.validation_points
         return out
+
+
+def record_map_axes(rec, system, shape: tuple[int, int], axes, entities) -> None:
+    """The states along a surface image's axes (state axes[0] to the right, axes[1] up), for each image entity."""
+    axes = list(axes) if len(system.x_low) > 2 else [0, 1]
+    units = getattr(system, "state_units", ("",) * len(system.x_low))
+    for entity in entities:
+        rec.log_map_axes(entity, (shape[1], shape[0]), [system.state_names[i] for i in axes], [units[i] for i in axes],
+                         system.x_low[axes], system.x_high[axes])
 
 
 def above_the_line(system, rollout: Rollout) -> dict:

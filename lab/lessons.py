@@ -62,10 +62,14 @@ class Control(BaseModel):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 continue  # booleans and texts are the config's to check
             if (lo is not None and v < lo) or (hi is not None and v > hi):
-                where = f"[{lo:g}, {hi:g}]" if lo is not None and hi is not None else \
-                    f"≥ {lo:g}" if lo is not None else f"≤ {hi:g}"
-                raise ValueError(f"must lie in {where} on this page (got {v:g}; `lab run` takes the field's "
+                raise ValueError(f"must lie in {page_range(lo, hi)} on this page (got {v:g}; `lab run` takes the field's "
                                  f"full range)")
+
+
+def page_range(lo, hi) -> str:
+    """A control's range on the page, written the same in its hint and in the message that refuses a value."""
+    return f"[{lo:g}, {hi:g}]" if lo is not None and hi is not None else f"≥ {lo:g}" if lo is not None \
+        else f"≤ {hi:g}" if hi is not None else ""
 
 
 def field_bounds(info) -> tuple[float | None, float | None]:

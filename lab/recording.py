@@ -32,6 +32,7 @@ from rerun.recording_stream import RecordingStream
 from lab.colors import action_colors, image_of, to_uint8, viridis
 
 FLUSH_EVERY_S = 0.25
+LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
 
 
@@ -39,21 +40,22 @@ class RecordingError(OSError):
     """The recording could not be written (e.g. the disk is full); the partial file has been removed."""
 
 
-_blueprint_streams: dict[str, RecordingStream] = {}
+_blueprint_streams: dict[tuple[str, str, str], RecordingStream] = {}
 _blueprint_lock = threading.Lock()
 
 
-def _blueprint_storage(layout: str):
-    """The layout's default blueprint as in-memory storage, drawn from that layout's one blueprint stream."""
+def _blueprint_storage(layout: str, plant: str = "", timeline: str = "iteration"):
+    """The layout's default blueprint as in-memory storage, drawn from that layout's one blueprint stream
+    (one per layout and plant: a handful for the life of the process)."""
     with _blueprint_lock:
-        stream = _blueprint_streams.get(layout)
+        stream = _blueprint_streams.get((layout, plant, timeline))
         if stream is None:
             stream = RecordingStream._from_native(rerun_bindings.new_blueprint(
                 application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
-            _blueprint_streams[layout] = stream
+            _blueprint_streams[(layout, plant, timeline)] = stream
         memory = stream.memory_recording()
         stream.set_time("blueprint", sequence=0)
-        default_blueprint(layout)._log_to_stream(stream)
+        default_blueprint(layout, plant, timeline)._log_to_stream(stream)
         return memory.storage
 
 
@@ -71,65 +73,90 @@ def flatten(d: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-def default_blueprint(layout: str = "q") -> rrb.Blueprint:
-    """The viewer's first layout: surfaces and policy for discrete-action runs; matrices for the LQR family."""
+PLANT_EYES = {  # the 3-D plant view's camera (position, look-at), framed on each plant's recorded model
+    "pendulum": ((0.0, -0.16, 0.0), (0.0, 0.0, 0.0)),
+    "cleaning_robot": ((2.5, -5.5, 3.5), (2.5, 0.0, 0.0)),
+}
+
+
+def _log_series(name: str, entity: str, title: str) -> rrb.TimeSeriesView:
+    """A log-scale plot (Rerun's plots have linear axes only): the series' base-10 log, on the iteration timeline."""
+    return rrb.TimeSeriesView(origin=entity, name=f"log₁₀ {title}")
+
+
+def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "iteration") -> rrb.Blueprint:
+    """The viewer's first layout. It opens on the run's timeline (`iteration`, `episode` for the online learners), where the convergence plots (δ and the
+    errors as log₁₀, each on its own axis), the surfaces and the matrices live; the final rollout and the plant are
+    on `sim_time` (their view names say so). Surfaces come with their axes' ranges and a legend."""
+    time_panel = rrb.TimePanel(timeline=timeline, state="expanded", play_state="following")  # shows the whole run
     if layout == "lqr":
         return rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(
-                    rrb.TimeSeriesView(origin="/diagnostics", name="||P_j − P*||, gain error, spectral radius"),
-                    rrb.TimeSeriesView(origin="/rollout/signals", name="closed-loop rollout"),
+                    _log_series("error", "/diagnostics/log10_error", "‖P_j − P*‖_F"),
+                    _log_series("delta", "/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
+                    rrb.TimeSeriesView(origin="/diagnostics/spectral_radius", name="spectral radius of A − BK_j"),
+                    rrb.TimeSeriesView(origin="/rollout/signals", name="closed-loop rollout (timeline sim_time)"),
                 ),
                 rrb.Vertical(
                     rrb.TensorView(origin="/lqr/P", name="P_j"),
                     rrb.TensorView(origin="/lqr/K", name="K_j"),
                 ),
                 rrb.Vertical(
-                    rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK"),
-                    rrb.Spatial2DView(origin="/lqr/region_of_attraction", name="region of attraction"),
+                    rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK_j (unit circle)"),
+                    rrb.Spatial2DView(origin="/lqr/region_of_attraction", name="region of attraction (green: caught)"),
                 ),
             ),
+            time_panel,
             collapse_panels=True,
         )
     if layout == "swing_up":
         return rrb.Blueprint(
             rrb.Horizontal(
-                rrb.TimeSeriesView(origin="/rollout/signals", name="swing-up and catch"),
+                rrb.TimeSeriesView(origin="/rollout/signals", name="swing-up and catch (timeline sim_time)"),
                 rrb.Vertical(
                     rrb.Spatial2DView(origin="/surfaces/energy", name="E − E_top on the slice"),
                     rrb.Spatial2DView(origin="/surfaces/policy", name="controller τ(x)"),
+                    rrb.TextDocumentView(origin="/surfaces/legend", name="legend"),
                 ),
                 rrb.Vertical(
                     rrb.TensorView(origin="/lqr/K", name="catching LQR gain K"),
                     rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK"),
                 ),
             ),
+            time_panel,
             collapse_panels=True,
         )
+    eye = PLANT_EYES.get(plant)
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="/convergence", name="convergence (delta, return)"),
-                rrb.TimeSeriesView(origin="/rollout/signals", name="greedy rollout"),
+                _log_series("delta", "/convergence/log10_delta", "δ per iteration"),
+                rrb.TimeSeriesView(origin="/convergence/return", name="return of the greedy policy"),
+                rrb.TimeSeriesView(origin="/rollout/signals", name="final greedy rollout (timeline sim_time)"),
             ),
             rrb.Vertical(
                 rrb.Spatial2DView(origin="/surfaces/V", name="V = max_u Q"),
                 rrb.Spatial2DView(origin="/surfaces/policy", name="greedy policy"),
+                rrb.TextDocumentView(origin="/surfaces/legend", name="legend"),
             ),
-            rrb.Spatial3DView(origin="/rollout/plant", name="plant"),
+            rrb.Spatial3DView(origin="/rollout/plant", name="plant (timeline sim_time)",
+                              eye_controls=rrb.EyeControls3D(position=eye[0], look_target=eye[1], eye_up=(0, 0, 1))
+                              if eye else None),
         ),
+        time_panel,
         collapse_panels=True,
     )
 
 
 class RunRecorder:
     def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q",
-                 timeline: str = "iteration"):
+                 timeline: str = "iteration", plant: str = ""):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = RecordingStream(APPLICATION_ID, recording_id=f"{name}-{time.time_ns()}", send_properties=False)
-        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout),
+        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout, plant, timeline),
                             recording=self.rec.to_native(), write_footer=True)
         self.rec.send_recording_name(name)
         self.rec.send_recording_start_time_nanos(time.time_ns())
@@ -150,8 +177,12 @@ class RunRecorder:
 
     def log_iterate(self, it) -> None:
         self.scalar("convergence/delta", it.k, it.delta)
+        if it.delta > 0:
+            self.scalar("convergence/log10_delta", it.k, np.log10(it.delta))
         for name, value in it.diagnostics.items():
             self.scalar(f"diagnostics/{name}", it.k, value)
+            if name in LOG_DIAGNOSTICS and value is not None and value > 0:
+                self.scalar(f"diagnostics/log10_{name}", it.k, np.log10(value))
 
     def flush(self) -> None:
         for name, (ks, vs) in self._series.items():
@@ -188,6 +219,23 @@ class RunRecorder:
         self.rec.log("surfaces/energy/values", rr.Tensor(image_of(energy), dim_names=["state 1", "state 0"]))
         self.rec.log("surfaces/policy", rr.Image(to_uint8(viridis(image_of(tau), -tau_max, tau_max))))
         self.rec.log("surfaces/policy/values", rr.Tensor(image_of(tau), dim_names=["state 1", "state 0"]))
+        self.rec.reset_time()
+
+    def log_map_axes(self, entity: str, shape: tuple[int, int], names, units, low, high) -> None:
+        """Corner labels of a state-space image (state 0 to the right, state 1 up) in its pixel frame: the
+        states' names, ranges and units, drawn by the 2-D view over the image. Once per entity (static)."""
+        def at(i, v):
+            unit = f" {units[i]}" if units[i] and units[i] != "–" else ""
+            return f"{names[i]} = {float(v):.3g}{unit}"
+        h, w = shape
+        self.rec.log(f"{entity}/axes", rr.Points2D([[0, h], [w, h], [0, 0]], radii=0.4, colors=[[0, 0, 0]] * 3,
+                                                     labels=[f"{at(0, low[0])}, {at(1, low[1])}", at(0, high[0]),
+                                                             at(1, high[1])], show_labels=True), static=True)
+
+    def log_legend(self, k: int, markdown: str) -> None:
+        """What the surfaces' colours mean at this iterate (their value range, the actions' colours)."""
+        self.rec.set_time(self.timeline, sequence=int(k))
+        self.rec.log("surfaces/legend", rr.TextDocument(markdown, media_type=rr.MediaType.MARKDOWN))
         self.rec.reset_time()
 
     def log_table(self, k: int, entity: str, table: np.ndarray, dim_names: list[str]) -> None:

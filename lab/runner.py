@@ -62,7 +62,7 @@ class Run:
         self.t0 = time.perf_counter()
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
-                                        versions=versions(), layout=self.exp.layout,
+                                        versions=versions(), layout=self.exp.layout, plant=config.system,
                                         timeline="episode" if config.is_online else "iteration")
         except Exception as err:
             remove_if_empty(self.out_dir)

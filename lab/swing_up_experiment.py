@@ -17,7 +17,7 @@ from lab.algorithms.energy_swing_up import EnergySwingUp
 from lab.algorithms.iterate import Iterate
 from lab.config import ExperimentConfig
 from lab.evaluation import GoalRegion, Rollout, evaluate, goal_region
-from lab.experiment import Slice, above_the_line, slice_grid
+from lab.experiment import Slice, above_the_line, record_map_axes, slice_grid
 from lab.systems import SYSTEMS
 
 BALANCED_TOL = 1e-3  # |x − x_up|∞ at the end of the rollout, rad and rad/s
@@ -82,6 +82,11 @@ class SwingUpExperiment:
     def record_snapshot(self, rec, it: Iterate) -> None:
         energy, tau = self.energy_and_torque(it)
         rec.log_energy_and_torque(it.k, energy, tau, self.system.max_torque)
+        record_map_axes(rec, self.system, energy.shape, self.default_slice.axes, ("surfaces/energy", "surfaces/policy"))
+        span = float(np.abs(energy).max())
+        rec.log_legend(it.k, f"**E − E_top** (J): viridis, dark violet = {-span:.4g}, yellow = {span:.4g}\n\n"
+                             f"**τ(x)** (N m): viridis, dark violet = {-self.system.max_torque:g}, "
+                             f"yellow = {self.system.max_torque:g}")
 
     def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
         """`above_the_line` as for the learned policies, and `swing_up`: when the LQR takes over for good and

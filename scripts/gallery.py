@@ -61,6 +61,7 @@ def main(argv=None) -> int:
                 browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
                 page = browser.new_context(viewport={"width": args.width, "height": args.height}).new_page()
                 page.goto(app.url)
+                dismiss = page.locator(".mantine-Notification-root .mantine-CloseButton-root")
                 wait_for(lambda: app.sessions, 60, "the tab's session")
                 session = next(iter(app.sessions.values()))
                 for lesson_id in ids:
@@ -70,6 +71,8 @@ def main(argv=None) -> int:
                     wait_for(lambda i=lesson_id: session.run is not None and session.run.lesson_id == i
                              and session.run.stopped, args.timeout, f"{lesson_id}'s run")
                     time.sleep(3.0)  # the last frames reach the browser, the plant moves a little
+                    if dismiss.count():  # viser's "software WebGL" notice covers the scene
+                        dismiss.first.click()
                     path = args.out / f"{lesson_id}.png"
                     page.screenshot(path=str(path))
                     print(f"{lesson_id}: {path} ({time.monotonic() - t0:.0f} s)")

@@ -137,7 +137,7 @@ def test_bad_input_shows_a_message_and_the_run_goes_on(app, open_tab):
     assert run.summary["converged"] and len(read_recording(run.recording)["/convergence/delta"]) >= 1
     assert readout(page, "state") == "converged" and session.thread.is_alive()
     type_into(text_box(page, "tolerance"), "-1")  # a number box with a bound below
-    page.get_by_text("tolerance: algorithm.tol: must lie in [0, 1e+06] on this page (got -1").first.wait_for(
+    page.get_by_text("tolerance [algorithm.tol]: must lie in [0, 1e+06] on this page (got -1").first.wait_for(
         timeout=30_000)
     assert session.run is run
     type_into(number_box(page, "γ (discount)"), "1.5")  # beyond the slider, typed into its number box
@@ -362,7 +362,7 @@ def test_number_boxes_take_what_people_type(app, open_tab):
     type_into(text_box(page, "tolerance"), "1e-4")  # scientific notation: the browser's number box made this −14
     wait_until(lambda: session.config.algorithm.tol == 1e-4 and session.run is not first, what="the 1e-4 run")
     run = session.run
-    for typed, says in [("-2.5E3", "tolerance: algorithm.tol: must lie in [0, 1e+06] on this page (got -2500"),
+    for typed, says in [("-2.5E3", "tolerance [algorithm.tol]: must lie in [0, 1e+06] on this page (got -2500"),
                         ("abc", "tolerance: 'abc' is not a number"),
                         ("", "tolerance: empty: type a number"),
                         ("0.5.5", "tolerance: '0.5.5' is not a number")]:

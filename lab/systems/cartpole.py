@@ -68,6 +68,7 @@ class CartPole:
     x_high = np.array([2.4, np.pi, 3.0, 4.0])
     roa_axes = (1, 3)  # the region of attraction is drawn over (θ, θ̇)
     scene_scale = 0.35  # the 1-m pole drawn beside the unit-square maps
+    scene_follow = "cart"  # the page keeps the cart in view (its track slides under it)
 
     @property
     def u_low(self) -> np.ndarray:

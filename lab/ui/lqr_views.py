@@ -345,7 +345,13 @@ class QuadrotorView(BalanceView):
         s = self.client.scene
         self.gizmo = self.put(s.add_transform_controls("/target", scale=0.35, disable_rotations=True,
                                                        position=tuple(np.array(sc.PLANT_ORIGIN) + self.scale * self.target)))
-        self.put(s.add_icosphere("/target/ball", radius=0.04, color=(40, 180, 90)))
+        self.put(s.add_icosphere("/target/ball", radius=0.03, color=(40, 180, 90)))
+        t = np.linspace(0, 2 * np.pi, 49)
+        ring = np.column_stack([0.45 * np.cos(t), 0.45 * np.sin(t), np.zeros_like(t)])  # wider than the drone
+        marks = [*np.stack([ring[:-1], ring[1:]], axis=1), [(0, 0, 0), (0, 0, -sc.PLANT_ORIGIN[2])]]
+        self.put(s.add_line_segments("/target/ring", np.array(marks, np.float32), colors=(40, 180, 90), thickness=3,
+                                     thickness_units="screen"))
+        self.caption("/captions/target", "green ring: the target (drag its arrows)", (sc.PLANT_ORIGIN[0], -0.84, 0))
         self.gizmo.on_update(lambda e: session.post(lambda p=tuple(e.target.position): self._move_target(p)))  # checked in _move_target
         with self.client.gui.add_folder("Flight", order=840) as folder:
             self.gui.append(folder)

@@ -48,8 +48,9 @@ def quat_to_matrix(wxyz) -> np.ndarray:
 class PlantView:
     """The MuJoCo plant, one scene frame per body, poses copied from mjData each frame."""
 
-    def __init__(self, scene, model: mujoco.MjModel, scale: float, root: str = "/plant"):
+    def __init__(self, scene, model: mujoco.MjModel, scale: float, root: str = "/plant", follow: str | None = None):
         self.model, self.scale = model, scale
+        self.follow = model.body(follow).id if follow else None  # a body kept in view: the plant slides under it
         self.root = scene.add_frame(root, show_axes=False, position=PLANT_ORIGIN)
         self.frames = {}
         for b in range(model.nbody):
@@ -61,8 +62,13 @@ class PlantView:
             self.frames[b] = frame
 
     def update(self, data: mujoco.MjData) -> None:
+        """Copy the bodies' poses; with `follow`, shift the whole plant (its track too) so that the followed body
+        stays at the plant's place, as a camera following it would show."""
+        offset = np.zeros(3)
+        if self.follow is not None:
+            offset[0] = -data.xpos[self.follow][0] * self.scale
         for b, frame in self.frames.items():
-            frame.position = data.xpos[b] * self.scale
+            frame.position = data.xpos[b] * self.scale + offset
             frame.wxyz = data.xquat[b]
 
 

@@ -24,7 +24,7 @@ from lab.narrative import to_html
 from lab.runner import Run, default_out_dir
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
-from lab.ui.panels.controls import ControlView
+from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Series
 from lab.ui.views import view_for
 
@@ -192,6 +192,8 @@ class Session:
             self.return_plot = Plot(gui, "return-chart", "return of the greedy policy", "iteration", "return",
                                     [Series("return", "#c0392b", 2.0)], x_integer=True,
                                     empty_text="no greedy rollout yet")
+            self.changes_plot = Plot(gui, "changes-chart", "greedy actions changed per iteration", "iteration",
+                                     "actions changed", [Series("actions changed", "#8e44ad", 2.0)], x_integer=True)
         guard = self.guard
         guard.on_update(self.picker, lambda e: self.post(lambda: self._load(e.target.value)))
         guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
@@ -222,6 +224,7 @@ class Session:
             self.view = view_for(self, lesson, self.config)
         self.delta_plot.visible = "delta" in self.view.session_plots
         self.return_plot.visible = "return" in self.view.session_plots
+        self.changes_plot.visible = "changes" in self.view.session_plots
         self.plots_folder.visible = bool(self.view.session_plots)
         self._frame_camera()
         self.speed_box.value = lesson.speed
@@ -293,7 +296,7 @@ class Session:
         refused value is not sent again with the next change; the running run and its recording go on untouched."""
         control = self.controls.get(key)
         if control is not None:
-            message = f"{control.label}: {message}"
+            message = labelled(control.label, key, message)
             control.show_error(message + " — kept the previous value; the previous run goes on.")
             control.set(self.overrides.get(key, self._value_of(key)))
         self.status.content = f"⚠ {html.escape(message)}"
@@ -399,6 +402,9 @@ class Session:
         self.delta_plot.set(np.array([e["k"] for e in h], float), np.array([e["delta"] for e in h], float))
         ret = [(e["k"], e["return"]) for e in h if e.get("return") is not None]
         self.return_plot.set(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))
+        if self.changes_plot.visible:
+            changes = [(e["k"], e["policy_changes"]) for e in h if "policy_changes" in e]
+            self.changes_plot.set(np.array([c[0] for c in changes], float), np.array([c[1] for c in changes], float))
 
     def _readout(self) -> None:
         run = self.run

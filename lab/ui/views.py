@@ -186,7 +186,8 @@ class AnimatedPlantView(View):
         s = self.client.scene
         self.sim = MujocoPlant(self.system.name, self.system.dt) if self.system.name in BINDINGS else None
         if self.sim is not None:
-            self.plant = sc.PlantView(s, self.sim.model, scale=getattr(self.system, "scene_scale", 10.0))
+            self.plant = sc.PlantView(s, self.sim.model, scale=getattr(self.system, "scene_scale", 10.0),
+                                      follow=getattr(self.system, "scene_follow", None))
             self.put(self.plant.root)
         self.caption("/captions/plant", f"MuJoCo {self.system.name.replace('_', ' ')}", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
         self._restart_animation()
@@ -300,6 +301,8 @@ class StateSpaceView(AnimatedPlantView):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
+        if config.algorithm.name == "lspi":  # policy iteration: how many greedy actions the last step changed
+            self.session_plots = (*self.session_plots, "changes")
         self._label_surface()
         self.caption("/captions/policy", "greedy policy", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
 
@@ -349,6 +352,13 @@ class StateSpaceView(AnimatedPlantView):
 
     def policy_of(self, run):
         return run.exp.q_function(run.last.theta).policy
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        rows = super().progress_rows(run)
+        if run.last is not None and "policy_changes" in run.last.diagnostics:
+            rows.append(("greedy actions changed", "readout-policy-changes",
+                         f"{run.last.diagnostics['policy_changes']:,} of {run.config.samples:,} samples"))
+        return rows
 
     def on_run(self, run) -> None:
         super().on_run(run)
@@ -401,7 +411,8 @@ class CleaningRobotView(View):
             self.put(s.add_box(f"/robot/cell{i}", color=color, dimensions=(0.9, 0.9, 0.05), position=(i - 2.5, 0, 0)))
             self.caption(f"/captions/cell{i}", f"x = {i}" + (" (goal)" if i == 5 else " (dock)" if i == 0 else ""),
                          (i - 2.5, -0.52, 0))
-        self.robot = self.put(s.add_icosphere("/robot/body", radius=0.3, color=(230, 120, 40), position=(0, 0, 0.35)))
+        self.robot = self.put(s.add_icosphere("/robot/body", radius=0.25, color=(230, 120, 40), position=(0, 0, 0.35)))
+        self.caption("/captions/robot", "arrows: the greedy action of Q_ℓ in each cell", (0, -0.85, 0))
         self.thetas = []
         self.start = float(config.evaluation.initial_state[0])
         self.x, self.t_step = self.start, 0.0
@@ -411,10 +422,26 @@ class CleaningRobotView(View):
         self.thetas = [np.zeros((6, 2))]
         self.x = self.start
         self._draw_table()
+        self._draw_arrows(self.thetas[0])
 
     def on_iterate(self, it) -> None:
         self.thetas.append(it.theta)
         self._draw_table()
+        self._draw_arrows(it.theta)
+
+    def _draw_arrows(self, q: np.ndarray) -> None:
+        """The greedy action in each interior cell as an arrow (ties point both ways); none in the terminal cells."""
+        segments = []
+        for x in range(1, 5):
+            c = x - 2.5
+            for direction in (-1, 1):
+                if q[x, int(direction > 0)] >= q[x, int(direction < 0)]:
+                    tip = c + 0.32 * direction
+                    segments += [[(c - 0.25 * direction, 0, 0.04), (tip, 0, 0.04)],
+                                 [(tip, 0, 0.04), (tip - 0.12 * direction, 0.1, 0.04)],
+                                 [(tip, 0, 0.04), (tip - 0.12 * direction, -0.1, 0.04)]]
+        self.put(self.client.scene.add_line_segments("/robot/policy", np.array(segments, np.float32), colors=(30, 30, 30),
+                                                     thickness=4, thickness_units="screen"))
 
     def _draw_table(self) -> None:
         rows = "".join(

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from typing import Any, Literal, get_args, get_origin
 
 from lab.config import field_paths
+from lab.lessons import page_range
 from lab.ui.inputs import Guard, parse_number
 
 LABELS = {
@@ -60,8 +61,9 @@ class ControlView:
         integer = self.integer = _is_int(info)
         step = control.step or (1 if integer else (hi - lo) / 100 if lo is not None and hi is not None else None)
         cast = int if integer else float
-        allowed = f" [{lo:g}, {hi:g}]" if lo is not None and hi is not None else f" (≥ {lo:g})" if lo is not None \
-            else f" (≤ {hi:g})" if hi is not None else ""
+        allowed = page_range(lo, hi)
+        if allowed and options is None:  # one source for a bound: the same range in the hint, the slider, the message
+            self.hint = f"{self.hint}; on this page {allowed}"
         if options is not None:  # a string field with the plant's own choices (reward.type)
             self.kind = "choice"
             self.handles.append(gui.add_dropdown(label, options=options, initial_value=value, hint=self.hint))
@@ -89,8 +91,7 @@ class ControlView:
             else:
                 # A text box the server reads: the browser's number box rewrites what is typed ("1e-5" → −15).
                 self.kind = "number-text"
-                self.handles.append(gui.add_text(label, format_number(value), hint=f"{self.hint}{allowed}; "
-                                                 f"e.g. 0.5, 1e-5"))
+                self.handles.append(gui.add_text(label, format_number(value), hint=f"{self.hint}; e.g. 0.5, 1e-5"))
         self.message = gui.add_markdown("", visible=False)
         for h in self.handles:
             guard.on_update(h, self._changed, label, refused=self.show_error)
@@ -133,6 +134,15 @@ class ControlView:
                 self.handles[0].value = value
         finally:
             self.muted = False
+
+
+def labelled(label: str, key: str, message: str) -> str:
+    """A message about a control, named by its label (and its config key, for `lab run --set`):
+    "gamma: must lie in …" → "γ (discount) [gamma]: must lie in …"."""
+    if message.startswith(key):
+        where, _, rest = message.partition(": ")
+        return f"{label} [{where}]: {rest}" if rest else f"{label}: {message}"
+    return f"{label}: {message}"
 
 
 def format_number(value) -> str:
