@@ -1,9 +1,9 @@
 """Open every lesson in headless Chromium and save one screenshot each: what a learner sees.
 
-    python scripts/gallery.py [--out gallery] [--lessons a,b] [--width 1400 --height 900]
+    python scripts/gallery.py [--out gallery] [--lessons a,b] [--width 1400 --height 900] [--small]
 
-Each lesson is picked in the same tab (as a learner would), its default run is waited for, and the
-page is saved as <out>/<lesson>.png. Uses Debian's `chromium` (never a downloaded browser).
+Each lesson is picked in the same tab (as a learner would), its default run is waited for (a long one
+is shown after `--learn` seconds), and the page is saved as <out>/<lesson>.png. Uses Debian's `chromium` (never a downloaded browser).
 """
 
 import argparse
@@ -44,7 +44,9 @@ def main(argv=None) -> int:
     parser.add_argument("--lessons", default="", help="comma-separated lesson ids (default: all)")
     parser.add_argument("--width", type=int, default=1400)
     parser.add_argument("--height", type=int, default=900)
-    parser.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for a lesson's run")
+    parser.add_argument("--timeout", type=float, default=120.0, help="seconds to wait for a lesson's first picture")
+    parser.add_argument("--learn", type=float, default=40.0, help="seconds to let a long run learn before the picture")
+    parser.add_argument("--small", action="store_true", help="save 256-colour PNGs (for the README)")
     args = parser.parse_args(argv)
     chromium = shutil.which("chromium")
     if chromium is None:
@@ -69,12 +71,18 @@ def main(argv=None) -> int:
                     if session.lesson is None or session.lesson.id != lesson_id:
                         session.post(lambda i=lesson_id: session.picker.__setattr__("value", i) or session._load(i))
                     wait_for(lambda i=lesson_id: session.run is not None and session.run.lesson_id == i
-                             and session.run.stopped, args.timeout, f"{lesson_id}'s run")
+                             and session.view.drawn != "–", args.timeout, f"{lesson_id}'s first picture")
+                    # a run that learns for minutes (the online lessons) is shown after `--learn` seconds
+                    wait_for(lambda: session.run.stopped, args.learn, f"{lesson_id}'s run to end")
                     time.sleep(3.0)  # the last frames reach the browser, the plant moves a little
                     if dismiss.count():  # viser's "software WebGL" notice covers the scene
                         dismiss.first.click()
                     path = args.out / f"{lesson_id}.png"
                     page.screenshot(path=str(path))
+                    if args.small:
+                        from PIL import Image
+
+                        Image.open(path).convert("RGB").quantize(256).save(path, optimize=True)
                     print(f"{lesson_id}: {path} ({time.monotonic() - t0:.0f} s)")
                 browser.close()
         finally:

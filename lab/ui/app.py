@@ -64,7 +64,8 @@ class LabApp:
         self.host, self.port = host, port
         self.sessions: dict[int, Session] = {}
         self._lock = threading.Lock()
-        self.server.gui.configure_theme(titlebar_content=None, control_layout="fixed", control_width="large", dark_mode=False)
+        self.server.gui.configure_theme(titlebar_content=None, control_width="large", dark_mode=False)
+        self.server.gui.main_panel.dock_right()  # the panel beside the scene, not over it: the camera frames what is visible
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
 

@@ -104,20 +104,30 @@ DEFAULT_FOV, DEFAULT_ASPECT = 0.873, 1.4  # until the browser reports its camera
 ELEVATION = 0.62  # rad: the camera looks down on the row of objects from the front
 
 
-def caption(scene, name: str, text: str, position, anchor: str = "top-center"):
+def caption(scene, name: str, text: str, position, anchor: str = "top-center", height: float = CAPTION_HEIGHT):
     """A caption in the scene: centred under (or over) what it names, sized in scene units."""
     return scene.add_label(name, text, position=tuple(float(v) for v in position), font_size_mode="scene",
-                           font_scene_height=CAPTION_HEIGHT, anchor=anchor)
+                           font_scene_height=height, anchor=anchor)
 
 
-def caption_box(text: str, position, anchor: str) -> np.ndarray:
-    """The caption's extent in the scene's x-y plane, (x0, y0, x1, y1), from its anchor (estimate of the text width)."""
-    width = CHAR_WIDTH * CAPTION_HEIGHT * len(text)
-    x, y = float(position[0]), float(position[1])
-    horizontal, vertical = anchor.split("-")[1], anchor.split("-")[0]
-    x0 = {"left": x, "center": x - width / 2, "right": x - width}[horizontal]
-    y1 = {"top": y, "center": y + CAPTION_HEIGHT / 2, "bottom": y + CAPTION_HEIGHT}[vertical]
-    return np.array([x0, y1 - CAPTION_HEIGHT, x0 + width, y1])
+def caption_screen_box(text: str, position, anchor: str, height: float, camera_position, look_at, fov: float,
+                       aspect: float) -> np.ndarray:
+    """Where a caption lands on the canvas, (x0, y0, x1, y1) in normalized device coordinates (−1…1, y up).
+
+    A caption sized in scene units is drawn facing the camera, `height` tall at its anchor's depth; its width is
+    estimated at CHAR_WIDTH heights per character."""
+    (cx, cy), depth = project(position, camera_position, look_at, fov, aspect)[0], _depth(position, camera_position, look_at)
+    h = height / (depth * np.tan(fov / 2))  # NDC units are half the canvas height
+    w = CHAR_WIDTH * height * len(text) / (depth * np.tan(fov / 2) * aspect)
+    vertical, horizontal = anchor.split("-")
+    x0 = {"left": cx, "center": cx - w / 2, "right": cx - w}[horizontal]
+    y1 = {"top": cy, "center": cy + h / 2, "bottom": cy + h}[vertical]
+    return np.array([x0, y1 - h, x0 + w, y1])
+
+
+def _depth(point, position, look_at) -> float:
+    f = np.asarray(look_at, float) - np.asarray(position, float)
+    return float((np.asarray(point, float) - np.asarray(position, float)) @ (f / np.linalg.norm(f)))
 
 
 def map_axis_captions(names, units, low, high, origin) -> list[tuple[str, str, tuple, str]]:

@@ -248,7 +248,7 @@ class Chart:
             width = 16 + 5.5 * len(label)
             if x + width > W - PAD_R and x > PAD_L + 4:  # wrap onto a second row
                 x, y = PAD_L + 4, y + 11
-            out.append(f'<rect x="{x}" y="{y}" width="8" height="8" fill="{color}"/>'
+            out.append(f'<rect class="legend-swatch" x="{x}" y="{y}" width="8" height="8" fill="{color}"/>'
                        f'<text class="legend" x="{x + 10}" y="{y + 7}" paint-order="stroke" stroke="#fff" '
                        f'stroke-width="3">{html.escape(label)}</text>')
             x += width
@@ -267,7 +267,7 @@ def _padded(v: np.ndarray, integer: bool = False, nice: bool = False) -> tuple[f
         return (lo, hi) if hi - lo >= 1 else (lo, lo + 1)
     if nice:
         step = nice_step(hi - lo)
-        lo2, hi2 = np.floor(lo / step - 1e-9) * step, np.ceil(hi / step + 1e-9) * step
+        lo2, hi2 = np.floor(lo / step + 1e-9) * step, np.ceil(hi / step - 1e-9) * step  # a value on a tick stays on it
         return (float(lo2), float(hi2))
     return (lo, hi)
 

@@ -71,7 +71,7 @@ class View:
         self.drawn = "–"  # which run and iterate the scene shows, for the learner and the latency benchmark
         self.nodes = {}  # scene name → handle; adding a name again replaces the node
         self.gui = []
-        self.captions: dict[str, tuple[str, tuple, str]] = {}  # scene name → (text, position, anchor)
+        self.captions: dict[str, tuple[str, tuple, str, float]] = {}  # scene name → (text, position, anchor, height)
 
     def put(self, handle):
         self.nodes[handle.name] = handle
@@ -82,10 +82,12 @@ class View:
             self.nodes.pop(name).remove()
         self.captions.pop(name, None)
 
+    caption_height = sc.CAPTION_HEIGHT
+
     def caption(self, name: str, text: str, position, anchor: str = "top-center"):
-        """A caption in the scene, remembered with its place (the page's layout check projects them)."""
-        self.captions[name] = (text, tuple(float(v) for v in position), anchor)
-        return self.put(sc.caption(self.client.scene, name, text, position, anchor))
+        """A caption in the scene, remembered with its place and size (the page's layout check projects them)."""
+        self.captions[name] = (text, tuple(float(v) for v in position), anchor, self.caption_height)
+        return self.put(sc.caption(self.client.scene, name, text, position, anchor, self.caption_height))
 
     def map_captions(self, name: str, axes, low, high, origin) -> None:
         """The axes of a unit-square map or surface: names, ranges and units along its edges."""
@@ -448,6 +450,8 @@ class CleaningRobotView(View):
             f"<tr><td>{ell}</td>" + "".join(f"<td>{q[x, 0]:.4g}; {q[x, 1]:.4g}</td>" for x in range(6)) + "</tr>"
             for ell, q in enumerate(self.thetas))
         head = "<tr><th>ℓ</th>" + "".join(f"<th>x={x}</th>" for x in range(6)) + "</tr>"
+        if self.run is not None:
+            self.drawn = f"run {self.run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {len(self.thetas) - 1}"
         self.table.content = (f'<div style="font-size:11px">Q<sub>ℓ</sub>(x, left); Q<sub>ℓ</sub>(x, right)'
                               f'<table id="q-table" style="border-collapse:collapse" cellpadding="3">{head}{rows}</table></div>')
 
@@ -472,6 +476,7 @@ class ApproximationView(View):
     scene_box = ((-3.8, -0.85, 0.0), (3.8, 0.55, 0.55))
     session_plots = ()
     finished_word = "done"
+    caption_height = 0.1
 
     def progress_rows(self, run) -> list[tuple[str, str, str]]:
         compared = run.config.algorithm.compare
@@ -500,14 +505,16 @@ class ApproximationView(View):
         x = (i - 2.5) * 1.25
         clipped = np.clip(values, self.lo, self.hi)
         self.put(s.add_mesh_trimesh(f"/fits/{i}", sc.surface_mesh(clipped, self.lo, self.hi), position=(x, 0, 0)))
-        text = label if mse is None else f"{label}: MSE {mse:.4g}"
-        self.caption(f"/captions/fits/{i}", text, (x, CAPTION_Y, 0))
+        self.caption(f"/captions/fits/{i}", label, (x, -0.6, 0))
+        if mse is not None:
+            self.caption(f"/captions/fits/{i}-mse", f"MSE {svg.number(mse, 3)}", (x, -0.6 - 1.5 * self.caption_height, 0))
 
     def on_iterate(self, it) -> None:
         exp = self.run.exp
         self._add_surface(it.k, it.label, it.values.reshape(exp.validation_shape), it.delta)
         self.rows.append((it.label, it.delta, it.diagnostics["training_mse"]))
         self._draw_table()
+        self.drawn = f"run {self.run.recording.parent.name.rsplit('-', 1)[-1]} · {len(self.rows)} fitted"
 
     def _draw_table(self) -> None:
         rows = "".join(f"<tr><td>{html.escape(n)}</td><td>{v:.4g}</td><td>{t:.4g}</td></tr>" for n, v, t in self.rows)
