@@ -358,3 +358,20 @@ def read_recording(path: Path) -> dict[str, list]:
     for chunk in RrdReader(str(path)).stream().to_chunks():
         out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
     return out
+
+
+def read_blueprint(path: Path) -> dict[str, dict[str, object]]:
+    """The recording's default blueprint: entity (/time_panel, /view/<id>, …) → {component: value}, read with
+    Rerun's own reader (for tests: which timeline the viewer opens on, which views it shows)."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    out: dict[str, dict[str, object]] = {}
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store).to_chunks():
+            batch = chunk.to_record_batch()
+            row = out.setdefault(chunk.entity_path, {})
+            for name in batch.schema.names:
+                if ":" in name:  # components ("ViewBlueprint:display_name"), not the row id and times
+                    row[name] = batch.column(name).to_pylist()[-1][0]
+    return out

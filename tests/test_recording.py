@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from lab.lessons import resolve
-from lab.recording import read_recording
+from lab.recording import read_blueprint, read_recording
 from lab.runner import run_lesson
 
 
@@ -40,6 +40,53 @@ def test_recording_holds_one_delta_per_iterate_and_the_config(tmp_path):
     assert "/surfaces/V" in data and "/surfaces/policy" in data
     t, alpha = scalar_column(data["/rollout/signals/alpha"], timeline="sim_time")
     assert len(alpha) == 601 and alpha[0] == pytest.approx(-np.pi)
+
+
+def views_of(blueprint: dict) -> dict[str, dict]:
+    """View name → its blueprint entries (origin, kind, and the components logged under the view)."""
+    out = {}
+    for entity, row in blueprint.items():
+        if "ViewBlueprint:display_name" in row:
+            out[row["ViewBlueprint:display_name"]] = {**row, **{k: v for e, r in blueprint.items()
+                                                                 if e.startswith(entity + "/") for k, v in r.items()}}
+    return out
+
+
+def test_recording_opens_readable_on_its_timeline_with_log_delta_image_axes_and_a_legend(tmp_path):
+    config = resolve("pendulum-fuzzy-q-iteration").experiment_config({"gamma": 0.9, "approximator.grid": [21, 11]})
+    result = run_lesson("pendulum-fuzzy-q-iteration", config, tmp_path, show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    ks, log_delta = scalar_column(data["/convergence/log10_delta"])
+    history = {h["k"]: h["delta"] for h in result.summary["history"]}
+    np.testing.assert_allclose(log_delta, np.log10([history[k] for k in ks]))
+    assert log_delta[-1] < log_delta[0] - 3  # δ falls over decades: a log axis of its own shows it
+    axes = {name: data["/surfaces/V/axes"][0].column(name).to_pylist() for name in ("Points2D:labels", "Points2D:positions")}
+    labels = axes["Points2D:labels"][0]
+    assert labels == ["alpha = -3.14 rad, alpha_dot = -47.1 rad/s", "alpha = 3.14 rad", "alpha_dot = 47.1 rad/s"]
+    assert axes["Points2D:positions"][0] == [[0, 11], [21, 11], [0, 0]]  # the image's corners: 21 × 11 cells
+    legend = data["/surfaces/legend"][-1].column("TextDocument:text").to_pylist()[-1][0]
+    assert "viridis" in legend and "u = -3: #" in legend
+
+    blueprint = read_blueprint(tmp_path / "run.rrd")
+    assert blueprint["/time_panel"]["TimePanelBlueprint:timeline"] == "iteration"
+    views = views_of(blueprint)
+    assert views["log₁₀ δ per iteration"]["ViewBlueprint:space_origin"] == "/convergence/log10_delta"
+    assert views["V = max_u Q"]["ViewBlueprint:space_origin"] == "/surfaces/V"
+    assert views["legend"]["ViewBlueprint:class_identifier"] == "TextDocument"
+    assert views["plant (timeline sim_time)"]["EyeControls3D:position"] == pytest.approx([0, -0.16, 0])
+
+
+def test_lqr_and_online_recordings_open_on_their_own_timelines(tmp_path):
+    run_lesson("aircraft-riccati", resolve("aircraft-riccati").experiment_config(), tmp_path / "lqr", show_progress=False)
+    lqr = read_blueprint(tmp_path / "lqr" / "run.rrd")
+    assert lqr["/time_panel"]["TimePanelBlueprint:timeline"] == "iteration"
+    assert views_of(lqr)["log₁₀ ‖P_j − P*‖_F"]["ViewBlueprint:space_origin"] == "/diagnostics/log10_error"
+    ks, log_error = scalar_column(read_recording(tmp_path / "lqr" / "run.rrd")["/diagnostics/log10_error"])
+    assert log_error[-1] < -7 < log_error[0]
+    config = resolve("pendulum-q-learning").experiment_config({"algorithm.max_iter": 3})
+    run_lesson("pendulum-q-learning", config, tmp_path / "online", show_progress=False)
+    online = read_blueprint(tmp_path / "online" / "run.rrd")
+    assert online["/time_panel"]["TimePanelBlueprint:timeline"] == "episode"
 
 
 def test_recording_is_finalized_when_the_algorithm_raises(tmp_path, monkeypatch):
