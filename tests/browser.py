@@ -1,6 +1,7 @@
 """Helpers for the real-browser tests: Debian's Chromium driven by Playwright (never a downloaded browser)."""
 
 import os
+import re
 import shutil
 import socket
 import time
@@ -40,15 +41,19 @@ def readout(page, name: str) -> str:
     return page.locator(f"#readout-{name}").inner_text(timeout=30_000)
 
 
+def control_row(page, label: str):
+    """The row of the control labelled exactly `label` (its innermost flex row: a folder is a flex box too)."""
+    exact = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first
+    return exact.locator("xpath=ancestor::div[contains(concat(' ', @class, ' '), ' mantine-Flex-root ')][1]")
+
+
 def number_box(page, label: str):
     """The number input beside a control's label (sliders have one too)."""
-    row = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text=label))
-    return row.locator("input.mantine-NumberInput-input").first
+    return control_row(page, label).locator("input.mantine-NumberInput-input").first
 
 
 def text_box(page, label: str):
-    row = page.locator("div.mantine-Flex-root", has=page.locator("label", has_text=label))
-    return row.locator("input").first
+    return control_row(page, label).locator("input").first
 
 
 def type_into(locator, value: str) -> None:

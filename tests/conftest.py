@@ -73,3 +73,16 @@ def fill(disk: Path, leave: int = 0) -> Path:
         while (free := shutil.disk_usage(disk).free) > leave:
             f.write(b"\0" * min(free - leave, 1 << 20))
     return ballast
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Debian's Chromium, headless, driven by Playwright (never a downloaded browser): one per test module."""
+    from playwright.sync_api import sync_playwright
+
+    from browser import CHROMIUM_FLAGS, chromium_path
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)
+        yield b
+        b.close()

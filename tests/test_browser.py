@@ -7,7 +7,7 @@ from typing import NamedTuple
 import numpy as np
 import pytest
 
-from browser import CHROMIUM_FLAGS, choose, chromium_path, free_port, number_box, readout, text_box, type_into, wait_until
+from browser import choose, free_port, number_box, readout, text_box, type_into, wait_until
 from lab.recording import read_recording
 from lab.ui.app import LabApp
 
@@ -21,16 +21,6 @@ def app(tmp_path_factory):
     lab = LabApp(port=free_port(), runs_dir=runs, animate=False)
     yield lab
     lab.stop()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)
-        yield b
-        b.close()
 
 
 class Tab(NamedTuple):

@@ -10,7 +10,7 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from browser import CHROMIUM_FLAGS, choose, chromium_path, free_port, number_box, readout, text_box, type_into, wait_until
+from browser import choose, free_port, number_box, readout, text_box, type_into, wait_until
 from lab.lessons import all_lessons
 from lab.ui import scene as sc
 from lab.ui.app import LabApp
@@ -19,16 +19,6 @@ from lab.ui.plots import Plot, Series
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 HIDE_LEGENDS = ".lab-chart .legend-swatch { display: none !important; }"  # a swatch is not a drawn line
-
-
-@pytest.fixture(scope="module")
-def browser():
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)
-        yield b
-        b.close()
 
 
 @pytest.fixture(scope="module")
@@ -60,11 +50,14 @@ def missing_series(page, chart_id: str, colors: dict[str, str]) -> list[str]:
     A chart redrawn while it is shot (a live run) counts as missing this time: callers retry."""
     from playwright.sync_api import Error
 
-    try:
+    try:  # a live chart is replaced at every redraw: scroll and measure whichever element is there now
         chart = page.locator(f"svg#{chart_id}").first
-        chart.scroll_into_view_if_needed(timeout=5_000)
-        png = page.screenshot(clip=chart.bounding_box(timeout=5_000))
-    except (Error, TypeError):  # detached by a redraw (TypeError: no bounding box)
+        chart.evaluate("e => e.scrollIntoView({block: 'center'})", timeout=5_000)
+        box = chart.bounding_box(timeout=5_000)
+        if box is None or box["width"] < 50:
+            return ["(not laid out yet)"]
+        png = page.screenshot(clip=box)
+    except Error:  # detached by a redraw
         return ["(redrawn while shot)"]
     return [label for label, color in colors.items() if pixels_of(png, color) < 3]
 
@@ -91,8 +84,13 @@ def check_charts(page, session) -> None:
     plots = plots_of(session)
     for plot in plots:
         expected = series_with_data(plot)
-        wait_until(lambda p=plot, e=expected: not missing_series(page, p.id, e), timeout=30,
-                   what=f"{session.lesson.id}: chart {plot.id} to draw {sorted(expected)}")
+        try:
+            wait_until(lambda p=plot, e=expected: not missing_series(page, p.id, e), timeout=30,
+                       what=f"{session.lesson.id}: chart {plot.id} to draw {sorted(expected)}")
+        except AssertionError:
+            ARTIFACTS.mkdir(exist_ok=True)
+            page.screenshot(path=str(ARTIFACTS / f"failed-{session.lesson.id}-{plot.id}.png"))
+            raise
     live = {p.id for p in plots}
     static = page.locator("svg.lab-chart").evaluate_all(
         """els => els.filter(e => e.checkVisibility()).map(e => [e.id, [...e.querySelectorAll('g.series')]
@@ -137,36 +135,54 @@ def one_change(session):
     for key, control in session.controls.items():
         if control.kind not in ("number", "number-text"):
             continue
-        lo, hi = session.lesson.controls[list(session.controls).index(key)].bounds()
+        lesson_control = session.lesson.controls[list(session.controls).index(key)]
+        lo, hi = lesson_control.bounds()
         value = session._value_of(key)
         if control.integer:
             new = value + 1 if hi is None or value + 1 <= hi else value - 1
-        else:
-            new = round(value * 0.9, 6) if lo is None or value * 0.9 >= lo else round((value + hi) / 2, 6)
+        elif lo is None or hi is None:
+            new = value * 0.9 if value else 0.1
+        else:  # a tenth of the range towards the farther bound, on the slider's steps
+            step = lesson_control.step or (hi - lo) / 100
+            target = value + (hi - lo) / 10 * (1 if hi - value > value - lo else -1)
+            new = round(lo + round((target - lo) / step) * step, 9)
         return control, new
     return None, None
 
 
-def wait_for_pictures(session, run=None) -> None:
+def wait_for_pictures(page, session, run=None) -> None:
+    """Wait for a new run with a few iterates drawn; pause one that goes on (a learner pauses to read a chart)."""
     wait_until(lambda: session.run is not None and session.run is not run and session.view.drawn != "–"
+               and session.run.lesson_id == session.lesson.id and session.view.run is session.run
                and (session.run.stopped or (session.run.last is not None and session.run.last.k >= 3)),
                timeout=240, what=f"{session.lesson.id}: a run with a few iterates drawn")
+    if not session.run.stopped and session.playing:
+        page.get_by_role("button", name="Pause").click()
+        wait_until(lambda: not session.playing, what="the run to pause")
     time.sleep(0.5)  # the frame that draws them reaches the browser
+
+
+def resume(page, session) -> None:
+    if not session.playing and session.run is not None:
+        page.get_by_role("button", name="Play").click()
+        wait_until(lambda: session.playing, what="the run to play again")
 
 
 @pytest.mark.parametrize("lesson_id", [lesson.id for lesson in all_lessons()])
 def test_every_lesson_draws_its_charts_keeps_its_panel_order_and_its_captions_apart(lab_page, lesson_id):
     app, page, session = lab_page
+    resume(page, session)  # whatever the test before left
     if session.lesson.id != lesson_id:
         choose(page, "lesson", lesson_id)
-    wait_until(lambda: session.lesson.id == lesson_id, what=f"{lesson_id} to load")
+    wait_until(lambda: session.run is not None and session.run.lesson_id == lesson_id, what=f"{lesson_id} to load")
     if session.speed is not None:
         choose(page, "speed (iterations/s)", "max")
-    wait_for_pictures(session)
+    wait_for_pictures(page, session)
     check_panel_order(page, lesson_id)
     check_charts(page, session)
     check_captions(session)
 
+    resume(page, session)
     control, value = one_change(session)
     if control is None:
         return
@@ -174,12 +190,13 @@ def test_every_lesson_draws_its_charts_keeps_its_panel_order_and_its_captions_ap
     box = number_box(page, control.label) if control.kind == "number" else text_box(page, control.label)
     type_into(box, f"{value:g}")
     wait_until(lambda: session.run is not run, timeout=60, what=f"{lesson_id}: a run with {control.label} = {value:g}")
-    wait_for_pictures(session, run)
+    wait_for_pictures(page, session, run)
     assert session._value_of(control.key) == pytest.approx(value)
     check_charts(page, session)
     check_captions(session)
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / f"lesson-{lesson_id}.png"))
+    resume(page, session)
 
 
 def test_a_start_set_under_view_is_what_the_readouts_evaluate(lab_page):
@@ -187,7 +204,7 @@ def test_a_start_set_under_view_is_what_the_readouts_evaluate(lab_page):
     app, page, session = lab_page
     if session.lesson.id != "pendulum-lqr-balance":
         choose(page, "lesson", "pendulum-lqr-balance")
-    wait_for_pictures(session)
+    wait_for_pictures(page, session)
     assert readout(page, "success") == "yes" and "the lesson's start" in readout(page, "start")
     type_into(number_box(page, "start alpha"), "0.9")
     wait_until(lambda: "your start" in readout(page, "start"), what="the readout to follow the View's start")

@@ -195,7 +195,7 @@ class ScalarLQRView(LQRView):
         if k_own is not None:
             lines.append(svg.Line(t, exp.closed_loop_trajectory(k_own, steps), "#e67e22", "your k", "4 2"))
         if k_learned is not None:
-            lines.append(svg.Line(t, exp.closed_loop_trajectory(k_learned, steps), "#8e44ad", "learned k"))
+            lines.append(svg.Line(t, exp.closed_loop_trajectory(k_learned, steps), "#8e44ad", "learned k", "5 3", 1.4))
         traj = svg.Chart((0, steps), (-2, 2), "closed loop x_t = (a − bk)ᵗ x₀", "t", "x_t", lines=lines,
                          hlines=[(0, "#999", "")], id="lqr-trajectory-chart")
         if self.curve_of != id(run):

@@ -2,13 +2,14 @@
 against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
 
 import html
+import time
 from collections import deque
 
 import numpy as np
 
 from lab.colors import to_uint8, viridis
 from lab.ui import scene as sc
-from lab.ui.plots import Plot, Series
+from lab.ui.plots import CHART_PERIOD_S, Plot, Series
 from lab.ui.views import StateSpaceView, legend_html
 
 MOVING_AVERAGE = 20
@@ -26,7 +27,7 @@ class OnlineView(StateSpaceView):
                               x_integer=True, empty_text="no episode finished yet")
         self.reference = None
         self.replay, self.replay_at, self.replay_of = None, 0, None
-        self.curve_of = None
+        self.curve_of, self.curve_at = None, 0.0
 
     def on_run(self, run) -> None:
         super().on_run(run)
@@ -36,8 +37,10 @@ class OnlineView(StateSpaceView):
     def frame(self, dt: float) -> None:
         super().frame(dt)
         run = self.run
-        if run is not None and self.curve_of != (id(run), len(run.history)):
-            self.curve_of = (id(run), len(run.history))
+        now = time.monotonic()
+        if (run is not None and self.curve_of != (id(run), len(run.history))
+                and (run.stopped or self.curve_of is None or self.curve_of[0] != id(run) or now - self.curve_at >= CHART_PERIOD_S)):
+            self.curve_of, self.curve_at = (id(run), len(run.history)), now
             r = np.array([e["episode_return"] for e in run.history], float)
             k = np.arange(1, len(r) + 1, dtype=float)
             c = np.cumsum(np.concatenate([[0.0], r]))

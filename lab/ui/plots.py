@@ -7,6 +7,7 @@ import numpy as np
 from lab.ui import svg
 
 MAX_PLOT_POINTS = 1000  # points sent per series: a chart is a few hundred pixels wide
+CHART_PERIOD_S = 0.2  # while a run goes on, a chart (re-sent whole) is redrawn at most 5 times a second
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from lab.runner import Run, default_out_dir
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView, labelled
-from lab.ui.plots import Plot, Series
+from lab.ui.plots import CHART_PERIOD_S, Plot, Series
 from lab.ui.views import view_for
 
 DEBOUNCE_S = 0.3
@@ -96,6 +96,7 @@ class Session:
         self.started_at = self.changed_at = 0.0
         self.frames = 0
         self._plotted = self._readout_html = None
+        self._plotted_at = 0.0
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
@@ -394,11 +395,16 @@ class Session:
             self._readout()
 
     def _plots(self) -> None:
+        """Redraw the charts when the history grew: at most CHART_PERIOD_S apart while a run goes on (a chart is
+        re-sent whole), at once when a run starts or ends."""
         h = self.run.history if self.run else []
-        n = len(h)
+        n, now = len(h), time.monotonic()
         if self._plotted == (id(self.run), n):
             return
-        self._plotted = (id(self.run), n)
+        same_run = self._plotted is not None and self._plotted[0] == id(self.run)
+        if same_run and self.run is not None and not self.run.stopped and now - self._plotted_at < CHART_PERIOD_S:
+            return
+        self._plotted, self._plotted_at = (id(self.run), n), now
         self.delta_plot.set(np.array([e["k"] for e in h], float), np.array([e["delta"] for e in h], float))
         ret = [(e["k"], e["return"]) for e in h if e.get("return") is not None]
         self.return_plot.set(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))

@@ -207,7 +207,7 @@ class Chart:
                 pts = " ".join(f"{a:.1f},{b:.1f}" for a, b in zip(px[seg], py[seg]))
                 out.append(f'<polyline points="{pts}" fill="none" stroke="{line.color}" stroke-width="{line.width}"'
                            f' stroke-linejoin="round"{dash}/>')
-            if len(seg) == 1 or 0 < ok.sum() <= 40:  # a lone point, and the points of a short series, as dots
+            if len(seg) == 1 or (0 < ok.sum() <= 12 and not line.dash):  # a lone point, a short series' points: dots
                 out += [f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{max(2.0, line.width + 0.6):.1f}" fill="{line.color}"/>'
                         for a, b in zip(px[seg], py[seg])]
         return out + ["</g>"]

@@ -131,7 +131,9 @@ class View:
         return []
 
     def remove(self) -> None:
-        for handle in [*self.gui, *self.nodes.values()]:
+        """Remove the view's panel and scene nodes (a node goes with its parent: /target takes /target/ring)."""
+        roots = [h for name, h in self.nodes.items() if not any(name.startswith(other + "/") for other in self.nodes)]
+        for handle in [*self.gui, *roots]:
             try:
                 handle.remove()
             except Exception:  # the client may be gone
@@ -400,6 +402,7 @@ class CleaningRobotView(View):
 
     scene_box = ((-3.0, -0.65, 0.0), (3.0, 0.5, 0.7))
     session_plots = ("delta",)
+    caption_height = 0.1
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
