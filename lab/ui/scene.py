@@ -98,7 +98,7 @@ def policy_image(action_index: np.ndarray, actions: np.ndarray, cell_px: int = 8
 
 
 # -- layout: captions and the camera -------------------------------------------------------------
-CAPTION_HEIGHT = 0.06  # captions are sized in scene units: they keep their spacing at any zoom
+CAPTION_HEIGHT = 0.07  # captions are sized in scene units: they keep their spacing at any zoom
 CHAR_WIDTH = 0.6  # a caption's width per character, in caption heights (for the layout check)
 DEFAULT_FOV, DEFAULT_ASPECT = 0.873, 1.4  # until the browser reports its camera
 ELEVATION = 0.62  # rad: the camera looks down on the row of objects from the front
