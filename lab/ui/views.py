@@ -39,7 +39,6 @@ def action_swatches(actions: np.ndarray) -> str:
     return f'<div style="margin-top:4px">greedy policy: {swatches}</div>'
 
 
-
 def rollout_rows(run, ret, success, ttg, where: str, gamma_changed: bool) -> list[tuple[str, str, str]]:
     """The greedy rollout's readouts, saying where it starts and that returns under different γ do not compare."""
     return [
@@ -63,6 +62,7 @@ class View:
     elevation = sc.ELEVATION
     session_plots: tuple[str, ...] = ("delta", "return")  # which of the session's Plots this lesson shows
     finished_word = "converged"  # the state readout of a finished run
+    caption_height = sc.CAPTION_HEIGHT
 
     def __init__(self, session):
         self.session = session
@@ -81,8 +81,6 @@ class View:
         if name in self.nodes:
             self.nodes.pop(name).remove()
         self.captions.pop(name, None)
-
-    caption_height = sc.CAPTION_HEIGHT
 
     def caption(self, name: str, text: str, position, anchor: str = "top-center"):
         """A caption in the scene, remembered with its place and size (the page's layout check projects them)."""
@@ -164,6 +162,7 @@ class AnimatedPlantView(View):
         self.anim_speed = 1.0
         self.start = np.array(config.evaluation.initial_state, float)
         self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
+        self._start_rollout = self._start_rollout_key = None
         gui = self.client.gui
         post = session.post
         with gui.add_folder("View", order=30) as folder:
@@ -208,7 +207,7 @@ class AnimatedPlantView(View):
         if run.last is None or np.allclose(self.start, run.config.evaluation.initial_state):
             return None
         key = (id(run), tuple(self.start), run.stopped)
-        if getattr(self, "_start_rollout_key", None) != key:
+        if self._start_rollout_key != key:
             self._start_rollout = run.exp.evaluate_iterate(run.last, x0=self.start)
             self._start_rollout_key = key
         return self._start_rollout
