@@ -241,3 +241,21 @@ def test_tick_labels_keep_signs_small_values_and_decades(browser):
         context.close()
     finally:
         server.stop()
+
+
+def test_a_resized_window_is_framed_again_with_every_caption_on_the_canvas(lab_page):
+    app, page, session = lab_page
+    resume(page, session)
+    if session.lesson.id != "pendulum-fuzzy-q-iteration":
+        choose(page, "lesson", "pendulum-fuzzy-q-iteration")
+    wait_for_pictures(page, session)
+    before = np.array(session.client.camera.position)
+    page.set_viewport_size({"width": 1000, "height": 900})  # a narrower canvas: the row must be framed from further
+    try:
+        wait_until(lambda: abs(session.client.camera.aspect - session._framed_aspect) < 0.02
+                   and np.linalg.norm(np.array(session.client.camera.position) - before) > 0.1,
+                   what="the camera framed again for the narrower canvas")
+        check_captions(session)
+    finally:
+        page.set_viewport_size({"width": 1400, "height": 900})
+        resume(page, session)

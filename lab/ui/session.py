@@ -168,7 +168,7 @@ class Session:
     # -- building the page ------------------------------------------------------------------
     def _build(self, lesson_id: str) -> None:
         gui = self.client.gui
-        self._reframe = False
+        self._reframe, self._framed_aspect = False, sc.DEFAULT_ASPECT
         self.client.camera.on_update(lambda _: self.post(self._camera_reported))
         ids = list(self.lessons)
         self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
@@ -241,11 +241,17 @@ class Session:
             fov, aspect = camera.fov, camera.aspect
         except AssertionError:  # viser: the client has not sent its camera yet
             fov, aspect, self._reframe = sc.DEFAULT_FOV, sc.DEFAULT_ASPECT, True
+        self._framed_aspect = aspect
         camera.position, camera.look_at = sc.framing(*self.view.scene_box, fov, aspect, self.view.elevation)
         camera.up_direction = (0.0, 0.0, 1.0)
 
     def _camera_reported(self) -> None:
-        if self._reframe and self.view is not None:
+        """The browser moved its camera: the first report, or a canvas resized by more than 10 %, is framed again
+        (an orbit or a zoom by the learner changes no aspect and is left alone)."""
+        if self.view is None:
+            return
+        resized = abs(self.client.camera.aspect - self._framed_aspect) > 0.1 * self._framed_aspect
+        if self._reframe or resized:
             self._reframe = False
             self._frame_camera()
 
