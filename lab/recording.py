@@ -11,8 +11,8 @@ rerun-sdk 0.41 keeps two native threads alive for every stream created with its 
 `send_properties=True` and for every blueprint stream that `save(default_blueprint=...)`
 makes; neither is released by `disconnect()` or by dropping the stream. The recorder
 therefore opens its streams without the automatic properties (it sends the name, the start
-time and its own properties itself), draws each layout's blueprint from one long-lived
-blueprint stream per layout, and sweeps the dropped stream with the SDK's orphan cleanup.
+time and its own properties itself), draws each kind of blueprint from one long-lived
+blueprint stream (`blueprint_kind`: a handful for the process), and sweeps the dropped stream with the SDK's orphan cleanup.
 The file is written as `run.rrd.part` and renamed to `run.rrd` once finalized, so a
 `run.rrd` is always complete; a write failure (a full disk) raises `RecordingError`.
 """
@@ -44,18 +44,25 @@ _blueprint_streams: dict[tuple[str, str, str], RecordingStream] = {}
 _blueprint_lock = threading.Lock()
 
 
+def blueprint_kind(layout: str, plant: str, timeline: str) -> tuple[str, str, str]:
+    """What a default blueprint depends on: the plant only for the layout that frames it in 3-D."""
+    return layout, (plant if layout == "q" and plant in PLANT_EYES else ""), timeline
+
+
 def _blueprint_storage(layout: str, plant: str = "", timeline: str = "iteration"):
-    """The layout's default blueprint as in-memory storage, drawn from that layout's one blueprint stream
-    (one per layout and plant: a handful for the life of the process)."""
+    """The layout's default blueprint as in-memory storage, drawn from one long-lived blueprint stream per kind of
+    blueprint: the layout, the run's timeline and, for the one layout that frames a plant, a plant with its own
+    eye. A handful of such streams (2 native threads each) for the life of the process."""
+    kind = blueprint_kind(layout, plant, timeline)
     with _blueprint_lock:
-        stream = _blueprint_streams.get((layout, plant, timeline))
+        stream = _blueprint_streams.get(kind)
         if stream is None:
             stream = RecordingStream._from_native(rerun_bindings.new_blueprint(
                 application_id=APPLICATION_ID, make_default=False, make_thread_default=False, default_enabled=True))
-            _blueprint_streams[(layout, plant, timeline)] = stream
+            _blueprint_streams[kind] = stream
         memory = stream.memory_recording()
         stream.set_time("blueprint", sequence=0)
-        default_blueprint(layout, plant, timeline)._log_to_stream(stream)
+        default_blueprint(*kind)._log_to_stream(stream)
         return memory.storage
 
 
@@ -79,7 +86,7 @@ PLANT_EYES = {  # the 3-D plant view's camera (position, look-at), framed on eac
 }
 
 
-def _log_series(name: str, entity: str, title: str) -> rrb.TimeSeriesView:
+def _log_series(entity: str, title: str) -> rrb.TimeSeriesView:
     """A log-scale plot (Rerun's plots have linear axes only): the series' base-10 log, on the iteration timeline."""
     return rrb.TimeSeriesView(origin=entity, name=f"log₁₀ {title}")
 
@@ -93,8 +100,8 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
         return rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(
-                    _log_series("error", "/diagnostics/log10_error", "‖P_j − P*‖_F"),
-                    _log_series("delta", "/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
+                    _log_series("/diagnostics/log10_error", "‖P_j − P*‖_F"),
+                    _log_series("/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
                     rrb.TimeSeriesView(origin="/diagnostics/spectral_radius", name="spectral radius of A − BK_j"),
                     rrb.TimeSeriesView(origin="/rollout/signals", name="closed-loop rollout (timeline sim_time)"),
                 ),
@@ -131,7 +138,7 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
-                _log_series("delta", "/convergence/log10_delta", "δ per iteration"),
+                _log_series("/convergence/log10_delta", "δ per iteration"),
                 rrb.TimeSeriesView(origin="/convergence/return", name="return of the greedy policy"),
                 rrb.TimeSeriesView(origin="/rollout/signals", name="final greedy rollout (timeline sim_time)"),
             ),

@@ -3,30 +3,22 @@
     python scripts/gallery.py [--out gallery] [--lessons a,b] [--width 1400 --height 900] [--small]
 
 Each lesson is picked in the same tab (as a learner would), its default run is waited for (a long one
-is shown after `--learn` seconds), and the page is saved as <out>/<lesson>.png. Uses Debian's `chromium` (never a downloaded browser).
+is shown after `--learn` seconds), and the page is saved as <out>/<lesson>.png. Uses Debian's `chromium` (never a downloaded browser) and the test extras
+(`pip install -e ".[test]"`: Playwright).
 """
 
 import argparse
 import shutil
-import socket
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
+from browser import CHROMIUM_FLAGS, free_port  # noqa: E402  (the browser tests' own flags: one place for them)
 from lab.ui.app import LabApp  # noqa: E402
-
-CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--disable-sync", "--no-first-run"]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def wait_for(predicate, timeout: float, what: str):

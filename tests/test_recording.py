@@ -162,3 +162,18 @@ def test_pendulum_balance_recording_draws_the_region_of_attraction(tmp_path):
     data = read_recording(tmp_path / "run.rrd")
     assert "/lqr/region_of_attraction" in data
     assert 0.05 < result.summary["lqr"]["region_of_attraction"]["fraction"] < 0.95
+
+
+def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
+    """Each kind of default blueprint keeps one stream (2 native threads) for the life of a server: bounded."""
+    from lab.experiment import make_experiment
+    from lab.lessons import all_lessons
+    from lab.recording import blueprint_kind
+
+    kinds = set()
+    for lesson in all_lessons():
+        config = lesson.experiment_config()
+        timeline = "episode" if config.is_online else "iteration"
+        kinds.add(blueprint_kind(make_experiment(config).layout, config.system, timeline))
+    assert len(kinds) <= 8, sorted(kinds)
+    assert ("q", "", "iteration") in kinds  # plants without an eye of their own share one

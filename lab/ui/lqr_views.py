@@ -13,7 +13,7 @@ from lab.lqr_experiment import swing_up_reference
 from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.plots import Plot, Series
-from lab.ui.views import SURFACE_PERIOD_S, AnimatedPlantView, View, action_swatches
+from lab.ui.views import ORDER, SURFACE_PERIOD_S, AnimatedPlantView, View, action_swatches
 
 TRAIL_ITERATES = 200  # the eigenvalues of the last iterates drawn as a grey path (and all that is kept)
 SERIES_COLORS = ["#3b6fd4", "#c0392b", "#27ae60", "#8e44ad", "#e67e22", "#16a085", "#7f8c8d"]
@@ -33,7 +33,7 @@ class LQRPanel:
     def __init__(self, view, system):
         gui = view.client.gui
         self.system = system
-        with gui.add_folder("LQR", order=900) as folder:
+        with gui.add_folder("LQR", order=ORDER["lesson"] + 800) as folder:
             view.gui.append(folder)
             self.status = gui.add_html("")
             self.matrices = gui.add_html("")
@@ -156,7 +156,7 @@ class ScalarLQRView(LQRView):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        with self.client.gui.add_folder("Discount and stability", order=850) as folder:
+        with self.client.gui.add_folder("Discount and stability", order=ORDER["lesson"] + 750) as folder:
             self.gui.append(folder)
             self.charts = self.client.gui.add_html("")
         self.curve_of = None
@@ -240,7 +240,7 @@ class BalanceView(AnimatedPlantView):
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         self.panel = LQRPanel(self, self.system)
-        with self.client.gui.add_folder("Saturation", order=850) as folder:
+        with self.client.gui.add_folder("Saturation", order=ORDER["lesson"] + 750) as folder:
             self.gui.append(folder)
             self.saturation = self.client.gui.add_html("")
         self.reference = None
@@ -353,7 +353,7 @@ class QuadrotorView(BalanceView):
                                      thickness_units="screen"))
         self.caption("/captions/target", "green ring: the target (drag its arrows)", (sc.PLANT_ORIGIN[0], -0.84, 0))
         self.gizmo.on_update(lambda e: session.post(lambda p=tuple(e.target.position): self._move_target(p)))  # checked in _move_target
-        with self.client.gui.add_folder("Flight", order=840) as folder:
+        with self.client.gui.add_folder("Flight", order=ORDER["lesson"] + 740) as folder:
             self.gui.append(folder)
             self.push_button = self.client.gui.add_button("push it", hint="knock the quadrotor: a kick to its velocities")
             self.home_button = self.client.gui.add_button("target back to hover", hint="the setpoint back to the origin")

@@ -2,15 +2,14 @@
 against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
 
 import html
-import time
 from collections import deque
 
 import numpy as np
 
 from lab.colors import to_uint8, viridis
 from lab.ui import scene as sc
-from lab.ui.plots import CHART_PERIOD_S, Plot, Series
-from lab.ui.views import StateSpaceView, legend_html
+from lab.ui.plots import Plot, Redraw, Series
+from lab.ui.views import ORDER, StateSpaceView, legend_html
 
 MOVING_AVERAGE = 20
 
@@ -19,7 +18,7 @@ class OnlineView(StateSpaceView):
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         gui = self.client.gui
-        with gui.add_folder("Learning curve", order=950) as folder:
+        with gui.add_folder("Learning curve", order=ORDER["lesson"] + 850) as folder:
             self.gui.append(folder)
             self.curve = Plot(gui, "learning-curve", f"return per episode (discounted, γ = {config.gamma:g})", "episode",
                               "return", [Series("return", "#9bb7e8", 1.0), Series(f"mean of {MOVING_AVERAGE}", "#1f4fb0", 2.0),
@@ -27,7 +26,7 @@ class OnlineView(StateSpaceView):
                               x_integer=True, empty_text="no episode finished yet")
         self.reference = None
         self.replay, self.replay_at, self.replay_of = None, 0, None
-        self.curve_of, self.curve_at = None, 0.0
+        self.curve_redraw = Redraw()
 
     def on_run(self, run) -> None:
         super().on_run(run)
@@ -37,10 +36,7 @@ class OnlineView(StateSpaceView):
     def frame(self, dt: float) -> None:
         super().frame(dt)
         run = self.run
-        now = time.monotonic()
-        if (run is not None and self.curve_of != (id(run), len(run.history))
-                and (run.stopped or self.curve_of is None or self.curve_of[0] != id(run) or now - self.curve_at >= CHART_PERIOD_S)):
-            self.curve_of, self.curve_at = (id(run), len(run.history)), now
+        if run is not None and self.curve_redraw.due(run):
             r = np.array([e["episode_return"] for e in run.history], float)
             k = np.arange(1, len(r) + 1, dtype=float)
             c = np.cumsum(np.concatenate([[0.0], r]))

@@ -1,5 +1,6 @@
 """A live chart in the panel: an `svg.Chart` in a `gui.add_html`, redrawn only when its data change."""
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,20 +39,20 @@ class Plot:
         self._html = self._render()
         self.handle = gui.add_html(self._html)
 
-    def set(self, x, *ys, hlines=(), ylim=None) -> None:
+    def set(self, x, *ys) -> None:
         if len(ys) != len(self.series):
             raise ValueError(f"plot {self.id}: {len(self.series)} series, got {len(ys)}")
         self.data = decimated(np.asarray(x, float), *(np.asarray(y, float) for y in ys))
-        content = self._render(hlines, ylim)
+        content = self._render()
         if content != self._html:
             self._html = content
             self.handle.content = content
 
-    def _render(self, hlines=(), ylim=None) -> str:
+    def _render(self) -> str:
         x, *ys = self.data
         lines = [svg.Line(x, y, s.color, s.label, s.dash, s.width) for s, y in zip(self.series, ys)]
-        return svg.Chart(None, ylim, self.title, self.xlabel, self.ylabel, lines=lines, hlines=list(hlines), id=self.id,
-                         log_y=self.log_y, x_integer=self.x_integer, empty_text=self.empty_text).svg()
+        return svg.Chart(None, None, self.title, self.xlabel, self.ylabel, lines=lines, id=self.id, log_y=self.log_y,
+                         x_integer=self.x_integer, empty_text=self.empty_text).svg()
 
     @property
     def visible(self) -> bool:
@@ -61,5 +62,19 @@ class Plot:
     def visible(self, value: bool) -> None:
         self.handle.visible = value
 
-    def remove(self) -> None:
-        self.handle.remove()
+
+class Redraw:
+    """When charts of a run's history are due: the history grew, and CHART_PERIOD_S has passed since the last
+    redraw of the same run (a chart is re-sent whole); at once for a new run and for one that has ended."""
+
+    def __init__(self):
+        self.drawn, self.at = None, 0.0
+
+    def due(self, run) -> bool:
+        key, now = (id(run), len(run.history)), time.monotonic()
+        if key == self.drawn:
+            return False
+        if self.drawn is not None and self.drawn[0] == key[0] and not run.stopped and now - self.at < CHART_PERIOD_S:
+            return False
+        self.drawn, self.at = key, now
+        return True

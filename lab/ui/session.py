@@ -25,16 +25,13 @@ from lab.runner import Run, default_out_dir
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView, labelled
-from lab.ui.plots import CHART_PERIOD_S, Plot, Series
-from lab.ui.views import view_for
+from lab.ui.plots import Plot, Redraw, Series
+from lab.ui.views import ORDER, view_for
 
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
 WORK_BUDGET_S = 0.03
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
-# The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter
-# shared by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels).
-ORDER = {"Run": 10, "Parameters": 20, "View": 30, "lesson": 100, "Plots": 1000}
 _run_numbers = itertools.count(1)
 
 
@@ -95,8 +92,8 @@ class Session:
         self.credit = 0.0
         self.started_at = self.changed_at = 0.0
         self.frames = 0
-        self._plotted = self._readout_html = None
-        self._plotted_at = 0.0
+        self._readout_html = None
+        self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
@@ -401,16 +398,9 @@ class Session:
             self._readout()
 
     def _plots(self) -> None:
-        """Redraw the charts when the history grew: at most CHART_PERIOD_S apart while a run goes on (a chart is
-        re-sent whole), at once when a run starts or ends."""
-        h = self.run.history if self.run else []
-        n, now = len(h), time.monotonic()
-        if self._plotted == (id(self.run), n):
+        if self.run is None or not self._charts.due(self.run):
             return
-        same_run = self._plotted is not None and self._plotted[0] == id(self.run)
-        if same_run and self.run is not None and not self.run.stopped and now - self._plotted_at < CHART_PERIOD_S:
-            return
-        self._plotted, self._plotted_at = (id(self.run), n), now
+        h = self.run.history
         self.delta_plot.set(np.array([e["k"] for e in h], float), np.array([e["delta"] for e in h], float))
         ret = [(e["k"], e["return"]) for e in h if e.get("return") is not None]
         self.return_plot.set(np.array([r[0] for r in ret], float), np.array([r[1] for r in ret], float))

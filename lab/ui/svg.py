@@ -323,9 +323,10 @@ def matrix_table(M: np.ndarray, id: str, title: str, rows=None, cols=None, digit
 def heat_map(M: np.ndarray, id: str, rows, cols, digits: int = 4) -> str:
     """Signed entries as colours: red positive, blue negative, white 0, on a symmetric scale ±max|M|."""
     n, m = M.shape
-    cell, left, top = 16, 34, 30
+    longest = max([len(r) for r in rows] + [len(c) for c in cols] + [1])
+    cell, left, top = 16, 8 + 5 * longest, 8 + 4 * longest  # room for the names (columns' slanted at 55°)
     scale = float(np.abs(M).max()) or 1.0
-    out = [f'<svg id="{id}" class="heat-map" viewBox="0 0 {left + m * cell + 4} {top + n * cell + 16}" width="100%" '
+    out = [f'<svg id="{id}" class="heat-map" viewBox="0 0 {left + m * cell + 3 * longest} {top + n * cell + 16}" width="100%" '
            'style="font:8px sans-serif;background:#fff;max-width:360px">']
     for j, c in enumerate(cols):
         x = left + j * cell + cell / 2

@@ -18,6 +18,10 @@ from lab.systems import SYSTEMS
 from lab.ui import scene as sc
 from lab.ui import svg
 
+# The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter shared
+# by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels). A lesson's
+# own folders take ORDER["lesson"] + 0 … 899.
+ORDER = {"Run": 10, "Parameters": 20, "View": 30, "lesson": 100, "Plots": 1000}
 SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a second; the plant at the frame rate
 
 
@@ -165,7 +169,7 @@ class AnimatedPlantView(View):
         self._start_rollout = self._start_rollout_key = None
         gui = self.client.gui
         post = session.post
-        with gui.add_folder("View", order=30) as folder:
+        with gui.add_folder("View", order=ORDER["View"]) as folder:
             self.gui.append(folder)
             self._view_controls(gui)
             self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
@@ -406,7 +410,7 @@ class CleaningRobotView(View):
     def __init__(self, session, lesson, config):
         super().__init__(session)
         gui = self.client.gui
-        with gui.add_folder("Q table", order=100) as folder:
+        with gui.add_folder("Q table", order=ORDER["lesson"]) as folder:
             self.gui.append(folder)
             self.table = gui.add_html("")
         s = self.client.scene
@@ -486,7 +490,7 @@ class ApproximationView(View):
 
     def __init__(self, session, lesson, config):
         super().__init__(session)
-        with self.client.gui.add_folder("Validation error", order=100) as folder:
+        with self.client.gui.add_folder("Validation error", order=ORDER["lesson"]) as folder:
             self.gui.append(folder)
             self.table = self.client.gui.add_html("")
         self.rows = []
@@ -534,7 +538,7 @@ class AcrobotDesignView(StateSpaceView):
     def __init__(self, session, lesson, config):
         self.baseline = config.algorithm.name == "energy_swing_up"
         super().__init__(session, lesson, config)
-        with self.client.gui.add_folder("Designs tried", order=900) as folder:
+        with self.client.gui.add_folder("Designs tried", order=ORDER["lesson"] + 800) as folder:
             self.gui.append(folder)
             self.table = self.client.gui.add_html("")
         self.tried: dict[tuple, tuple] = {}

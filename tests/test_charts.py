@@ -1,0 +1,62 @@
+"""The lab's SVG charts, without a browser: tick labels, axis ranges, what is drawn, matrices for reading."""
+
+import re
+
+import numpy as np
+import pytest
+
+from lab.ui import svg
+from lab.ui.plots import Redraw
+
+
+def yticks(chart: svg.Chart) -> list[str]:
+    return re.findall(r'class="ytick"[^>]*>([^<]*)<', chart.svg())
+
+
+@pytest.mark.parametrize("values, expected", [
+    (np.linspace(-2300, -1700, 12), ["−2.4k", "−2.2k", "−2.0k", "−1.8k", "−1.6k"]),
+    (np.linspace(0, 6e-4, 12), ["0", "2e-4", "4e-4", "6e-4"]),
+    (np.linspace(-0.15, 0.15, 12), ["−0.2", "−0.1", "0", "0.1", "0.2"]),
+    (np.linspace(1e5, 3e6, 12), ["0", "1M", "2M", "3M"]),
+])
+def test_linear_ticks_keep_signs_and_short_forms(values, expected):
+    assert yticks(svg.Chart(lines=[svg.Line(np.arange(12.0), values)])) == expected
+
+
+def test_a_log_axis_labels_its_decades_and_leaves_out_what_it_cannot_draw():
+    chart = svg.Chart(lines=[svg.Line(np.arange(5.0), np.array([1e2, 1e-3, 1e-10, 0.0, -1.0]))], log_y=True)
+    assert yticks(chart) == ["1e-10", "1e-8", "1e-6", "1e-4", "0.01", "1", "100"]
+    assert chart.xlim == (0.0, 2.0)  # the points ≤ 0 do not stretch the x axis
+    empty = svg.Chart(lines=[svg.Line(np.arange(3.0), np.zeros(3))], log_y=True, empty_text="nothing > 0")
+    assert 'class="empty"' in empty.svg() and "nothing &gt; 0" in empty.svg()
+
+
+def test_a_lone_point_is_drawn_as_a_dot_and_a_series_as_a_line():
+    one = svg.Chart(lines=[svg.Line(np.array([3.0]), np.array([-5.0]), "#c0392b")]).svg()
+    assert '<circle cx=' in one and "polyline" not in one and 'fill="#c0392b"' in one
+    many = svg.Chart(lines=[svg.Line(np.arange(200.0), np.sin(np.arange(200.0)), "#c0392b")]).svg()
+    assert many.count("<polyline") == 1 and "<circle" not in many
+
+
+def test_matrices_drop_solver_noise_and_wide_ones_become_heat_maps():
+    table = svg.matrix_table(np.array([[1.0, 1e-17], [-2.5, 3e5]]), "m", "M", ["a", "b"], ["x", "y"])
+    cells = re.findall(r"<td>([^<]*)</td>", table)
+    assert cells == ["1", "0", "−2.5", "3e5"]
+    wide = svg.matrix_table(np.diag(np.arange(1.0, 13.0)) - 6.0, "P", "P", [f"s{i}" for i in range(12)],
+                            [f"s{i}" for i in range(12)])
+    assert 'class="heat-map"' in wide and "<details>" in wide
+    fills = re.findall(r'fill="rgb\((\d+), (\d+), (\d+)\)"><title>s0, s1: ', wide)
+    assert fills == [("0", "0", "255")]  # −6, the most negative entry: full blue
+    assert re.findall(r'fill="rgb\((\d+), (\d+), (\d+)\)"><title>s11, s11: ', wide) == [("255", "0", "0")]  # +6: red
+
+
+def test_charts_redraw_a_live_run_at_most_five_times_a_second_and_its_end_at_once():
+    class FakeRun:
+        history, stopped = [], False
+
+    run, redraw = FakeRun(), Redraw()
+    assert redraw.due(run)  # a new run: at once
+    run.history = [{}]
+    assert not redraw.due(run)  # grew within CHART_PERIOD_S
+    run.stopped = True
+    assert redraw.due(run) and not redraw.due(run)  # the end at once, then nothing new
