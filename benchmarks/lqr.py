@@ -15,7 +15,7 @@ import time
 
 from lab.evaluation import final_states_inside
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from timing import best_of
 
 

@@ -24,14 +24,14 @@ from pathlib import Path
 import numpy as np
 
 from lab.algorithms.online import Environment
-from lab.experiment import Experiment
+from lab.experiments import QExperiment
 from lab.lessons import resolve
 
 MUSHROOM_SARSA_QUOTED = 5503.0  # steps/s, benchmarks/peers/mushroom_online.py on 2026-12-14
 
 
 def measure(lesson: str, episodes: int, check_every: int = 10, **overrides):
-    exp = Experiment(resolve(lesson).experiment_config({"algorithm.max_iter": episodes, **overrides}))
+    exp = QExperiment(resolve(lesson).experiment_config({"algorithm.max_iter": episodes, **overrides}))
     gen = exp.iterates()
     learn_s, first = 0.0, None
     for _ in range(episodes):
@@ -45,7 +45,7 @@ def measure(lesson: str, episodes: int, check_every: int = 10, **overrides):
 
 def batched_baseline(episodes: int) -> float:
     """The same Q-learning, but the plant and the basis called through their batched numpy paths."""
-    exp = Experiment(resolve("pendulum-q-learning").experiment_config({"online.replay": False}))
+    exp = QExperiment(resolve("pendulum-q-learning").experiment_config({"online.replay": False}))
     s, basis = exp.system, exp.basis
     env = exp.environment
     slow = Environment(reset=env.reset, reward=env.reward, steps=env.steps, u_low=env.u_low, u_high=env.u_high,

@@ -16,17 +16,13 @@ import numpy as np
 from lab.algorithms import fuzzy_q_iteration
 from lab.approximators import Grid, Interpolation
 from lab.problem import Problem
-from lab.sim import BINDINGS, MujocoPlant
-from lab.systems import SYSTEMS
+from lab.sim import MujocoPlant
+from lab.systems import PLANTS
 from timing import rate
 
 
-def input_near_equilibrium(p) -> np.ndarray:
-    return np.asarray(getattr(p, "u_hover", np.zeros(len(p.input_names))), float)
-
-
 def acrobot_value_iteration(shape=(15, 15, 11, 11), gamma=0.99, tol=0.01):
-    p = SYSTEMS["acrobot"]()
+    p = PLANTS["acrobot"]()
     problem = Problem(p, p.reward("height"), gamma, np.array([[-1.0], [0.0], [1.0]]))
     tracemalloc.start()
     t0 = time.perf_counter()
@@ -42,14 +38,16 @@ def acrobot_value_iteration(shape=(15, 15, 11, 11), gamma=0.99, tol=0.01):
 
 def main() -> None:
     print(f"{'plant':18s} {'numpy 1 state':>14s} {'numpy per state, batch 4096':>28s} {'MuJoCo':>10s}   steps/s")
-    for name in BINDINGS:
-        p = SYSTEMS[name]()
+    for name, cls in PLANTS.items():
+        p = cls()
+        if p.mujoco is None:
+            continue
         x = np.asarray(p.upright, float)[None] + 0.01
-        u = input_near_equilibrium(p)[None]
+        u = p.u_eq[None]
         X, U = np.repeat(x, 4096, axis=0), np.repeat(u, 4096, axis=0)
         one = rate(lambda: p.step(x, u))
         batch = rate(lambda: p.step(X, U)) * 4096
-        sim = MujocoPlant(name, p.dt)
+        sim = MujocoPlant(p)
         sim.set_state(x[0])
         mj = rate(lambda: sim.step(u[0]))
         print(f"{name:18s} {one:14.0f} {batch:28.0f} {mj:10.0f}")

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from lab.lessons import resolve
-from lab.swing_up_experiment import BALANCED_TOL, SwingUpExperiment
+from lab.experiments.swing_up import BALANCED_TOL, SwingUpExperiment
 
 TORQUES = (1, 2, 3, 4, 5, 6, 8, 10, 15, 20)
 

@@ -4,6 +4,6 @@ from pathlib import Path
 
 __version__ = "0.1.0"
 
-ROOT = Path(__file__).resolve().parent.parent
-LESSONS_DIR = ROOT / "lessons"
-ASSETS_DIR = ROOT / "assets"
+PACKAGE_DIR = Path(__file__).resolve().parent
+LESSONS_DIR = PACKAGE_DIR / "lessons"  # NN-slug.toml + NN-slug.md, shipped as package data
+ASSETS_DIR = PACKAGE_DIR / "assets"  # mjcf/NAME.xml, one per plant the page animates

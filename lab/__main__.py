@@ -63,6 +63,7 @@ def cmd_lessons() -> int:
 def cmd_run(args) -> int:
     import numpy as np
 
+    from lab.algorithms.errors import AlgorithmError
     from lab.files import OutputError, prepare_output, remove_if_empty
     from lab.lessons import resolve
     from lab.runner import Interrupted, default_out_dir, run_lesson
@@ -89,8 +90,10 @@ def cmd_run(args) -> int:
     except MemoryError:
         print(f"lab: out of memory; partial run in {out} (use a smaller grid or fewer samples)", file=sys.stderr)
         return 1
-    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:
-        print(f"lab: the algorithm stopped: {str(err).rstrip('.')}; partial run in {out}", file=sys.stderr)
+    except (AlgorithmError, np.linalg.LinAlgError) as err:  # anything else is a bug and shows its traceback
+        key = config.spec.remedy(err) if isinstance(err, AlgorithmError) else None
+        where = f" (change {key})" if key else ""
+        print(f"lab: the algorithm stopped: {str(err).rstrip('.')}{where}; partial run in {out}", file=sys.stderr)
         return 1
     if not args.quiet:
         s = result.summary

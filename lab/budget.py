@@ -46,61 +46,77 @@ def _features(config) -> tuple[int, int]:
     return points, points  # rbf: dense
 
 
-def estimate(config, system) -> Estimate:
-    name = config.algorithm.name
-    max_iter = config.algorithm.max_iter
-    m = len(config.actions)
-    history = HISTORY_BYTES * max_iter
-    if name in ("q_iteration", "fuzzy_q_iteration"):
-        n, nnz = _features(config)
-        per_sweep = n * m * nnz
-        return Estimate(history + 40.0 * per_sweep + 24.0 * n * m, max_iter * per_sweep / FLOPS,
-                        f"approximator.grid ({n} points) × {m} actions × {nnz} interpolation weights",
-                        f"algorithm.max_iter ({max_iter}) sweeps of {n} points × {m} actions")
-    if name in ("fitted_q_iteration", "lspi"):
-        n, nnz = _features(config)
-        s = config.samples
-        width = 8.0 if nnz == n else 12.0  # a dense float, or a sparse entry with its index
-        per_iter = s * nnz * (2 + m) + (n * m) ** 2 * (1 + n * m / max(s, 1))
-        return Estimate(history + width * s * nnz * (2 + m) + 8.0 * (n * m) ** 2,
-                        max_iter * per_iter / FLOPS,
-                        f"samples ({s}) × {nnz} active features × ({m} actions + 2)",
-                        f"algorithm.max_iter ({max_iter}) least-squares fits of {s} samples × {n * m} weights")
-    if name == "function_approximation":
-        n, nnz = _features(config)
-        s = config.samples
-        epochs = config.approximator.epochs if "mlp" in config.algorithm.compare else 1
-        return Estimate(8.0 * s * n * 3, s * n * epochs / FLOPS,
-                        f"samples ({s}) × {n} features", f"samples ({s}) × {n} features × {epochs} MLP epochs")
-    if name in ("q_learning", "sarsa", "actor_critic"):
-        o = config.online
-        steps = max_iter * math.ceil(o.episode_s / system.dt)
-        replayed = steps * o.replay_batch if o.replay and name == "q_learning" else 0
-        return Estimate(history + 8.0 * math.prod(config.approximator.grid) * m + 64.0 * min(steps, 100_000),
-                        steps / STEPS_PER_S + replayed / REPLAYED_PER_S, "the basis",
-                        f"algorithm.max_iter ({max_iter}) episodes × {math.ceil(o.episode_s / system.dt)} steps"
-                        + (f" with online.replay_batch ({o.replay_batch}) replayed per step" if replayed else ""))
-    if name == "reinforce":
-        o = config.online
-        steps = math.ceil(o.episode_s / system.dt)
-        return Estimate(history + 8.0 * o.batch * steps * 4, max_iter * o.batch * steps * 20 / FLOPS,
-                        f"online.batch ({o.batch}) episodes × {steps} steps",
-                        f"algorithm.max_iter ({max_iter}) gradient steps × online.batch ({o.batch}) episodes × "
-                        f"{steps} steps")
-    if name in ("lqr_q_learning", "hdp"):
-        c = config.lqr
-        n = len(system.x_low) + len(system.input_names)
-        per_iter = c.samples_per_iter * n ** 4 + (c.actor_steps if name == "hdp" else 0) * n ** 2
-        return Estimate(history + 8.0 * c.samples_per_iter * n ** 2, max_iter * per_iter / FLOPS,
-                        f"lqr.samples_per_iter ({c.samples_per_iter})",
-                        f"algorithm.max_iter ({max_iter}) iterations × lqr.samples_per_iter ({c.samples_per_iter})")
-    n = len(system.x_low)
-    return Estimate(history, max_iter * n ** 3 / FLOPS, "the plant", f"algorithm.max_iter ({max_iter}) iterations")
+def dp_cost(config, system) -> Estimate:
+    """Model-based DP: max_iter sweeps over grid points × actions × interpolation weights."""
+    max_iter, m = config.algorithm.max_iter, len(config.actions)
+    n, nnz = _features(config)
+    per_sweep = n * m * nnz
+    return Estimate(HISTORY_BYTES * max_iter + 40.0 * per_sweep + 24.0 * n * m, max_iter * per_sweep / FLOPS,
+                    f"approximator.grid ({n} points) × {m} actions × {nnz} interpolation weights",
+                    f"algorithm.max_iter ({max_iter}) sweeps of {n} points × {m} actions")
 
 
-def check(config, system) -> None:
-    """Raise ValueError, naming what sizes the work and the budget, if the run would exceed it."""
-    e = estimate(config, system)
+def batch_cost(config, system) -> Estimate:
+    """Batch RL: max_iter least-squares fits over the samples' active features."""
+    max_iter, m = config.algorithm.max_iter, len(config.actions)
+    n, nnz = _features(config)
+    s = config.samples
+    width = 8.0 if nnz == n else 12.0  # a dense float, or a sparse entry with its index
+    per_iter = s * nnz * (2 + m) + (n * m) ** 2 * (1 + n * m / max(s, 1))
+    return Estimate(HISTORY_BYTES * max_iter + width * s * nnz * (2 + m) + 8.0 * (n * m) ** 2,
+                    max_iter * per_iter / FLOPS,
+                    f"samples ({s}) × {nnz} active features × ({m} actions + 2)",
+                    f"algorithm.max_iter ({max_iter}) least-squares fits of {s} samples × {n * m} weights")
+
+
+def approximation_cost(config, system) -> Estimate:
+    n, _ = _features(config)
+    s = config.samples
+    epochs = config.approximator.epochs if "mlp" in config.algorithm.compare else 1
+    return Estimate(8.0 * s * n * 3, s * n * epochs / FLOPS,
+                    f"samples ({s}) × {n} features", f"samples ({s}) × {n} features × {epochs} MLP epochs")
+
+
+def online_cost(config, system) -> Estimate:
+    """Online learners: episodes × steps, and the replayed transitions."""
+    max_iter, m, o = config.algorithm.max_iter, len(config.actions), config.online
+    steps = max_iter * math.ceil(o.episode_s / system.dt)
+    replayed = steps * o.replay_batch if o.replay else 0
+    return Estimate(HISTORY_BYTES * max_iter + 8.0 * math.prod(config.approximator.grid) * m
+                    + 64.0 * min(steps, 100_000),
+                    steps / STEPS_PER_S + replayed / REPLAYED_PER_S, "the basis",
+                    f"algorithm.max_iter ({max_iter}) episodes × {math.ceil(o.episode_s / system.dt)} steps"
+                    + (f" with online.replay_batch ({o.replay_batch}) replayed per step" if replayed else ""))
+
+
+def policy_gradient_cost(config, system) -> Estimate:
+    max_iter, o = config.algorithm.max_iter, config.online
+    steps = math.ceil(o.episode_s / system.dt)
+    return Estimate(HISTORY_BYTES * max_iter + 8.0 * o.batch * steps * 4, max_iter * o.batch * steps * 20 / FLOPS,
+                    f"online.batch ({o.batch}) episodes × {steps} steps",
+                    f"algorithm.max_iter ({max_iter}) gradient steps × online.batch ({o.batch}) episodes × "
+                    f"{steps} steps")
+
+
+def lqr_learner_cost(config, system) -> Estimate:
+    """Model-free LQR learners: least squares over samples_per_iter transitions of (n + m)² features."""
+    max_iter, c = config.algorithm.max_iter, config.lqr
+    n = len(system.x_low) + len(system.input_names)
+    per_iter = c.samples_per_iter * n ** 4 + (c.actor_steps if config.algorithm.name == "hdp" else 0) * n ** 2
+    return Estimate(HISTORY_BYTES * max_iter + 8.0 * c.samples_per_iter * n ** 2, max_iter * per_iter / FLOPS,
+                    f"lqr.samples_per_iter ({c.samples_per_iter})",
+                    f"algorithm.max_iter ({max_iter}) iterations × lqr.samples_per_iter ({c.samples_per_iter})")
+
+
+def matrix_cost(config, system) -> Estimate:
+    """Model-based LQR and baselines: max_iter iterations of n × n matrix algebra."""
+    max_iter, n = config.algorithm.max_iter, len(system.x_low)
+    return Estimate(HISTORY_BYTES * max_iter, max_iter * n ** 3 / FLOPS, "the plant",
+                    f"algorithm.max_iter ({max_iter}) iterations")
+
+
+def check(e: Estimate) -> None:
+    """Raise ValueError, naming what sizes the work and the budget, if the run's estimate exceeds it."""
     if e.bytes > MEMORY_BUDGET_BYTES:
         raise ValueError(f"{e.memory_driver} need ≈ {_bytes(e.bytes)} of memory; one run may use at most "
                          f"{_bytes(MEMORY_BUDGET_BYTES)} (make one of them smaller)")

@@ -7,29 +7,32 @@ and tooltips from the same `Field(description=..., ge=..., le=...)` declarations
 import difflib
 import json
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args, get_origin
 
-import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from lab import budget
-from lab.systems import SYSTEMS
-
-SystemName = Literal["cleaning_robot", "pendulum", "rosenbrock", "scalar", "aircraft", "double_integrator", "cartpole",
-                     "planar_quadrotor", "acrobot", "quadrotor"]
-AlgorithmName = Literal["q_iteration", "fuzzy_q_iteration", "fitted_q_iteration", "lspi", "function_approximation",
-                        "lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp",
-                        "q_learning", "sarsa", "actor_critic", "reinforce", "energy_swing_up"]
-LQR_FAMILY = ("lqr", "riccati_vi", "riccati_pi", "riccati_vi_vs_pi", "lqr_q_learning", "hdp", "reinforce")
-LEARNERS = ("lqr_q_learning", "hdp", "reinforce")
-ONLINE = ("q_learning", "sarsa", "actor_critic")
-ApproximatorType = Literal["tabular", "interpolation", "rbf", "tiles", "llr", "mlp"]
+from lab.approximators import BASES, REGRESSORS
+from lab.registry import ALGORITHMS, Algorithm
+from lab.systems import PLANTS
 
 MAX_GRID_POINTS = 250_000
 MAX_WEIGHT = 1e6
 
 Weight = Annotated[float, Field(ge=0, le=MAX_WEIGHT)]
 Gain = Annotated[float, Field(ge=-1e4, le=1e4)]
+
+
+def one_of(registry, what: str, value: str) -> str:
+    """`value` if it names an entry of `registry` (read when validating, so entries registered later count)."""
+    if value not in registry:
+        close = difflib.get_close_matches(value, list(registry), n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise ValueError(f"unknown {what} {value!r}{hint}; allowed: {', '.join(registry)}")
+    return value
+
+
+def approximator_types() -> dict:
+    return {**BASES, **REGRESSORS}
 
 
 class Strict(BaseModel):
@@ -39,26 +42,33 @@ class Strict(BaseModel):
 
 
 class AlgorithmConfig(Strict):
-    name: AlgorithmName = Field(description="algorithm to run")
+    name: str = Field(description="algorithm to run (lab/registry.py)")
     tol: float = Field(1e-5, ge=0, le=1e6, description="stop when the algorithm's delta is at most this")
     max_iter: int = Field(1000, ge=1, le=1_000_000, description="stop after this many iterates")
     ridge: float = Field(1e-6, ge=0, le=1e3, description="ridge term λ of the least-squares fits (fitted Q-iteration)")
-    compare: list[ApproximatorType] = Field(
+    compare: list[str] = Field(
         ["tabular", "interpolation", "rbf", "mlp", "llr"],
         min_length=1,
         description="approximators compared side by side (function_approximation)",
     )
 
+    @field_validator("name")
+    @classmethod
+    def _registered(cls, name):
+        return one_of(ALGORITHMS, "algorithm", name)
+
     @field_validator("compare")
     @classmethod
     def _distinct(cls, compare):
+        for kind in compare:
+            one_of(approximator_types(), "approximator", kind)
         if len(set(compare)) != len(compare):
             raise ValueError(f"each approximator at most once, got {compare}")
         return compare
 
 
 class ApproximatorConfig(Strict):
-    type: ApproximatorType = Field("interpolation", description="basis of the Q-function (or of the fit)")
+    type: str = Field("interpolation", description="basis of the Q-function (or of the fit)")
     grid: list[int] = Field(
         [41, 21], min_length=1, max_length=6,
         description="number of centers per state axis (at least 2 each); for tile coding, tiles per axis of each tiling"
@@ -68,6 +78,11 @@ class ApproximatorConfig(Strict):
     k: int = Field(5, ge=1, le=200, description="neighbours of local linear regression")
     hidden: int = Field(10, ge=1, le=200, description="tanh neurons of the MLP's hidden layer")
     epochs: int = Field(500, ge=1, le=100_000, description="MLP training epochs (Levenberg–Marquardt steps)")
+
+    @field_validator("type")
+    @classmethod
+    def _registered(cls, kind):
+        return one_of(approximator_types(), "approximator", kind)
 
     @field_validator("grid")
     @classmethod
@@ -147,7 +162,7 @@ class EvaluationConfig(Strict):
 
 
 class ExperimentConfig(Strict):
-    system: SystemName = Field(description="plant (or target function)")
+    system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
     actions: list[float] = Field([-3, -1, 0, 1, 3], min_length=1, max_length=101, description="discrete actions")
     samples: int = Field(7500, ge=1, le=2_000_000, description="transitions (or training points) drawn at random")
@@ -160,99 +175,45 @@ class ExperimentConfig(Strict):
     online: OnlineConfig = OnlineConfig()
     swing_up: SwingUpConfig = SwingUpConfig()
 
+    @field_validator("system")
+    @classmethod
+    def _registered(cls, name):
+        return one_of(PLANTS, "plant", name)
+
+    @property
+    def spec(self) -> Algorithm:
+        """The algorithm's registry entry: its family, its needs, its default view."""
+        return ALGORITHMS[self.algorithm.name]
+
     @property
     def is_lqr(self) -> bool:
-        return self.algorithm.name in LQR_FAMILY
+        return self.spec.family.name == "lqr"
 
     @property
     def is_online(self) -> bool:
-        return self.algorithm.name in ONLINE
+        return self.spec.family.name == "online"
 
     @model_validator(mode="after")
-    def _fits_the_system(self):
-        system = SYSTEMS[self.system]()
-        n = len(system.x_low)
-        if self.is_lqr:
-            return self._fits_lqr(system, n)
-        if self.gamma >= 1:
-            raise ValueError(f"gamma: must be below 1 for {self.algorithm.name} (got {self.gamma})")
-        if getattr(system, "linear", False):
-            raise ValueError(f"{self.system} is a linear plant for the LQR family: algorithm.name must be one of "
-                             f"{list(LQR_FAMILY)}")
-        if self.algorithm.name == "energy_swing_up" and self.system != "acrobot":
-            raise ValueError(f"algorithm.name: energy_swing_up is the acrobot's baseline (got system {self.system})")
-        if self.is_online and self.system != "pendulum":
-            raise ValueError(f"{self.algorithm.name} runs on the pendulum (got {self.system})")
-        if self.algorithm.name in ("q_learning", "sarsa") and self.approximator.type not in ("interpolation", "tiles",
-                                                                                           "rbf"):
-            raise ValueError(f"approximator.type: {self.algorithm.name} needs a linear basis, interpolation, rbf or "
-                             f"tiles (got {self.approximator.type})")
-        if self.algorithm.name == "actor_critic" and self.approximator.type != "rbf":
-            raise ValueError(f"approximator.type: actor_critic uses normalized RBFs, rbf (got {self.approximator.type})")
-        if self.online.replay and self.algorithm.name == "sarsa":
-            raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
-                             "policy's Q-function (use Q-learning for replay)")
-        if self.approximator.type in ("tabular", "interpolation", "rbf", "tiles") and len(self.approximator.grid) != n:
-            raise ValueError(f"approximator.grid needs {n} sizes for {self.system}, got {self.approximator.grid}")
-        if hasattr(system, "u_low"):
-            lo, hi = float(system.u_low[0]), float(system.u_high[0])
-            bad = [a for a in self.actions if not lo <= a <= hi]
-            if bad:
-                raise ValueError(f"actions must lie in [{lo:g}, {hi:g}] for {self.system}, got {bad}")
-            if len(set(self.actions)) != len(self.actions):
-                raise ValueError(f"actions must be distinct, got {self.actions}")
-            self._fits_the_state_box(system, n)
-        if system.rewards and self.reward.type not in system.rewards:
-            raise ValueError(f"reward.type {self.reward.type!r} unknown for {self.system}; allowed: {list(system.rewards)}")
-        if self.reward.type == "quadratic" and len(self.reward.q) != n:
-            raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
-        budget.check(self, system)
+    def _fits_the_plant(self):
+        """The checks that span fields, as the algorithm's registry entry declares them (lab/registry.py)."""
+        self.spec.validate(self, PLANTS[self.system]())
         return self
-
-    def _fits_lqr(self, system, n: int):
-        if self.system not in ("pendulum", "cartpole", "planar_quadrotor", "quadrotor", "acrobot", "scalar",
-                               "aircraft", "double_integrator"):
-            raise ValueError(f"{self.algorithm.name} needs a plant with a linear model, not {self.system}")
-        if self.algorithm.name in LEARNERS and not getattr(system, "linear", False):
-            raise ValueError(f"{self.algorithm.name} learns on a linear plant (scalar, aircraft, double_integrator)")
-        if self.gamma <= 0:
-            raise ValueError(f"gamma: must be in (0, 1] for the LQR family (got {self.gamma})")
-        m = len(system.input_names)
-        if len(self.reward.q) != n:
-            raise ValueError(f"reward.q needs {n} weights for {self.system}, got {self.reward.q}")
-        if self.reward.r <= 0:
-            raise ValueError(f"reward.r: LQR needs R > 0 (got {self.reward.r})")
-        if self.lqr.initial_gain and len(self.lqr.initial_gain) != m * n:
-            raise ValueError(f"lqr.initial_gain needs {m} × {n} = {m * n} values for {self.system}, "
-                             f"got {len(self.lqr.initial_gain)}")
-        if self.lqr.k is not None and (m, n) != (1, 1):
-            raise ValueError(f"lqr.k is for a plant with one state and one input; {self.system} has {n} and {m}")
-        self._fits_the_state_box(system, n)
-        budget.check(self, system)
-        return self
-
-    def _fits_the_state_box(self, system, n: int) -> None:
-        """Starts and goals where the plant can be: within its state box widened by the box's width on each side
-        (so 1e308 is refused, a start a little outside the plotted box is not); goal half-widths up to the box's width."""
-        e = self.evaluation
-        for name in ("initial_state", "goal_center", "goal_radius"):
-            if len(getattr(e, name)) != n:
-                raise ValueError(f"evaluation.{name} needs {n} values for {self.system}")
-        width = system.x_high - system.x_low
-        low, high = system.x_low - width, system.x_high + width
-        for name in ("initial_state", "goal_center"):
-            x = np.array(getattr(e, name))
-            if np.any(x < low) | np.any(x > high):
-                box = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(low, high))
-                raise ValueError(f"evaluation.{name}: each state must lie in {box} for {self.system}, "
-                                 f"got {getattr(e, name)}")
-        if np.any(np.array(e.goal_radius) > width):
-            raise ValueError(f"evaluation.goal_radius: half-widths at most the state box's width "
-                             f"{[float(f'{w:.3g}') for w in width]} for {self.system}, got {e.goal_radius}")
 
 
 class ConfigError(ValueError):
     """A user error in a lesson file or a --set value: one line naming the field and what is allowed."""
+
+
+CHOICES = {"system": lambda: list(PLANTS), "algorithm.name": lambda: list(ALGORITHMS),
+           "approximator.type": lambda: list(approximator_types())}
+
+
+def choices(key: str) -> list[str] | None:
+    """The allowed values of a config key that takes one of a few names (a registry's or a Literal's), else None."""
+    if key in CHOICES:
+        return CHOICES[key]()
+    annotation = field_paths()[key].annotation
+    return list(get_args(annotation)) if get_origin(annotation) is Literal else None
 
 
 def field_paths(model: type[BaseModel] = ExperimentConfig, prefix: str = "") -> dict[str, Any]:

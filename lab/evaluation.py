@@ -24,7 +24,7 @@ class GoalRegion:
 
 def goal_region(system, center, radius) -> GoalRegion:
     """The lesson's goal box around `center`, with the plant's angles (unit "rad") compared wrapped."""
-    angular = tuple(unit == "rad" for unit in getattr(system, "state_units", ()))
+    angular = tuple(unit == "rad" for unit in system.state_units)
     return GoalRegion(np.array(center, float), np.array(radius, float), angular)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from lab import __version__
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
-from lab.experiment import make_experiment
+from lab.experiments import make_experiment
 from lab.files import OutputError, npz_bytes, prepare_output, remove_if_empty, strict_json, write_atomic
 from lab.progress import Progress
 from lab.recording import RunRecorder
@@ -63,7 +63,7 @@ class Run:
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
                                         versions=versions(), layout=self.exp.layout, plant=config.system,
-                                        timeline="episode" if config.is_online else "iteration")
+                                        timeline=config.spec.family.timeline)
         except Exception as err:
             remove_if_empty(self.out_dir)
             raise OutputError(f"could not start the recording in {self.out_dir}: {err}") from None
@@ -102,10 +102,7 @@ class Run:
     def _snapshot(self, it: Iterate, force: bool = False) -> None:
         """V, policy and the greedy return at the scheduled iterates (and at the end)."""
         exp, rec = self.exp, self.recorder
-        if not exp.is_control:
-            rec.log_approximation(it.label, it.values, exp.validation_shape, it.delta)
-            return
-        if not (force or snapshot_schedule(it.k)):
+        if not exp.is_control or not (force or snapshot_schedule(it.k)):
             return
         exp.record_snapshot(rec, it)
         self.rollout = exp.evaluate_iterate(it)

@@ -1,4 +1,10 @@
 import os
+
+# One BLAS thread in the tests and every process they start (set before numpy loads BLAS), so that results and
+# timings do not depend on the machine's core count.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+
 import shutil
 import subprocess
 from pathlib import Path
@@ -6,11 +12,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lab.experiment import Experiment
+from lab.experiments import QExperiment
 from lab.lessons import resolve
 
 
-def run_to_end(exp: Experiment):
+def run_to_end(exp: QExperiment):
     """Consume an experiment's iterates with its own stopping rule; return the list of iterates."""
     out = []
     for it in exp.iterates():
@@ -22,8 +28,8 @@ def run_to_end(exp: Experiment):
 
 @pytest.fixture
 def lesson_experiment():
-    def make(lesson_id: str, **overrides) -> Experiment:
-        return Experiment(resolve(lesson_id).experiment_config(overrides))
+    def make(lesson_id: str, **overrides) -> QExperiment:
+        return QExperiment(resolve(lesson_id).experiment_config(overrides))
 
     return make
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from lab.sim import MujocoPlant
 from lab.systems import Acrobot
 
@@ -15,7 +15,7 @@ def test_lqr_balances_the_mujoco_acrobot_from_small_deviations_and_saturation_bo
     policy = exp.policy(K)
 
     def final(x0, seconds=20.0):
-        sim = MujocoPlant("acrobot", exp.system.dt)
+        sim = MujocoPlant(exp.system)
         sim.set_state(x0)
         x = sim.state()
         for _ in range(int(seconds / exp.system.dt)):

@@ -6,9 +6,9 @@ import inspect
 import numpy as np
 import pytest
 
-from lab.algorithms import adp_lqr, lqr
+from lab.algorithms import adp_lqr, errors, lqr
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from lab.systems.aircraft import Aircraft
 
 Q, R = np.eye(5), np.eye(2)
@@ -93,14 +93,15 @@ def test_no_exploration_noise_is_refused_with_a_message_about_excitation():
 
 def test_q_learning_says_when_the_first_gain_does_not_stabilize():
     plant = SealedPlant()
-    with pytest.raises(ValueError, match="does not stabilize"):
+    with pytest.raises((errors.NotStabilizing, errors.Singular), match="does not stabilize"):
         run_to(adp_lqr.q_policy_iteration(plant.measure, 5, 2, np.zeros(10), noise=0.1), tol=0, max_iter=5)
 
 
 def test_hdp_with_large_probing_noise_stops_with_a_reason_not_nan():
     plant = SealedPlant()
-    with pytest.raises(ValueError, match="HDP diverged.*probing noise"):
+    with pytest.raises(errors.Diverged, match="HDP diverged.*probing noise") as stop:
         run_to(adp_lqr.hdp(plant.measure, Aircraft().B, noise=1.0), tol=0, max_iter=2000)
+    assert not stop.value.quantity <= stop.value.threshold  # beyond the bound, or not finite
 
 
 def test_quadratic_basis_round_trips_a_symmetric_matrix(rng):

@@ -181,7 +181,7 @@ def test_view_shows_q_of_one_action_and_the_basis_centers(app, open_tab):
 
 
 def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, open_tab, monkeypatch):
-    from lab import experiment
+    from lab.experiments import base as experiment
 
     real = experiment.Experiment.iterates
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from lab.sim import MujocoPlant
 from lab.systems import CartPole
 
@@ -15,7 +15,7 @@ def test_lqr_balances_the_mujoco_cartpole_from_small_deviations(rng):
     assert K[0, 1] < 0 and K[0, 0] < 0  # F = −Kx pushes the cart under a pole leaning towards +x
     policy = exp.policy(K)
     for x0 in (np.array([0.0, 0.2, 0.0, 0.0]), *rng.uniform(-0.1, 0.1, size=(3, 4))):
-        sim = MujocoPlant("cartpole", exp.system.dt)
+        sim = MujocoPlant(exp.system)
         sim.set_state(x0)
         x = sim.state()
         for _ in range(300):  # 6 s

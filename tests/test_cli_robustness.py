@@ -90,10 +90,9 @@ def test_any_value_for_any_key_gives_a_run_or_one_line(tmp_path_factory, capfd, 
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(key=st.sampled_from(sorted(field_paths())), value=values)
 def test_validation_accepts_only_runs_within_the_budget(key, value):
-    from lab import budget
+    from lab import budget, registry
     from lab.config import ConfigError
     from lab.lessons import resolve
-    from lab.systems import SYSTEMS
 
     lesson = resolve("pendulum-fuzzy-q-iteration")
     try:
@@ -101,7 +100,7 @@ def test_validation_accepts_only_runs_within_the_budget(key, value):
     except ConfigError as err:
         assert "\n" not in str(err) and str(err)
         return
-    e = budget.estimate(config, SYSTEMS[config.system]())
+    e = registry.estimate(config)
     assert e.bytes <= budget.MEMORY_BUDGET_BYTES and e.seconds <= budget.TIME_BUDGET_S
     assert json.loads(json.dumps(config.model_dump(mode="json"), allow_nan=False))
 

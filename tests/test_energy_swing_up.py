@@ -13,7 +13,7 @@ from lab.config import ConfigError
 from lab.lessons import Control, resolve
 from lab.recording import read_recording
 from lab.sim import MujocoPlant
-from lab.swing_up_experiment import SwingUpExperiment
+from lab.experiments import SwingUpExperiment
 from lab.systems import Acrobot
 
 
@@ -60,7 +60,7 @@ def test_the_baseline_swings_up_and_balances_the_mujoco_acrobot():
     """From hanging at rest, with the lesson's defaults (|τ| ≤ 10 N m at the plant's 5 Hz): the tip is above the
     line within 3 s, the LQR holds it from then on, and after 100 s it stands upright to 1e-6."""
     exp, pi = baseline()
-    sim = MujocoPlant("acrobot", exp.system.dt)
+    sim = MujocoPlant(exp.system)
     sim.set_input_limits(exp.system.u_low, exp.system.u_high)
     sim.set_state(np.zeros(4))
     xs, us = [sim.state()], []
@@ -119,7 +119,7 @@ def test_cli_runs_the_baseline_and_writes_its_contract(tmp_path):
 
 
 def test_bad_baseline_input_is_refused_with_the_field_named():
-    with pytest.raises(ConfigError, match="algorithm.name: energy_swing_up is the acrobot's baseline"):
+    with pytest.raises(ConfigError, match="algorithm.name: energy_swing_up runs on acrobot"):
         resolve("pendulum-fuzzy-q-iteration").experiment_config({"algorithm.name": "energy_swing_up"})
     with pytest.raises(ConfigError, match="swing_up.max_torque"):
         resolve("acrobot-reward-design").experiment_config({"swing_up.max_torque": 0})

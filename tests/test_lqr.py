@@ -8,6 +8,7 @@ from scipy.optimize import minimize_scalar
 from lab.algorithms import lqr
 from lab.systems.aircraft import Aircraft
 from lab.systems.double_integrator import DoubleIntegrator
+from lab.algorithms.errors import NotStabilizing
 from lab.systems.scalar import Scalar
 
 
@@ -120,5 +121,6 @@ def test_policy_iteration_converges_monotonically_from_a_stabilizing_gain():
 
 def test_policy_iteration_refuses_a_non_stabilizing_start():
     p = Aircraft()
-    with pytest.raises(ValueError, match="needs a stabilizing K0: the spectral radius"):
+    with pytest.raises(NotStabilizing, match="needs a stabilizing K0: the spectral radius") as stop:
         next(lqr.policy_iteration(p.A, p.B, np.eye(5), np.eye(2), np.zeros((2, 5))))
+    assert stop.value.quantity >= stop.value.threshold == 1.0

@@ -6,7 +6,7 @@ import pytest
 
 from lab.algorithms import lqr
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from lab.sim import MujocoPlant
 from lab.systems import Pendulum
 from lab.systems.linear import zero_order_hold
@@ -19,7 +19,7 @@ def experiment(**overrides) -> LQRExperiment:
 
 
 def mujoco_rollout(exp, K, x0, seconds: float) -> tuple[np.ndarray, np.ndarray]:
-    sim = MujocoPlant("pendulum", exp.system.dt)
+    sim = MujocoPlant(exp.system)
     sim.set_state(x0)
     policy = exp.policy(K)
     xs, us = [sim.state()], []
@@ -87,7 +87,7 @@ def test_region_of_attraction_map_contains_the_small_angle_and_not_the_large_one
 
 @pytest.mark.slow
 def test_fuzzy_q_iteration_catches_more_of_the_box_than_saturated_lqr():
-    from lab.lqr_experiment import swing_up_reference
+    from lab.experiments.reference import swing_up_reference
 
     exp = experiment()
     K = next(exp.iterates()).K

@@ -6,7 +6,7 @@ import pytest
 
 from lab.approximators import Grid, Interpolation, TileCoding
 from lab.config import ConfigError
-from lab.experiment import Experiment
+from lab.experiments import QExperiment
 from lab.lessons import resolve
 from lab.recording import read_recording
 from lab.runner import run_lesson
@@ -16,7 +16,7 @@ QL = resolve("pendulum-q-learning")
 
 
 def iterates(lesson, n: int, **overrides):
-    exp = Experiment(lesson.experiment_config(overrides))
+    exp = QExperiment(lesson.experiment_config(overrides))
     out = []
     for it in exp.iterates():
         out.append(it)
@@ -39,7 +39,7 @@ def test_single_state_paths_equal_the_batched_ones(rng):
 @pytest.mark.slow
 def test_q_learning_swings_up_and_its_q_approaches_fuzzy_q_iteration():
     """Fixed seed 1, the lesson's 400 episodes of 3 s (240 000 samples) with replay."""
-    fuzzy = Experiment(resolve("pendulum-fuzzy-q-iteration").experiment_config(
+    fuzzy = QExperiment(resolve("pendulum-fuzzy-q-iteration").experiment_config(
         {"approximator.grid": [21, 11], "actions": [-3, 0, 3]}))
     for it in fuzzy.iterates():
         if fuzzy.done(it):
@@ -61,7 +61,7 @@ def test_sarsa_improves_its_episodes():
     _, its = iterates(resolve("pendulum-sarsa"), 1000)
     r = np.array([it.diagnostics["episode_return"] for it in its])
     assert r[500:].mean() > r[:100].mean() + 500  # about −3810 → −2970 for seed 1
-    exp = Experiment(resolve("pendulum-sarsa").experiment_config())
+    exp = QExperiment(resolve("pendulum-sarsa").experiment_config())
     assert np.abs(exp.evaluate(its[-1].theta).u).max() <= 3.0
     assert its[-1].diagnostics["epsilon"] == pytest.approx(0.05)
 
@@ -74,7 +74,7 @@ def test_same_seed_same_learning_curve_and_another_seed_another():
 def test_replay_is_refused_for_sarsa():
     with pytest.raises(ConfigError, match="online.replay: SARSA is on-policy"):
         resolve("pendulum-sarsa").experiment_config({"online.replay": True})
-    with pytest.raises(ConfigError, match="needs a linear basis"):
+    with pytest.raises(ConfigError, match="q_learning needs interpolation, rbf or tiles"):
         QL.experiment_config({"approximator.type": "mlp"})
 
 

@@ -15,7 +15,7 @@ ANGLE_TOL, SPEED_TOL = 1e-6, 1e-5
 @pytest.mark.parametrize("x0", [[-np.pi, 0.0], [0.0, 0.0], [0.3, -2.0], [1.0, -5.0], [-2.0, 10.0]])
 def test_numpy_and_mujoco_agree_over_two_seconds(x0):
     p = Pendulum()
-    sim = MujocoPlant("pendulum", p.dt)
+    sim = MujocoPlant(p)
     sim.set_state(x0)
     rng = np.random.default_rng(7)
     inputs = np.repeat(rng.uniform(-3, 3, size=20), 20)  # 400 steps = 2 s, piecewise constant per 0.1 s
@@ -30,7 +30,7 @@ def test_numpy_and_mujoco_agree_over_two_seconds(x0):
 
 
 def test_mujoco_model_has_the_reference_parameters():
-    sim = MujocoPlant("pendulum", 0.005)
+    sim = MujocoPlant(Pendulum(), 0.005)
     m = sim.model
     body = sim.data.body("pole")
     hinge = m.joint("hinge")

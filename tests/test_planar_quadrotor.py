@@ -3,7 +3,7 @@
 import numpy as np
 
 from lab.config import make_config
-from lab.lqr_experiment import LQRExperiment
+from lab.experiments import LQRExperiment
 from lab.sim import MujocoPlant
 
 HOVER = {"system": "planar_quadrotor", "gamma": 1.0, "algorithm": {"name": "lqr"},
@@ -17,7 +17,7 @@ def test_lqr_holds_hover_in_mujoco_from_small_deviations(rng):
     K = next(exp.iterates()).K
     policy = exp.policy(K)
     for x0 in (np.array(HOVER["evaluation"]["initial_state"]), *rng.uniform(-0.05, 0.05, size=(3, 6))):
-        sim = MujocoPlant("planar_quadrotor", exp.system.dt)
+        sim = MujocoPlant(exp.system)
         sim.set_state(x0)
         x = sim.state()
         us = []
@@ -34,14 +34,14 @@ def test_quadrotor_flies_to_a_moved_setpoint_in_mujoco_and_recovers_from_a_push(
     """From hover at the origin to (0.5, −0.3, 0.2) m: within 1 cm after 3 s; a kick of 0.8 m/s and 5 rad/s is
     recovered within 1 cm after 4 s; thrusts always within [0, 0.15] N."""
     from lab.lessons import resolve
-    from lab.ui.lqr_views import QuadrotorView
+    from lab.ui.views import QuadrotorView
 
     exp = LQRExperiment(resolve("quadrotor-lqr-hover").experiment_config())
     K = next(exp.iterates()).K
     x_ref = np.zeros(12)
     x_ref[:3] = [0.5, -0.3, 0.2]
     policy = exp.policy(K, x_ref)
-    sim = MujocoPlant("quadrotor", exp.system.dt)
+    sim = MujocoPlant(exp.system)
     sim.set_state(np.zeros(12))
 
     def fly(seconds):

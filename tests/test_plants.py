@@ -12,9 +12,9 @@ CASES = {
     "cartpole": (CartPole(), [0.1, 0.2, -0.3, 0.5], lambda rng, p: rng.uniform(-12, 12, (1, 1)), 100, 1e-8),
     "acrobot": (Acrobot(), [0.3, -0.2, 0.5, -0.4], lambda rng, p: rng.uniform(-1, 1, (1, 1)), 25, 1e-9),
     "planar_quadrotor": (PlanarQuadrotor(), [0.1, 0.05, 0.2, -0.3, 0.1, 0.5],
-                         lambda rng, p: p.u_hover[None] + rng.uniform(-0.02, 0.02, (1, 2)), 200, 1e-10),
+                         lambda rng, p: p.u_eq[None] + rng.uniform(-0.02, 0.02, (1, 2)), 200, 1e-10),
     "quadrotor": (Quadrotor(), [0.1, 0.05, -0.1, 0.3, 0.2, -0.25, 0.1, -0.2, 0.1, 0.5, -0.4, 0.3],
-                  lambda rng, p: p.u_hover[None] + rng.uniform(-0.01, 0.01, (1, 4)), 100, 1e-10),
+                  lambda rng, p: p.u_eq[None] + rng.uniform(-0.01, 0.01, (1, 4)), 100, 1e-10),
 }
 
 
@@ -22,7 +22,7 @@ CASES = {
 def test_numpy_model_and_mujoco_agree_over_random_inputs(name, rng):
     """Same RK4 and sample time on both sides; saturating inputs included where the sampler reaches them."""
     plant, x0, sample, steps, tol = CASES[name]
-    sim = MujocoPlant(name, plant.dt)
+    sim = MujocoPlant(plant)
     sim.set_state(x0)
     x = np.array([x0], float)
     for _ in range(steps):
@@ -35,7 +35,7 @@ def test_numpy_model_and_mujoco_agree_over_random_inputs(name, rng):
 def test_linearize_matches_central_differences_at_the_equilibrium(name):
     plant = CASES[name][0]
     x_eq = plant.upright
-    u_eq = getattr(plant, "u_hover", np.zeros(len(plant.input_names)))
+    u_eq = plant.u_eq
     f = lambda x, u: plant.dynamics(x[None], u[None])[0]  # noqa: E731
     np.testing.assert_allclose(f(x_eq, u_eq), 0, atol=1e-12)  # an equilibrium
     A, B = plant.linearize()

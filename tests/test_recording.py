@@ -90,7 +90,7 @@ def test_lqr_and_online_recordings_open_on_their_own_timelines(tmp_path):
 
 
 def test_recording_is_finalized_when_the_algorithm_raises(tmp_path, monkeypatch):
-    from lab import experiment
+    from lab.experiments import base as experiment
 
     real = experiment.Experiment.iterates
 
@@ -166,7 +166,7 @@ def test_pendulum_balance_recording_draws_the_region_of_attraction(tmp_path):
 
 def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
     """Each kind of default blueprint keeps one stream (2 native threads) for the life of a server: bounded."""
-    from lab.experiment import make_experiment
+    from lab.experiments import make_experiment
     from lab.lessons import all_lessons
     from lab.recording import blueprint_kind
 

@@ -6,7 +6,8 @@ import pytest
 
 from lab.algorithms import reinforce
 from lab.lessons import resolve
-from lab.lqr_experiment import LQRExperiment
+from lab.algorithms.errors import Diverged
+from lab.experiments import LQRExperiment
 from lab.systems.scalar import Scalar
 
 PLANT, GAMMA, SIGMA, T = Scalar(), 0.9, 0.5, 30
@@ -62,6 +63,6 @@ def test_lesson_learns_a_gain_near_the_discounted_lqr_gain_and_same_seed_same_pa
 
 def test_a_destabilizing_start_is_refused_with_a_reason():
     exp = LQRExperiment(resolve("reinforce-lqr").experiment_config({"lqr.initial_gain": [-0.5]}))
-    with pytest.raises(ValueError, match="REINFORCE diverged"):
+    with pytest.raises(Diverged, match="REINFORCE diverged"):
         for _ in zip(range(5), exp.iterates()):
             pass

@@ -16,13 +16,10 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.errors import Diverged, NotPersistentlyExciting, NotStabilizing, Singular
 
 Measure = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 CONDITION_LIMIT = 1e10
-
-
-class NotPersistentlyExciting(ValueError):
-    """The least-squares problem of a learner is singular: the data do not excite every basis function."""
 
 
 def quadratic_features(z: np.ndarray) -> np.ndarray:
@@ -51,14 +48,15 @@ def check_excitation(Phi: np.ndarray, what: str) -> None:
         raise NotPersistentlyExciting(
             f"{what}: the data are not persistently exciting — the {Phi.shape[0]} samples of the {Phi.shape[1]} "
             f"basis functions have condition number {cond:.3g} (at most {CONDITION_LIMIT:.0e} allowed). "
-            "Raise the exploration noise lqr.noise or lqr.samples_per_iter.")
+            "Raise the exploration noise lqr.noise or lqr.samples_per_iter.", cond, CONDITION_LIMIT)
 
 
 def least_squares(M: np.ndarray, y: np.ndarray, what: str) -> np.ndarray:
     """argmin_w ||M w − y||², refusing a singular M (a Bellman equation with no unique solution)."""
     cond = condition(M)
     if cond > CONDITION_LIMIT:
-        raise ValueError(f"{what}: the least-squares problem is singular (condition number {cond:.3g})")
+        raise Singular(f"{what}: the least-squares problem is singular (condition number {cond:.3g})", cond,
+                       CONDITION_LIMIT)
     return np.linalg.lstsq(M, y, rcond=None)[0]
 
 
@@ -106,8 +104,9 @@ def q_policy_iteration(measure: Measure, n: int, m: int, K0, gamma: float = 1.0,
         H = symmetric_from_weights(w, n + m)
         H_ux, H_uu = H[n:, :n], H[n:, n:]
         if np.any(np.linalg.eigvalsh(H_uu) <= 0):
-            raise ValueError(f"policy evaluation {k + 1}: H_uu is not positive definite — K_{k} does not stabilize "
-                             "the plant (policy iteration needs a stabilizing lqr.initial_gain)")
+            raise NotStabilizing(f"policy evaluation {k + 1}: H_uu is not positive definite — K_{k} does not "
+                                 "stabilize the plant (policy iteration needs a stabilizing lqr.initial_gain)",
+                                 float(np.linalg.eigvalsh(H_uu).min()), 0.0)
         K_next = np.linalg.solve(H_uu, H_ux)
         I_K = np.vstack([np.eye(n), -K])
         P = I_K.T @ H @ I_K
@@ -171,10 +170,10 @@ def hdp(measure: Measure, B, gamma: float = 1.0, noise: float = 0.0, samples: in
 
 def _check_bounded(M: np.ndarray, iteration: int, noise: float, gamma: float, limit: float = 1e10) -> None:
     if not np.all(np.isfinite(M)) or np.abs(M).max() > limit:
-        raise ValueError(
+        raise Diverged(
             f"HDP diverged at iteration {iteration}: probing noise σ = {noise:g} adds a constant σ²(tr R + γ tr BᵀPB) to "
             f"every critic target, which a quadratic critic cannot hold; with γ = {gamma:g} it accumulates. "
-            "Lower lqr.noise (HDP needs none: its states are drawn from Ω) or γ.")
+            "Lower lqr.noise (HDP needs none: its states are drawn from Ω) or γ.", float(np.abs(M).max()), limit)
 
 
 def _input_weight(measure: Measure, n: int, m: int) -> np.ndarray:

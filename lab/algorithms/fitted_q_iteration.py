@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.errors import NoData
 from lab.problem import Problem, Transitions
 
 
@@ -25,7 +26,7 @@ def regression_operators(phi, u: np.ndarray, n_actions: int, ridge: float) -> li
         phi_j = phi[u == j]
         phi_j = phi_j.toarray() if sp.issparse(phi_j) else phi_j
         if len(phi_j) == 0:
-            raise ValueError(f"no samples for action {j}: increase samples")
+            raise NoData(f"no samples for action {j}: increase samples", j)
         gram = phi_j.T @ phi_j + ridge * np.eye(phi_j.shape[1])
         ops.append(np.linalg.solve(gram, phi_j.T))
     return ops

@@ -14,6 +14,7 @@ import numpy as np
 import scipy.linalg
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.errors import NotStabilizing
 
 
 def _check(A, B, Q, R):
@@ -108,7 +109,8 @@ def policy_iteration(A, B, Q, R, K0, gamma: float = 1.0) -> Iterator[Iterate]:
     K = np.atleast_2d(np.asarray(K0, float))
     rho = max(abs(np.linalg.eigvals(np.sqrt(gamma) * (A - B @ K))))
     if rho >= 1:
-        raise ValueError(f"policy iteration needs a stabilizing K0: the spectral radius of √γ(A − B K0) is {rho:.4g} ≥ 1")
+        raise NotStabilizing(f"policy iteration needs a stabilizing K0: the spectral radius of √γ(A − B K0) is "
+                             f"{rho:.4g} ≥ 1", float(rho), 1.0)
     _, P_star, _ = discounted_dlqr(A, B, Q, R, gamma)
     P = None
     k = 0

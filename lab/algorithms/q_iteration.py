@@ -43,7 +43,7 @@ def bellman_backup_t(theta_t: np.ndarray, phi_next: sp.csr_matrix, R_t: np.ndarr
 
 def run(problem: Problem, basis, theta0: np.ndarray | None = None) -> Iterator[Iterate]:
     """Yield θ_1, θ_2, ... with delta = ||θ_{ℓ+1} − θ_ℓ||∞. Runs until the consumer stops."""
-    if not hasattr(basis, "centers"):
+    if basis.centers is None:
         raise ValueError("Q-iteration needs a basis with centers (tabular or interpolation)")
     phi_next, R = transition_model(problem, basis)
     theta = np.zeros_like(R) if theta0 is None else np.array(theta0, float)

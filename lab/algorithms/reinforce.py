@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.errors import Diverged
 
 
 def score_function_gradient(K: np.ndarray, step: Callable, reward: Callable, x0: np.ndarray, steps: int,
@@ -56,8 +57,8 @@ def run(step: Callable, reward: Callable, start: Callable[[np.random.Generator, 
                                                     baseline)
         K_next = K + alpha * g
         if not np.all(np.isfinite(K_next)) or np.abs(K_next).max() > 1e6:
-            raise ValueError(f"REINFORCE diverged at iteration {j + 1}: lower online.alpha or start from a "
-                             "stabilizing lqr.initial_gain")
+            raise Diverged(f"REINFORCE diverged at iteration {j + 1}: lower online.alpha or start from a "
+                           "stabilizing lqr.initial_gain", float(np.abs(K_next).max()), 1e6)
         samples += batch * steps
         stderr = float(np.linalg.norm(per_episode.std(axis=0)) / np.sqrt(batch))
         delta = float(np.linalg.norm(K_next - K))

@@ -5,7 +5,9 @@
     Q-learning (off-policy):  δ_k = r_{k+1} + γ max_u' Q̂(x_{k+1}, u') − Q̂(x_k, u_k)
     SARSA (on-policy):        δ_k = r_{k+1} + γ Q̂(x_{k+1}, u_{k+1}) − Q̂(x_k, u_k),  u_{k+1} ε-greedy
 
-with ε_k and α_k decaying per episode. Q-learning may also replay: after each step, a
+with ε_k and α_k decaying per episode. Each step starts from θ_{k+1}: Q̂(x_{k+1}, ·) is re-read after
+the update, and Q-learning picks its next action ε-greedily in it (SARSA's u_{k+1}, being part of its
+target, is picked in θ_k, as in Sutton & Barto's Algorithm 6.1). Q-learning may also replay: after each step, a
 mini-batch of stored transitions gets the same update, all at once (np.add.at). Source:
 L. Buşoniu et al., *Reinforcement Learning and Dynamic Programming Using Function
 Approximators*, CRC 2010, Sec. 3.5 and 4.4 (approximate Q-learning and SARSA); C. Watkins 1989;
@@ -49,9 +51,12 @@ def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Sched
             x_next = env.step(x, u_values[u])
             cols_next, w_next = basis.weights_one(x_next)
             w_next = np.asarray(w_next)
-            q_next = w_next @ theta[cols_next]
-            u_next = epsilon_greedy(q_next, eps, rng)
-            target = q_next[u_next] if on_policy else q_next.max()
+            q_next = w_next @ theta[cols_next]  # Q̂_k(x_{k+1}, ·)
+            if on_policy:
+                u_next = epsilon_greedy(q_next, eps, rng)  # SARSA's u_{k+1} is in its target: chosen from θ_k
+                target = q_next[u_next]
+            else:
+                target = q_next.max()
             delta = r + gamma * target - q[u]
             theta[cols, u] += a_k * delta * w
             if buffer is not None:
@@ -60,8 +65,9 @@ def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Sched
             ret += gamma**t * r
             td_abs += abs(delta)
             td_max = max(td_max, abs(delta))
-            x, cols, w, u = x_next, cols_next, w_next, u_next
-            q = q_next if buffer is None else w @ theta[cols]
+            x, cols, w = x_next, cols_next, w_next
+            q = w @ theta[cols]  # Q̂_{k+1}(x_{k+1}, ·): the next step's values come from the updated θ
+            u = u_next if on_policy else epsilon_greedy(q, eps, rng)
             states.append(x)
         samples += env.steps
         yield Iterate(k=k + 1, delta=float(np.abs(theta - theta_before).max()), theta=theta.copy(),

@@ -1,9 +1,19 @@
 """Linear-in-parameters approximation: Q̂(x, u_j) = φ(x)ᵀ θ[:, j], fitted by least squares."""
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
+
+
+class Basis(Protocol):
+    """A linear basis: Q̂(x, u_j) = φ(x)ᵀ θ[:, j], φ(x) dense or sparse (N, n_features)."""
+
+    n_features: int
+    centers: np.ndarray | None  # the grid points of a grid basis (tabular, interpolation, RBF); None otherwise
+
+    def features(self, x: np.ndarray): ...
 
 
 def least_squares(phi, y: np.ndarray, ridge: float = 0.0) -> np.ndarray:

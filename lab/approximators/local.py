@@ -6,6 +6,7 @@ import scipy.sparse as sp
 
 class LocalBasis:
     n_features: int
+    centers: np.ndarray | None = None  # a grid basis's centers; None for a basis without (tile coding)
 
     def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError

@@ -1,5 +1,5 @@
-"""MuJoCo side: the simulator shown in the page (assets/mjcf/<system>.xml)."""
+"""MuJoCo side: the simulator shown in the page (lab/assets/mjcf/<plant>.xml, bound by the plant's `mujoco`)."""
 
-from lab.sim.plant import BINDINGS, MujocoPlant
+from lab.sim.plant import MujocoPlant
 
-__all__ = ["BINDINGS", "MujocoPlant"]
+__all__ = ["MujocoPlant"]

@@ -1,43 +1,22 @@
 """Load a plant's MJCF, set and read its state by joint names, step it with the plant's sampling time."""
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
 from lab import ASSETS_DIR
+from lab.systems.base import Plant
 from lab.systems.integrators import wrap_angle
 
 
-@dataclass(frozen=True)
-class Binding:
-    """How a numpy state vector maps to named MuJoCo joints and actuators."""
-
-    positions: tuple[str, ...]  # joints whose qpos are the first state entries
-    velocities: tuple[str, ...]  # joints whose qvel follow
-    actuators: tuple[str, ...]  # one per input
-    angles: tuple[str, ...] = ()  # joints whose angle is wrapped to [-pi, pi)
-
-
-BINDINGS = {
-    "pendulum": Binding(positions=("hinge",), velocities=("hinge",), actuators=("motor",), angles=("hinge",)),
-    "cartpole": Binding(positions=("slider", "hinge"), velocities=("slider", "hinge"), actuators=("force",),
-                        angles=("hinge",)),
-    "acrobot": Binding(positions=("shoulder", "elbow"), velocities=("shoulder", "elbow"), actuators=("elbow",),
-                       angles=("shoulder", "elbow")),
-    "quadrotor": Binding(positions=("x", "y", "z", "yaw", "pitch", "roll"), velocities=("x", "y", "z", "yaw", "pitch", "roll"),
-                         actuators=("T1", "T2", "T3", "T4"), angles=("yaw", "pitch", "roll")),
-    "planar_quadrotor": Binding(positions=("x", "z", "pitch"), velocities=("x", "z", "pitch"), actuators=("T1", "T2"),
-                                angles=("pitch",)),
-}
-
-
 class MujocoPlant:
-    def __init__(self, system_name: str, dt: float):
-        if system_name not in BINDINGS:
-            raise ValueError(f"no MuJoCo model for {system_name!r}; have {sorted(BINDINGS)}")
-        self.name = system_name
-        self.binding = BINDINGS[system_name]
+    """The plant's MJCF (lab/assets/mjcf/NAME.xml), driven through its `mujoco` Binding at the plant's dt."""
+
+    def __init__(self, system: Plant, dt: float | None = None):
+        if system.mujoco is None:
+            raise ValueError(f"{system.name} has no MuJoCo model")
+        self.name = system_name = system.name
+        dt = system.dt if dt is None else dt
+        self.binding = system.mujoco
         self.model = mujoco.MjModel.from_xml_path(str(ASSETS_DIR / "mjcf" / f"{system_name}.xml"))
         self.data = mujoco.MjData(self.model)
         self.substeps = max(1, int(round(dt / self.model.opt.timestep)))

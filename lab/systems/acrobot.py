@@ -55,10 +55,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
+from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)
-class Acrobot:
+class Acrobot(Plant):
     m1: float = 1.0
     m2: float = 1.0
     l1: float = 1.0
@@ -72,6 +73,9 @@ class Acrobot:
     max_torque: float = 1.0
 
     name = "acrobot"
+    linearizable = True
+    mujoco = Binding(positions=("shoulder", "elbow"), velocities=("shoulder", "elbow"), actuators=("elbow",),
+                     angles=("shoulder", "elbow"))
     state_names = ("theta1", "theta2", "theta1_dot", "theta2_dot")
     state_units = ("rad", "rad", "rad/s", "rad/s")
     input_names = ("tau",)
@@ -155,6 +159,13 @@ class Acrobot:
     def tip_height(x: np.ndarray) -> np.ndarray:
         """h = −cos θ₁ − cos(θ₁ + θ₂): the outer tip over the pivot in link lengths (l₁ = l₂ = 1 m)."""
         return -np.cos(x[..., 0]) - np.cos(x[..., 0] + x[..., 1])
+
+    def summary_of(self, t: np.ndarray, x: np.ndarray) -> dict:
+        """The lesson's goals for a rollout (times t, states x): when the tip first gets above the line one link
+        over the pivot (h > 1), and for how much of the rollout it stays there."""
+        above = self.tip_height(x[1:]) > 1.0
+        first = float(t[1:][np.argmax(above)]) if above.any() else None
+        return {"above_the_line": {"first_above_s": first, "time_above_fraction": float(above.mean())}}
 
     def reward(self, kind: str, q=(1.0, 1.0, 0.1, 0.1), r=1.0):
         """The named reward ρ(x, u, x_next), batched; the designs judge the state reached, x_next."""

@@ -46,10 +46,11 @@ import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
+from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)
-class CartPole:
+class CartPole(Plant):
     m_c: float = 1.0
     m_p: float = 0.1
     l: float = 0.5
@@ -58,6 +59,8 @@ class CartPole:
     max_force: float = 10.0
 
     name = "cartpole"
+    linearizable = True
+    mujoco = Binding(positions=("slider", "hinge"), velocities=("slider", "hinge"), actuators=("force",), angles=("hinge",))
     state_names = ("x", "theta", "x_dot", "theta_dot")
     state_units = ("m", "rad", "m/s", "rad/s")
     input_names = ("F",)

@@ -37,9 +37,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.systems.base import Plant
 
 @dataclass(frozen=True)
-class CleaningRobot:
+class CleaningRobot(Plant):
     n_cells: int = 6
     dt: float = 1.0
 

@@ -5,26 +5,19 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from lab.systems.base import Plant
 from lab.systems.rewards import quadratic_reward
 
 
 @dataclass(frozen=True, eq=False)
-class DiscreteLinear:
+class DiscreteLinear(Plant):
     A: np.ndarray
     B: np.ndarray
     dt: float = 1.0
 
-    linear = True
+    linear = linearizable = True
     rewards = ("quadratic",)
     plot_box = 1.0  # the state box drawn in the page: |x_i| ≤ plot_box
-
-    @property
-    def state_units(self) -> tuple[str, ...]:
-        return ("–",) * len(self.A)
-
-    @property
-    def input_units(self) -> tuple[str, ...]:
-        return ("–",) * self.B.shape[1]
 
     @property
     def x_low(self) -> np.ndarray:
@@ -34,13 +27,11 @@ class DiscreteLinear:
     def x_high(self) -> np.ndarray:
         return np.full(len(self.A), self.plot_box)
 
-    @property
-    def upright(self) -> np.ndarray:
-        """The equilibrium the regulator holds: the origin."""
-        return np.zeros(len(self.A))
-
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """x_{t+1} = A x_t + B u_t for rows of x (N, n) and u (N, m)."""
+        """x_{t+1} = A x_t + B u_t for rows of x (N, n) and u (N, m), u clipped to the input bounds where the plant
+        has them."""
+        if self.u_low is not None:
+            u = np.clip(u, self.u_low, self.u_high)
         return x @ self.A.T + u @ self.B.T
 
     def linearize(self, x0=None, u0=None) -> tuple[np.ndarray, np.ndarray]:

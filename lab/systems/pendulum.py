@@ -44,10 +44,11 @@ import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
+from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)
-class Pendulum:
+class Pendulum(Plant):
     J: float = 1.91e-4
     m: float = 0.055
     g: float = 9.81
@@ -60,6 +61,8 @@ class Pendulum:
     max_voltage: float = 3.0
 
     name = "pendulum"
+    linearizable = True
+    mujoco = Binding(positions=("hinge",), velocities=("hinge",), actuators=("motor",), angles=("hinge",))
     state_names = ("alpha", "alpha_dot")
     state_units = ("rad", "rad/s")
     input_names = ("u",)

@@ -30,7 +30,7 @@ Input
 
 Rewards
 -------
-`quadratic`: ρ = −(x − x_eq)ᵀ Q (x − x_eq) − r ‖u − u_hover‖², deviations from hover.
+`quadratic`: ρ = −(x − x_eq)ᵀ Q (x − x_eq) − r ‖u − u_eq‖², deviations from hover.
 
 Parameters
 ----------
@@ -49,10 +49,11 @@ import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
+from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)
-class PlanarQuadrotor:
+class PlanarQuadrotor(Plant):
     m: float = 0.027
     I: float = 2.3951e-5
     arm: float = 0.046
@@ -61,6 +62,8 @@ class PlanarQuadrotor:
     max_thrust: float = 0.15
 
     name = "planar_quadrotor"
+    linearizable = True
+    mujoco = Binding(positions=("x", "z", "pitch"), velocities=("x", "z", "pitch"), actuators=("T1", "T2"), angles=("pitch",))
     state_names = ("x", "z", "phi", "x_dot", "z_dot", "phi_dot")
     state_units = ("m", "m", "rad", "m/s", "m/s", "rad/s")
     input_names = ("T1", "T2")
@@ -81,7 +84,7 @@ class PlanarQuadrotor:
         return np.full(2, self.max_thrust)
 
     @property
-    def u_hover(self) -> np.ndarray:
+    def u_eq(self) -> np.ndarray:
         return np.full(2, self.m * self.g / 2)
 
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -110,4 +113,4 @@ class PlanarQuadrotor:
     def reward(self, kind: str, q=(1.0,) * 6, r=1.0):
         if kind != "quadratic":
             raise ValueError(f"planar_quadrotor has no reward {kind!r}; allowed: {list(self.rewards)}")
-        return quadratic_reward(np.diag(q), r * np.eye(len(self.input_names)), self.u_hover)
+        return quadratic_reward(np.diag(q), r * np.eye(len(self.input_names)), self.u_eq)

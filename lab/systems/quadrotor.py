@@ -29,7 +29,7 @@ Input
 
 Rewards
 -------
-`quadratic`: ρ = −(x − x_eq)ᵀ Q (x − x_eq) − r ‖u − u_hover‖².
+`quadratic`: ρ = −(x − x_eq)ᵀ Q (x − x_eq) − r ‖u − u_eq‖².
 
 Parameters
 ----------
@@ -48,10 +48,11 @@ import numpy as np
 
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
+from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)
-class Quadrotor:
+class Quadrotor(Plant):
     m: float = 0.027
     J: np.ndarray = field(default_factory=lambda: np.array([2.3951e-5, 2.3951e-5, 3.2347e-5]))
     arm: float = 0.046
@@ -61,6 +62,9 @@ class Quadrotor:
     max_thrust: float = 0.15
 
     name = "quadrotor"
+    linearizable = True
+    mujoco = Binding(positions=("x", "y", "z", "yaw", "pitch", "roll"), velocities=("x", "y", "z", "yaw", "pitch", "roll"),
+                     actuators=("T1", "T2", "T3", "T4"), angles=("yaw", "pitch", "roll"))
     state_names = ("x", "y", "z", "psi", "theta", "phi", "x_dot", "y_dot", "z_dot", "psi_dot", "theta_dot", "phi_dot")
     state_units = ("m", "m", "m", "rad", "rad", "rad", "m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")
     input_names = ("T1", "T2", "T3", "T4")
@@ -82,7 +86,7 @@ class Quadrotor:
         return np.full(4, self.max_thrust)
 
     @property
-    def u_hover(self) -> np.ndarray:
+    def u_eq(self) -> np.ndarray:
         return np.full(4, self.m * self.g / 4)
 
     def dynamics(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -127,4 +131,4 @@ class Quadrotor:
     def reward(self, kind: str, q=(1.0,) * 12, r=1.0):
         if kind != "quadratic":
             raise ValueError(f"quadrotor has no reward {kind!r}; allowed: {list(self.rewards)}")
-        return quadratic_reward(np.diag(q), r * np.eye(len(self.input_names)), self.u_hover)
+        return quadratic_reward(np.diag(q), r * np.eye(len(self.input_names)), self.u_eq)

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.systems.base import TargetFunction
 
 @dataclass(frozen=True)
-class Rosenbrock:
+class Rosenbrock(TargetFunction):
     name = "rosenbrock"
     state_names = ("x1", "x2")
     state_units = ("", "")

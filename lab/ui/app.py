@@ -11,7 +11,9 @@ from pathlib import Path
 
 import viser
 
+from lab.config import ConfigError
 from lab.lessons import DEFAULT_LESSON, all_lessons
+from lab.ui.views import VIEWS, view_name
 from lab.ui.session import Session
 
 
@@ -52,6 +54,11 @@ class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
                  runs_dir: Path = Path("runs"), animate: bool = True):
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
+        for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
+            name = view_name(item, item.experiment_config())
+            if name not in VIEWS:
+                raise ConfigError(f"{item.path.name}: view {name!r} is not a view of the page; allowed: "
+                                  f"{', '.join(VIEWS)}")
         if lesson not in self.lessons:
             raise ValueError(f"unknown lesson {lesson!r}; known lessons: {', '.join(self.lessons)}")
         check_address(host, port)

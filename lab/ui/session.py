@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lab.algorithms.errors import AlgorithmError
 from lab.config import ConfigError
 from lab.narrative import to_html
 from lab.runner import Run, default_out_dir
@@ -26,6 +27,7 @@ from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Redraw, Series
+from lab.systems import PLANTS
 from lab.ui.views import ORDER, view_for
 
 DEBOUNCE_S = 0.3
@@ -68,6 +70,10 @@ def merge_changes(lesson, overrides: dict, staged: dict):
             continue
         accepted[key], config = value, candidate
     return accepted, config, errors
+
+
+# What stops a run without being a bug: the algorithm's typed stops, numerical breakdowns, memory, the disk.
+STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 
 
 class Session:
@@ -253,9 +259,7 @@ class Session:
             self._frame_camera()
 
     def _system(self):
-        from lab.systems import SYSTEMS
-
-        return SYSTEMS[self.config.system]
+        return PLANTS[self.config.system]
 
     def _state_names(self) -> tuple[str, ...]:
         return self._system().state_names
@@ -312,13 +316,15 @@ class Session:
         tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
         try:
             run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
-        except (ValueError, np.linalg.LinAlgError, OSError) as err:  # OSError: the runs folder is full or unwritable
-            return self._refused(str(err))
+        except STOPS as err:  # OSError: the runs folder is full or unwritable
+            return self._refused(self._explain(err, config))
+        except Exception as err:
+            return self._refused(self._bug(err))
         try:
             first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as err:
+        except Exception as err:
             self._finish_quietly(run, interrupted=True)
-            return self._refused(str(err) or type(err).__name__)
+            return self._refused(self._explain(err, config) if isinstance(err, STOPS) else self._bug(err))
         if self.run is not None:
             self._finish_quietly(self.run, interrupted=True)
         self.run, self.config = run, config
@@ -342,6 +348,19 @@ class Session:
         except OSError as err:
             self.status.content = f"⚠ {html.escape(str(err))}"
 
+    def _explain(self, err: BaseException, config) -> str:
+        """An algorithm's typed stop in words; shown beside the control that can avoid it, when the page has it."""
+        text = str(err) or type(err).__name__
+        key = config.spec.remedy(err) if isinstance(err, AlgorithmError) else None
+        if key is not None and key in self.controls:
+            self.controls[key].show_error(labelled(self.controls[key].label, key, text))
+        return text
+
+    def _bug(self, err: BaseException) -> str:
+        """Not the learner's doing: a programming error, logged with its traceback; the session goes on."""
+        traceback.print_exception(err, file=sys.stderr)
+        return f"an internal error of the lab ({type(err).__name__}: {err}); the server's log has the details"
+
     def _refused(self, reason: str) -> str:
         keeps = " — the previous run goes on." if self.run is not None else ""
         self.status.content = f"⚠ could not start the run: {html.escape(reason)}{keeps}"
@@ -364,10 +383,11 @@ class Session:
     def _step(self, run: Run) -> None:
         try:
             it = run.step()
-        except (ValueError, ArithmeticError, np.linalg.LinAlgError, MemoryError) as err:
+        except Exception as err:
             run.stopped = True
             self._finish_quietly(run, interrupted=True)  # keep what was recorded
-            self.status.content = f"⚠ the algorithm stopped: {html.escape(str(err) or type(err).__name__)}"
+            reason = self._explain(err, run.config) if isinstance(err, STOPS) else self._bug(err)
+            self.status.content = f"⚠ the algorithm stopped: {html.escape(reason)}"
             return
         if it is not None:
             self.view.on_iterate(it)

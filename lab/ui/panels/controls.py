@@ -7,9 +7,9 @@ was wrong with the last value typed there. Number boxes are text boxes read by t
 """
 
 from collections.abc import Callable
-from typing import Any, Literal, get_args, get_origin
+from typing import Any, get_args, get_origin
 
-from lab.config import field_paths
+from lab.config import choices, field_paths
 from lab.lessons import page_range
 from lab.ui.inputs import Guard, parse_number
 
@@ -79,9 +79,9 @@ class ControlView:
         elif info.annotation is bool:
             self.kind = "flag"
             self.handles.append(gui.add_checkbox(label, bool(value), hint=self.hint))
-        elif get_origin(info.annotation) is Literal:
+        elif choices(self.key) is not None:
             self.kind = "choice"
-            self.handles.append(gui.add_dropdown(label, options=list(get_args(info.annotation)), initial_value=value,
+            self.handles.append(gui.add_dropdown(label, options=choices(self.key), initial_value=value,
                                                  hint=self.hint))
         else:
             self.kind = "number"

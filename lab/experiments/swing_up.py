@@ -6,7 +6,6 @@ the learned policies' (return under the lesson's reward design, time above the l
 the LQR takes over for good.
 """
 
-from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -15,37 +14,24 @@ import numpy as np
 from lab.algorithms import energy_swing_up
 from lab.algorithms.energy_swing_up import EnergySwingUp
 from lab.algorithms.iterate import Iterate
-from lab.config import ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, evaluate, goal_region
-from lab.experiment import Slice, above_the_line, record_map_axes, slice_grid
-from lab.systems import SYSTEMS
+from lab.evaluation import Rollout
+from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 
 BALANCED_TOL = 1e-3  # |x − x_up|∞ at the end of the rollout, rad and rad/s
 
 
 @dataclass(eq=False)
-class SwingUpExperiment:
-    config: ExperimentConfig
-    is_control = True
+class SwingUpExperiment(Experiment):
     layout = "swing_up"
 
     @cached_property
     def system(self):
-        return replace(SYSTEMS[self.config.system](), max_torque=self.config.swing_up.max_torque)
-
-    @cached_property
-    def reward(self):
-        r = self.config.reward
-        return self.system.reward(r.type, q=r.q, r=r.r)
+        return replace(super().system, max_torque=self.config.swing_up.max_torque)
 
     @property
     def gains(self) -> dict[str, float]:
         s = self.config.swing_up
         return {"k_p": s.k_p, "k_d": s.k_d, "k_e": s.k_e, "catch": s.catch}
-
-    def iterates(self) -> Iterator[Iterate]:
-        s = self.config.swing_up
-        return energy_swing_up.run(self.system, np.diag(s.q), s.r * np.eye(1), **self.gains)
 
     def done(self, it: Iterate) -> bool:
         return True
@@ -53,22 +39,7 @@ class SwingUpExperiment:
     def controller(self, it: Iterate) -> EnergySwingUp:
         return EnergySwingUp(self.system, it.K, it.P, **self.gains)
 
-    @cached_property
-    def goal(self) -> GoalRegion:
-        e = self.config.evaluation
-        return goal_region(self.system, e.goal_center, e.goal_radius)
-
-    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
-        e = self.config.evaluation
-        x0 = e.initial_state if x0 is None else x0
-        return evaluate(self.system, self.controller(it), self.reward, x0, e.duration_s,
-                        self.config.gamma, self.goal, e.hold_s)
-
     # -- what the page and the recording draw --------------------------------------------
-    @property
-    def default_slice(self) -> Slice:
-        return Slice(tuple(self.system.roa_axes), tuple(float(v) for v in self.system.upright))
-
     def energy_and_torque(self, it: Iterate, cut: Slice | None = None) -> tuple[np.ndarray, np.ndarray]:
         """E − E_top and the controller's τ on a 2-D slice, as (41, 41) arrays."""
         grid, points = slice_grid(self.system, cut or self.default_slice)
@@ -101,7 +72,7 @@ class SwingUpExperiment:
             released = np.flatnonzero(~catching)
             caught_at = float(rollout.t[released[-1] + 1] if released.size else rollout.t[0])
         end = pi.deviation(rollout.x[-1])
-        return {"above_the_line": above_the_line(self.system, rollout),
+        return {**self.system.summary_of(rollout.t, rollout.x),
                 "swing_up": {"max_torque": self.system.max_torque, **self.gains, "K": it.K.tolist(),
                              "caught_at_s": caught_at, "lqr_share": float(catching.mean()),
                              "balanced": bool(caught_at is not None and np.abs(end).max() <= BALANCED_TOL),

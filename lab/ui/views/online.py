@@ -7,9 +7,13 @@ from collections import deque
 import numpy as np
 
 from lab.colors import to_uint8, viridis
+from lab.experiments.reference import reference_return
 from lab.ui import scene as sc
 from lab.ui.plots import Plot, Redraw, Series
-from lab.ui.views import ORDER, StateSpaceView, legend_html
+from lab.ui.views.base import ORDER
+from lab.ui.views.html import legend_html
+from lab.ui.views.state_space import StateSpaceView
+
 
 MOVING_AVERAGE = 20
 
@@ -30,7 +34,7 @@ class OnlineView(StateSpaceView):
 
     def on_run(self, run) -> None:
         super().on_run(run)
-        self.reference = run.exp.reference_return()
+        self.reference = reference_return(run.exp)
         self.replay, self.replay_of = None, None
 
     def frame(self, dt: float) -> None:
@@ -78,6 +82,8 @@ class ActorCriticView(OnlineView):
         super().__init__(session, lesson, config)
         self.caption("/captions/surface", "critic V̂(x)", (sc.SURFACE_ORIGIN[0], -0.72, 0))
         self.caption("/captions/policy", "actor ĥ(x)", (sc.POLICY_ORIGIN[0], -0.72, 0))
+
+    q_surfaces = False
 
     def _view_controls(self, gui) -> None:
         self.legend = gui.add_html("")

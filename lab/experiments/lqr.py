@@ -6,19 +6,17 @@ The model-free learners get only `measure` (and B for HDP); the model is used he
 the learner's distance to the Riccati solution, which the learner itself never sees.
 """
 
-import json
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 import numpy as np
 
-from lab.algorithms import adp_lqr, lqr, reinforce
+from lab.algorithms import lqr
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
-from lab.config import ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, evaluate, final_states_inside, goal_region
-from lab.systems import SYSTEMS
+from lab.evaluation import Rollout, final_states_inside
+from lab.experiments.base import Experiment
 from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold
 
@@ -26,14 +24,8 @@ ROA_SHAPE = (61, 41)
 
 
 @dataclass(eq=False)
-class LQRExperiment:
-    config: ExperimentConfig
-    is_control = True
+class LQRExperiment(Experiment):
     layout = "lqr"  # the recording's blueprint
-
-    @cached_property
-    def system(self):
-        return SYSTEMS[self.config.system]()
 
     @cached_property
     def reward(self):
@@ -58,7 +50,7 @@ class LQRExperiment:
     @cached_property
     def model(self) -> tuple[np.ndarray, np.ndarray]:
         """Discrete (A, B): the plant itself if linear, else the zero-order-hold linearization at x_eq."""
-        if getattr(self.system, "linear", False):
+        if self.system.linear:
             return self.system.A, self.system.B
         A, B = self.system.linearize(self.system.upright, np.zeros(self.m))
         return zero_order_hold(A, B, self.system.dt)
@@ -81,29 +73,8 @@ class LQRExperiment:
 
     # -- the algorithm ------------------------------------------------------------------
     def iterates(self) -> Iterator[Iterate]:
-        cfg, c = self.config, self.config.lqr
-        A, B = self.model
-        name = cfg.algorithm.name
-        rng = np.random.default_rng(cfg.seed)
-        learner = dict(gamma=cfg.gamma, noise=c.noise, samples=c.samples_per_iter, state_scale=c.state_scale, rng=rng)
-        if name == "lqr":
-            raw = self._solution()
-        elif name == "riccati_vi":
-            raw = lqr.value_iteration(A, B, self.Q, self.R, cfg.gamma)
-        elif name == "riccati_pi":
-            raw = lqr.policy_iteration(A, B, self.Q, self.R, self.initial_gain, cfg.gamma)
-        elif name == "riccati_vi_vs_pi":
-            raw = self._vi_vs_pi()
-        elif name == "lqr_q_learning":
-            raw = adp_lqr.q_policy_iteration(self.measure, self.n, self.m, self.initial_gain, **learner)
-        elif name == "reinforce":
-            o = cfg.online
-            raw = reinforce.run(self.system.step, self.reward, self.episode_starts, self.initial_gain,
-                                int(round(o.episode_s / self.system.dt)), cfg.gamma, o.sigma, o.alpha, o.batch, rng,
-                                o.baseline)
-        else:
-            raw = adp_lqr.hdp(self.measure, B, actor_steps=c.actor_steps, **learner)
-        return (self._annotate(it) for it in raw)
+        """The registered algorithm's iterates, each annotated with its distance to the Riccati solution."""
+        return (self._annotate(it) for it in super().iterates())
 
     def episode_starts(self, rng: np.random.Generator, count: int) -> np.ndarray:
         """REINFORCE's episode starts: uniform over the plotting box, or all at evaluation.initial_state."""
@@ -111,11 +82,11 @@ class LQRExperiment:
             return rng.uniform(self.system.x_low, self.system.x_high, size=(count, self.n))
         return np.tile(np.array(self.config.evaluation.initial_state, float), (count, 1))
 
-    def _solution(self) -> Iterator[Iterate]:
+    def solution(self) -> Iterator[Iterate]:
         K, P, _ = self.optimum
         yield Iterate(k=1, delta=0.0, P=P, K=K)
 
-    def _vi_vs_pi(self) -> Iterator[Iterate]:
+    def vi_vs_pi(self) -> Iterator[Iterate]:
         """Riccati value iteration (P, K of the Iterate) and policy iteration side by side, one step each."""
         A, B = self.model
         vi = lqr.value_iteration(A, B, self.Q, self.R, self.config.gamma)
@@ -139,10 +110,6 @@ class LQRExperiment:
                  "spectral_radius": float(np.abs(self.closed_loop_eigenvalues(it.K)).max())}
         return replace(it, diagnostics={**extra, **it.diagnostics})
 
-    def done(self, it: Iterate) -> bool:
-        a = self.config.algorithm
-        return it.delta <= a.tol or it.k >= a.max_iter
-
     # -- the closed loop ---------------------------------------------------------------
     def applied_gain(self, K: np.ndarray) -> np.ndarray:
         return self.config.lqr.gain_scale * K
@@ -160,19 +127,14 @@ class LQRExperiment:
                 d[:, i] = wrap_angle(d[:, i])
         return d
 
-    @property
-    def u_eq(self) -> np.ndarray:
-        """The input that holds the equilibrium (the hover thrust of a quadrotor; 0 for the others)."""
-        return np.asarray(getattr(self.system, "u_hover", np.zeros(self.m)), float)
-
     def unsaturated_input(self, x: np.ndarray, K: np.ndarray, x_ref: np.ndarray | None = None) -> np.ndarray:
         """u_eq − s K (x − x_ref): what the regulator asks for, before the input limits."""
-        return self.u_eq - self.deviation(x, x_ref) @ self.applied_gain(K).T
+        return self.system.u_eq - self.deviation(x, x_ref) @ self.applied_gain(K).T
 
     def policy(self, K: np.ndarray, x_ref: np.ndarray | None = None):
         """u = u_eq − s K (x − x_ref), saturated to the plant's input bounds where it has them. x_ref is the
         equilibrium, or a setpoint that is one too (a hovering quadrotor's position)."""
-        low, high = getattr(self.system, "u_low", None), getattr(self.system, "u_high", None)
+        low, high = self.system.u_low, self.system.u_high
 
         def h(x: np.ndarray) -> np.ndarray:
             u = self.unsaturated_input(x, K, x_ref)
@@ -180,35 +142,28 @@ class LQRExperiment:
 
         return h
 
-    @cached_property
-    def goal(self) -> GoalRegion:
-        e = self.config.evaluation
-        return goal_region(self.system, e.goal_center, e.goal_radius)
+    def controller(self, it: Iterate):
+        return self.policy(it.K)
 
     def evaluate(self, K: np.ndarray, x0=None) -> Rollout:
-        e = self.config.evaluation
-        x0 = e.initial_state if x0 is None else x0
-        return evaluate(self.system, self.policy(K), self.reward, x0, e.duration_s, self.config.gamma, self.goal, e.hold_s)
-
-    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
-        return self.evaluate(it.K, x0)
+        return self.evaluate_iterate(Iterate(k=0, delta=0.0, K=K), x0)
 
     @property
     def has_region_of_attraction(self) -> bool:
         """Only a saturated or nonlinear closed loop has a region of attraction smaller than the whole space."""
-        return self.n >= 2 and (hasattr(self.system, "u_low") or not getattr(self.system, "linear", False))
+        return self.n >= 2 and (self.system.u_low is not None or not self.system.linear)
 
     @property
     def roa_axes(self) -> tuple[int, int]:
-        """The two states of the region-of-attraction slice (the plant's `roa_axes`, else the first two)."""
-        return tuple(getattr(self.system, "roa_axes", (0, 1)))
+        """The two states of the region-of-attraction slice (the plant's `roa_axes`)."""
+        return tuple(self.system.roa_axes)
 
     @property
     def roa_box(self) -> tuple[np.ndarray, np.ndarray]:
         """The slice's extent: the plant's `roa_half_width` around the equilibrium where it has one (a region of
         attraction too small to see on the whole state box), else the state box."""
         axes = list(self.roa_axes)
-        half = getattr(self.system, "roa_half_width", None)
+        half = self.system.roa_half_width
         if half is None:
             return self.system.x_low[axes], self.system.x_high[axes]
         center = self.system.upright[axes]
@@ -245,9 +200,6 @@ class LQRExperiment:
     def record_iterate(self, rec, it: Iterate) -> None:
         rec.log_matrices(it.k, it.P, it.K, self.closed_loop_eigenvalues(it.K))
 
-    def record_snapshot(self, rec, it: Iterate) -> None:
-        pass
-
     def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
         """The summary's `lqr` entry (and the region of attraction of the final gain, where there is one)."""
         K_star, P_star, _ = self.optimum
@@ -270,26 +222,3 @@ class LQRExperiment:
             out.update(P=it.P, K=it.K, K_applied=self.applied_gain(it.K))
         return out
 
-
-def swing_up_reference(exp: LQRExperiment) -> dict[str, np.ndarray]:
-    """`fuzzy_swing_up` for the plant and the goal of an LQR experiment."""
-    return fuzzy_swing_up(exp.config.system, exp.config.evaluation.model_dump_json())
-
-
-@lru_cache(maxsize=4)
-def fuzzy_swing_up(system_name: str, evaluation_json: str) -> dict[str, np.ndarray]:
-    """The fuzzy-Q-iteration swing-up of problems.md (`lab.experiment.fuzzy_reference`), for comparison with LQR.
-
-    Returns its greedy policy map (action indices on its grid), the actions, and its region of
-    attraction on the LQR lessons' ROA grid under the same goal and duration.
-    """
-    from lab.config import make_config
-    from lab.experiment import fuzzy_reference
-
-    exp, theta = fuzzy_reference(system_name)
-    _, policy_map = exp.surfaces(theta)
-    lqr_cfg = make_config({"system": system_name, "gamma": 1.0, "algorithm": {"name": "lqr"},
-                           "evaluation": json.loads(evaluation_json)})
-    lqr_exp = LQRExperiment(lqr_cfg)
-    inside = lqr_exp.region_of_attraction(exp.q_function(theta).policy)
-    return {"policy_map": policy_map, "actions": exp.problem.actions, "region_of_attraction": inside}

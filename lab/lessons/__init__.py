@@ -1,4 +1,4 @@
-"""Lessons: lessons/NN-slug.toml (config + exposed controls) and NN-slug.md (narrative).
+"""Lessons: lab/lessons/NN-slug.toml (config + exposed controls) and NN-slug.md (narrative).
 
 A lesson id is the slug without its number: `03-pendulum-fuzzy-q-iteration.toml` is
 `pendulum-fuzzy-q-iteration`. An invalid lesson is rejected with one line naming the
@@ -8,12 +8,12 @@ file, the field and what is allowed.
 import re
 import tomllib
 from pathlib import Path
-from typing import Any, Literal, get_args, get_origin
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from lab import LESSONS_DIR
-from lab.config import ConfigError, ExperimentConfig, describe_error, field_paths, make_config
+from lab.config import ConfigError, ExperimentConfig, choices, describe_error, field_paths, make_config
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
 DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"
@@ -37,8 +37,7 @@ class Control(BaseModel):
         if self.key not in field_paths():
             raise ValueError(f"control key {self.key!r} is not a config field")
         if self.options is not None:
-            annotation = field_paths()[self.key].annotation
-            allowed = get_args(annotation) if get_origin(annotation) is Literal else self.options
+            allowed = choices(self.key) or self.options
             bad = [o for o in self.options if o not in allowed]
             if not self.options or bad:
                 raise ValueError(f"control {self.key!r}: options must be some of {list(allowed)}, got {self.options}")
@@ -96,6 +95,8 @@ class Lesson(BaseModel):
     speed: Literal["1", "2", "5", "20", "100", "500", "max"] = Field(
         "max", description="iterations per second the page runs at first (max = as fast as it can)")
     page_max_grid_points: int = Field(40_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
+    view: str | None = Field(None, description="the page's view of this lesson (lab/ui/views: VIEWS); default: the "
+                             "algorithm's (lab/registry.py)")
     narrative: str = ""
     path: Path
 

@@ -1,0 +1,27 @@
+"""Experiments: from a validated config to the pure objects that run it, one module per family.
+
+`make_experiment(config)` picks the class its algorithm's registry entry names (lab/registry.py).
+A new family's experiment: a module here (a subclass of `base.Experiment`) and one line below.
+"""
+
+from lab.config import ExperimentConfig
+from lab.experiments.approximation import ApproximationExperiment
+from lab.experiments.base import Experiment, Slice, default_slice, record_map_axes, slice_grid
+from lab.experiments.lqr import LQRExperiment
+from lab.experiments.q import QExperiment
+from lab.experiments.swing_up import SwingUpExperiment
+
+EXPERIMENTS: dict[str, type[Experiment]] = {
+    "q": QExperiment,
+    "approximation": ApproximationExperiment,
+    "lqr": LQRExperiment,
+    "swing_up": SwingUpExperiment,
+}
+
+
+def make_experiment(config: ExperimentConfig) -> Experiment:
+    return EXPERIMENTS[config.spec.experiment_key](config)
+
+
+__all__ = ["EXPERIMENTS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",
+           "SwingUpExperiment", "default_slice", "make_experiment", "record_map_axes", "slice_grid"]

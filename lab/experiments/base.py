@@ -1,0 +1,116 @@
+"""What every experiment shares: the plant, the reward, the goal and the closed-loop evaluation.
+
+An experiment turns a validated ExperimentConfig into the pure objects that run it. `Run`
+(lab/runner.py) drives it through this interface, the same for the headless CLI and the page:
+`iterates()` → `done(it)` → `record_iterate` / `record_snapshot` (at scheduled iterates) →
+`evaluate_iterate` → `record_final` → `params`.
+"""
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from lab.algorithms.iterate import Iterate
+from lab.approximators import Grid
+from lab.config import ExperimentConfig
+from lab.evaluation import GoalRegion, Rollout, evaluate, goal_region
+from lab.systems import PLANTS
+
+SLICE_SHAPE = (41, 41)
+
+
+@dataclass(frozen=True)
+class Slice:
+    """A 2-D cut through a state space: `axes` vary over their bounds, the other states stay at `values`."""
+
+    axes: tuple[int, int]
+    values: tuple[float, ...]
+
+
+def default_slice(system) -> Slice:
+    """The plant's map axes (`roa_axes`) through its equilibrium (`upright`)."""
+    return Slice(tuple(system.roa_axes), tuple(float(v) for v in system.upright))
+
+
+def slice_grid(system, cut: Slice, shape: tuple[int, int] = SLICE_SHAPE) -> tuple[Grid, np.ndarray]:
+    """A 2-D grid over the slice's two axes, and its points in the full state space (other states fixed)."""
+    axes = list(cut.axes)
+    grid = Grid(system.x_low[axes], system.x_high[axes], shape)
+    points = np.tile(np.array(cut.values, float), (grid.size, 1))
+    points[:, axes] = grid.centers
+    return grid, points
+
+
+def record_map_axes(rec, system, shape: tuple[int, int], axes, entities) -> None:
+    """The states along a surface image's axes (state axes[0] to the right, axes[1] up), for each image entity."""
+    axes = list(axes) if len(system.x_low) > 2 else [0, 1]
+    for entity in entities:
+        rec.log_map_axes(entity, (shape[1], shape[0]), [system.state_names[i] for i in axes],
+                         [system.state_units[i] for i in axes], system.x_low[axes], system.x_high[axes])
+
+
+@dataclass(eq=False)
+class Experiment:
+    """The base of every family's experiment; subclasses give `iterates` and what they record."""
+
+    config: ExperimentConfig
+    layout = "q"  # the recording's blueprint (lab/recording.py)
+
+    @property
+    def is_control(self) -> bool:
+        """The run is judged by a closed-loop rollout (not so for fitting a function)."""
+        return self.config.spec.family.controls
+
+    @cached_property
+    def system(self):
+        return PLANTS[self.config.system]()
+
+    @cached_property
+    def reward(self):
+        r = self.config.reward
+        return self.system.reward(r.type, q=r.q, r=r.r)
+
+    @cached_property
+    def goal(self) -> GoalRegion:
+        e = self.config.evaluation
+        return goal_region(self.system, e.goal_center, e.goal_radius)
+
+    @property
+    def default_slice(self) -> Slice:
+        return default_slice(self.system)
+
+    def iterates(self) -> Iterator[Iterate]:
+        """A fresh generator of the configured algorithm's iterates, from its registry entry."""
+        return self.config.spec.run(self, np.random.default_rng(self.config.seed))
+
+    def done(self, it: Iterate) -> bool:
+        """The consumer's stopping rule: delta ≤ tol, or max_iter iterates."""
+        a = self.config.algorithm
+        return (self.is_control and it.delta <= a.tol) or it.k >= a.max_iter
+
+    def controller(self, it: Iterate):
+        """The closed-loop policy x ↦ u of an iterate."""
+        raise NotImplementedError
+
+    def evaluate_iterate(self, it: Iterate, x0=None) -> Rollout:
+        """The iterate's closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
+        e = self.config.evaluation
+        x0 = e.initial_state if x0 is None else x0
+        return evaluate(self.system, self.controller(it), self.reward, x0, e.duration_s, self.config.gamma,
+                        self.goal, e.hold_s)
+
+    # -- what the run records ---------------------------------------------------------------
+    def record_iterate(self, rec, it: Iterate) -> None:
+        pass
+
+    def record_snapshot(self, rec, it: Iterate) -> None:
+        pass
+
+    def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
+        """Extra summary entries: what the plant says about the final rollout (the acrobot: above the line)."""
+        return {} if rollout is None else self.system.summary_of(rollout.t, rollout.x)
+
+    def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        return {}

@@ -1,0 +1,136 @@
+"""Experiments of the Q-function families: model-based DP, batch RL and online RL on discrete actions.
+
+Their declared inputs (what the registry's `run` reads): `problem` (plant, reward, γ, actions),
+`basis`, `transitions(rng)` (batch), `environment` (online).
+"""
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from lab.algorithms import actor_critic
+from lab.algorithms.iterate import Iterate
+from lab.algorithms.online import Environment
+from lab.approximators import BASES, Grid, QFunction
+from lab.colors import action_colors, to_uint8
+from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
+from lab.problem import Problem, Transitions
+from lab.systems.held import Held
+from lab.systems.rewards import quadratic_reward_one
+
+
+@dataclass(eq=False)
+class QExperiment(Experiment):
+    @cached_property
+    def system(self):
+        plant = super().system
+        hold = self.config.online.decision_steps if self.config.is_online else 1
+        return Held(plant, hold) if hold > 1 else plant
+
+    @cached_property
+    def problem(self) -> Problem:
+        actions = np.array(self.config.actions, float)[:, None]
+        return Problem(self.system, self.reward, self.config.gamma, actions)
+
+    @cached_property
+    def grid(self) -> Grid:
+        return Grid(self.system.x_low, self.system.x_high, tuple(self.config.approximator.grid))
+
+    @cached_property
+    def basis(self):
+        return BASES[self.config.approximator.type](self.system.x_low, self.system.x_high, self.config.approximator)
+
+    def transitions(self, rng: np.random.Generator) -> Transitions:
+        """Batch RL's data: `samples` transitions from states and actions drawn uniformly."""
+        return self.problem.sample_transitions(self.config.samples, rng)
+
+    @cached_property
+    def environment(self) -> Environment:
+        """What an online learner interacts with: episodes of online.episode_s from the lesson's start distribution."""
+        cfg, s = self.config, self.system
+        low, high = s.x_low, s.x_high
+        if cfg.online.start == "uniform":
+            reset = lambda rng: tuple(float(v) for v in rng.uniform(low, high))  # noqa: E731
+        else:
+            fixed = tuple(float(v) for v in cfg.evaluation.initial_state)
+            reset = lambda rng: fixed  # noqa: E731
+        return Environment(reset=reset, step=s.step_one, reward=quadratic_reward_one(cfg.reward.q, cfg.reward.r),
+                           steps=int(round(cfg.online.episode_s / s.dt)), u_low=float(s.u_low[0]),
+                           u_high=float(s.u_high[0]))
+
+    def q_function(self, theta: np.ndarray) -> QFunction:
+        return QFunction(self.basis, theta, self.problem.actions)
+
+    @property
+    def is_actor_critic(self) -> bool:
+        """The iterate's θ holds a critic and an actor (not a Q-function)."""
+        return self.config.algorithm.name == "actor_critic"
+
+    def policy(self, theta: np.ndarray):
+        """The run's deterministic policy: the actor for actor-critic, else greedy in Q̂."""
+        if self.is_actor_critic:
+            return actor_critic.actor(self.basis, theta, float(self.system.u_low[0]), float(self.system.u_high[0]))
+        return self.q_function(theta).policy
+
+    def controller(self, it: Iterate):
+        return self.policy(it.theta)
+
+    def evaluate(self, theta: np.ndarray, x0=None):
+        """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
+        return self.evaluate_iterate(Iterate(k=0, delta=0.0, theta=theta), x0)
+
+    def critic_and_actor(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """V̂ and ĥ of actor-critic on the plot grid, as (plot_grid.shape) arrays."""
+        c = self.plot_grid.centers
+        return (self.basis.features(c) @ theta[:, 0]).reshape(self.plot_grid.shape), \
+            self.policy(theta)(c)[:, 0].reshape(self.plot_grid.shape)
+
+    @cached_property
+    def plot_grid(self) -> Grid:
+        """Where the page evaluates Q on a 2-D plant: the basis grid itself for interpolation, else a fine grid.
+        (Plants of more dimensions are drawn on slices: `slice_grid`.)"""
+        if self.config.approximator.type == "interpolation" or len(self.grid.shape) != 2:
+            return self.grid
+        return Grid(self.system.x_low, self.system.x_high, (61, 41))
+
+    def q_on_plot_grid(self, theta: np.ndarray, cut: Slice | None = None) -> np.ndarray:
+        """Q̂(x, u_j) on the plot grid (2-D plants) or on a slice (default: `default_slice`), shape (n0, n1, m)."""
+        if len(self.system.x_low) == 2:
+            return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
+        grid, points = slice_grid(self.system, cut or self.default_slice)
+        return self.q_function(theta)(points).reshape(*grid.shape, -1)
+
+    def surfaces(self, theta: np.ndarray, cut: Slice | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """V = max_u Q and the greedy action index on the plot grid or slice, as 2-D arrays."""
+        q = self.q_on_plot_grid(theta, cut)
+        return q.max(axis=2), q.argmax(axis=2)
+
+    # -- what the run records ---------------------------------------------------------------
+    def record_snapshot(self, rec, it: Iterate) -> None:
+        """V and the greedy policy as images on a 2-D state space (with their axes and a legend), else Q as a table."""
+        if self.is_actor_critic:
+            V, h = self.critic_and_actor(it.theta)
+            u_lo, u_hi = float(self.system.u_low[0]), float(self.system.u_high[0])
+            rec.log_critic_actor(it.k, V, h, u_lo, u_hi)
+            record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
+            rec.log_legend(it.k, f"**critic V̂(x)**: viridis, dark violet = {V.min():.4g}, yellow = {V.max():.4g}\n\n"
+                                 f"**actor ĥ(x)**: viridis, dark violet = {u_lo:g}, yellow = {u_hi:g} "
+                                 f"{self.system.input_units[0]}")
+        elif len(self.system.x_low) >= 2:
+            V, h = self.surfaces(it.theta)  # on the default slice for plants of more than 2 states
+            rec.log_surfaces(it.k, V, h, self.problem.actions)
+            record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
+            colors = ", ".join(f"u = {a:g}: #{''.join(f'{c:02x}' for c in to_uint8(col))}"
+                               for a, col in zip(self.problem.actions.ravel(), action_colors(self.problem.actions)))
+            rec.log_legend(it.k, f"**V = max_u Q** (iteration {it.k}): viridis, dark violet = {V.min():.4g}, "
+                                 f"yellow = {V.max():.4g}\n\n**greedy policy**: {colors}")
+        else:
+            rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
+
+    def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        out = {} if it is None or it.theta is None else {"theta": it.theta}
+        if self.basis.centers is not None:
+            out["centers"] = self.basis.centers
+        out["actions"] = self.problem.actions
+        return out

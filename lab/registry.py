@@ -1,0 +1,288 @@
+"""The algorithms the lab runs: one entry each, the single source of their names.
+
+An entry says what the algorithm is (its family: model-based DP, batch, online, LQR, baseline,
+function approximation), what it needs (bases, plants), which view the page shows it with
+by default, and how it is started from an experiment's declared inputs (`run(exp, rng)` returns
+the generator of Iterates). The config's allowed names, its "did you mean", the cross-field checks
+and `lab.experiments.make_experiment` all read these entries.
+
+Adding an algorithm of an existing family: its file in lab/algorithms/ and one `register(...)` line
+below. A new family: a Family, and its experiment class in lab/experiments/ (one line in its registry).
+"""
+
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from lab import budget
+from lab.algorithms import (actor_critic, adp_lqr, energy_swing_up, fitted_q_iteration, function_approximation,
+                            fuzzy_q_iteration, lqr, lspi, q_iteration, reinforce, td_control)
+from lab.algorithms.errors import AlgorithmError, Diverged, NoData, NotPersistentlyExciting, NotStabilizing, Singular
+from lab.algorithms.iterate import Iterate
+from lab.algorithms.online import Schedule
+from lab.systems import PLANTS
+
+GRID_BASES = ("tabular", "interpolation", "rbf", "tiles")  # bases built on approximator.grid, one size per state
+LINEAR_BASES = ("interpolation", "rbf", "tiles")
+
+
+@dataclass(frozen=True)
+class Needs:
+    """A kind of plant an algorithm runs on: a predicate over the plant and the words that say it."""
+
+    words: str
+    holds: Callable[[Any], bool]
+
+
+LINEAR_MODEL = Needs("a plant with a linear model", lambda p: p.linearizable)
+LINEAR_PLANT = Needs("a linear plant (scalar, aircraft, double_integrator)", lambda p: p.linear)
+NONLINEAR_PLANT = Needs("a nonlinear plant (the linear ones are the LQR family's)", lambda p: not p.linear)
+TARGET_FUNCTION = Needs("a target function (rosenbrock)", lambda p: callable(p) and not p.input_names)
+
+
+@dataclass(frozen=True)
+class Family:
+    """What the algorithms of one kind share: their experiment class, the range of γ, the checks of the config."""
+
+    name: str
+    experiment: str  # key of lab.experiments.EXPERIMENTS
+    gamma_below_one: bool  # γ ∈ [0, 1) (discounted Q-functions); else γ ∈ (0, 1] (the LQR family)
+    check: Callable[[Any, Any], None] = lambda config, plant: None
+    cost: Callable[[Any, Any], budget.Estimate] = budget.matrix_cost  # what a run may cost, before it starts
+    timeline: str = "iteration"  # the recording's timeline: iteration, or episode for online learners
+    controls: bool = True  # the run is judged by a closed-loop rollout (not so: fitting a function)
+
+
+@dataclass(frozen=True)
+class Algorithm:
+    name: str
+    family: Family
+    run: Callable[[Any, np.random.Generator], Iterator[Iterate]]  # (experiment, rng) → iterates
+    view: str = "state_space"  # the page's default view (lab/ui/views); a lesson may name another
+    bases: tuple[str, ...] | None = None  # approximator types it takes (None: any)
+    needs: tuple[Needs, ...] = ()
+    plants: tuple[str, ...] | None = None  # the plants its lessons are set up for (None: any that meets `needs`)
+    check: Callable[[Any, Any], None] = lambda config, plant: None
+    doc: str = ""
+    experiment: str | None = None  # another experiment class than its family's
+    cost: Callable[[Any, Any], budget.Estimate] | None = None  # another estimate than its family's
+    remedies: tuple[tuple[type[AlgorithmError], str], ...] = ()  # (error, the config key that can avoid it)
+
+    def remedy(self, err: AlgorithmError) -> str | None:
+        """The config key a learner can change to avoid `err` (None if none is known)."""
+        return next((key for kind, key in self.remedies if isinstance(err, kind)), None)
+
+    @property
+    def experiment_key(self) -> str:
+        return self.experiment or self.family.experiment
+
+    def validate(self, config, plant) -> None:
+        """Raise ValueError, naming the config key, when the config does not fit this algorithm and its plant."""
+        if self.plants is not None and config.system not in self.plants:
+            raise ValueError(f"algorithm.name: {self.name} runs on {either(self.plants)} (got system "
+                             f"{config.system})")
+        for need in self.needs:
+            if not need.holds(plant):
+                raise ValueError(f"algorithm.name: {self.name} needs {need.words}, not {config.system}")
+        if self.bases is not None and config.approximator.type not in self.bases:
+            raise ValueError(f"approximator.type: {self.name} needs {either(self.bases)} "
+                             f"(got {config.approximator.type})")
+        if self.family.gamma_below_one and config.gamma >= 1:
+            raise ValueError(f"gamma: must be below 1 for {self.name} (got {config.gamma})")
+        if not self.family.gamma_below_one and config.gamma <= 0:
+            raise ValueError(f"gamma: must be in (0, 1] for the LQR family (got {config.gamma})")
+        self.family.check(config, plant)
+        self.check(config, plant)
+        budget.check((self.cost or self.family.cost)(config, plant))
+
+
+def either(names) -> str:
+    """'a', 'a or b', 'a, b or c'."""
+    names = list(names)
+    return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} or {names[-1]}"
+
+
+ALGORITHMS: dict[str, Algorithm] = {}
+
+
+def register(algorithm: Algorithm) -> Algorithm:
+    if algorithm.name in ALGORITHMS:
+        raise ValueError(f"algorithm {algorithm.name!r} is registered twice")
+    ALGORITHMS[algorithm.name] = algorithm
+    return algorithm
+
+
+def unregister(name: str) -> None:
+    ALGORITHMS.pop(name, None)
+
+
+# -- the families' checks -------------------------------------------------------------------
+def _check_state_box(config, plant) -> None:
+    """Starts and goals where the plant can be: within its state box widened by the box's width on each side
+    (so 1e308 is refused, a start a little outside the plotted box is not); goal half-widths up to the box's width."""
+    e, n = config.evaluation, len(plant.state_names)
+    for name in ("initial_state", "goal_center", "goal_radius"):
+        if len(getattr(e, name)) != n:
+            raise ValueError(f"evaluation.{name} needs {n} values for {config.system}")
+    width = plant.x_high - plant.x_low
+    low, high = plant.x_low - width, plant.x_high + width
+    for name, values in (("initial_state", e.initial_state), ("goal_center", e.goal_center)):
+        x = np.array(values)
+        if np.any(x < low) | np.any(x > high):
+            box = ", ".join(f"[{a:.3g}, {b:.3g}]" for a, b in zip(low, high))
+            raise ValueError(f"evaluation.{name}: each state must lie in {box} for {config.system}, got {values}")
+    if np.any(np.array(e.goal_radius) > width):
+        raise ValueError(f"evaluation.goal_radius: half-widths at most the state box's width "
+                         f"{[float(f'{w:.3g}') for w in width]} for {config.system}, got {e.goal_radius}")
+
+
+def _check_reward(config, plant) -> None:
+    n = len(plant.state_names)
+    if plant.rewards and config.reward.type not in plant.rewards:
+        raise ValueError(f"reward.type {config.reward.type!r} unknown for {config.system}; allowed: "
+                         f"{list(plant.rewards)}")
+    if config.reward.type == "quadratic" and len(config.reward.q) != n:
+        raise ValueError(f"reward.q needs {n} weights for {config.system}, got {config.reward.q}")
+
+
+def _check_grid_actions_reward(config, plant) -> None:
+    """Q-function families: a basis grid per state, actions inside the plant's input range, the reward it names."""
+    n = len(plant.state_names)
+    if config.approximator.type in GRID_BASES and len(config.approximator.grid) != n:
+        raise ValueError(f"approximator.grid needs {n} sizes for {config.system}, got {config.approximator.grid}")
+    if plant.u_low is not None:
+        lo, hi = float(plant.u_low[0]), float(plant.u_high[0])
+        bad = [a for a in config.actions if not lo <= a <= hi]
+        if bad:
+            raise ValueError(f"actions must lie in [{lo:g}, {hi:g}] for {config.system}, got {bad}")
+        if len(set(config.actions)) != len(config.actions):
+            raise ValueError(f"actions must be distinct, got {config.actions}")
+        _check_state_box(config, plant)
+    _check_reward(config, plant)
+
+
+def _check_lqr(config, plant) -> None:
+    """The LQR family: Q = diag(reward.q) of the plant's size, R > 0, K₀ and k of the right shapes."""
+    n, m = len(plant.state_names), len(plant.input_names)
+    if len(config.reward.q) != n:
+        raise ValueError(f"reward.q needs {n} weights for {config.system}, got {config.reward.q}")
+    if config.reward.r <= 0:
+        raise ValueError(f"reward.r: LQR needs R > 0 (got {config.reward.r})")
+    c = config.lqr
+    if c.initial_gain and len(c.initial_gain) != m * n:
+        raise ValueError(f"lqr.initial_gain needs {m} × {n} = {m * n} values for {config.system}, "
+                         f"got {len(c.initial_gain)}")
+    if c.k is not None and (m, n) != (1, 1):
+        raise ValueError(f"lqr.k is for a plant with one state and one input; {config.system} has {n} and {m}")
+    _check_state_box(config, plant)
+
+
+def _check_goal_and_reward(config, plant) -> None:
+    _check_reward(config, plant)
+    _check_state_box(config, plant)
+
+
+DP = Family("dp", "q", True, _check_grid_actions_reward, budget.dp_cost)
+BATCH = Family("batch", "q", True, _check_grid_actions_reward, budget.batch_cost)
+ONLINE = Family("online", "q", True, _check_grid_actions_reward, budget.online_cost, timeline="episode")
+APPROXIMATION = Family("approximation", "approximation", True, _check_grid_actions_reward, budget.approximation_cost,
+                       controls=False)
+LQR = Family("lqr", "lqr", False, _check_lqr)
+BASELINE = Family("baseline", "swing_up", True, _check_goal_and_reward)
+
+
+def _no_replay(config, plant) -> None:
+    if config.online.replay:
+        raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
+                         "policy's Q-function (use Q-learning for replay)")
+
+
+def _td_schedules(exp) -> dict:
+    o = exp.config.online
+    return {"alpha": Schedule(o.alpha, o.alpha_decay), "epsilon": Schedule(o.epsilon, o.epsilon_decay, o.epsilon_min)}
+
+
+def _learner(exp, rng) -> dict:
+    c = exp.config.lqr
+    return dict(gamma=exp.config.gamma, noise=c.noise, samples=c.samples_per_iter, state_scale=c.state_scale, rng=rng)
+
+
+def _reinforce(exp, rng):
+    o = exp.config.online
+    return reinforce.run(exp.system.step, exp.reward, exp.episode_starts, exp.initial_gain,
+                         int(round(o.episode_s / exp.system.dt)), exp.config.gamma, o.sigma, o.alpha, o.batch, rng,
+                         o.baseline)
+
+
+def _swing_up(exp, rng):
+    s = exp.config.swing_up
+    return energy_swing_up.run(exp.system, np.diag(s.q), s.r * np.eye(1), **exp.gains)
+
+
+register(Algorithm("q_iteration", DP, lambda e, rng: q_iteration.run(e.problem, e.basis), bases=("tabular",),
+                   doc="Q-iteration on a finite MDP (the cleaning robot)"))
+register(Algorithm("fuzzy_q_iteration", DP, lambda e, rng: fuzzy_q_iteration.run(e.problem, e.basis),
+                   bases=("interpolation",), needs=(NONLINEAR_PLANT,),
+                   doc="fuzzy (interpolated) Q-iteration on a grid of triangular basis functions"))
+register(Algorithm("fitted_q_iteration", BATCH,
+                   lambda e, rng: fitted_q_iteration.run(e.problem, e.basis, e.transitions(rng),
+                                                         ridge=e.config.algorithm.ridge),
+                   bases=GRID_BASES, needs=(NONLINEAR_PLANT,), remedies=((NoData, "samples"),),
+                   doc="fitted Q-iteration on sampled transitions"))
+register(Algorithm("lspi", BATCH, lambda e, rng: lspi.run(e.problem, e.basis, e.transitions(rng)),
+                   bases=GRID_BASES, needs=(NONLINEAR_PLANT,), remedies=((NoData, "samples"),),
+                   doc="least-squares policy iteration (LSTD-Q)"))
+register(Algorithm("function_approximation", APPROXIMATION,
+                   lambda e, rng: function_approximation.run(e.system, e.models(), e.training_points(rng),
+                                                             e.validation_points),
+                   view="approximation", needs=(TARGET_FUNCTION,), doc="approximators compared on a target function"))
+register(Algorithm("q_learning", ONLINE,
+                   lambda e, rng: td_control.q_learning(e.environment, e.basis, e.problem.actions, e.config.gamma,
+                                                        rng=rng, replay_batch=e.config.online.replay_batch
+                                                        if e.config.online.replay else 0, **_td_schedules(e)),
+                   view="online", bases=LINEAR_BASES, plants=("pendulum",), doc="approximate Q-learning"))
+register(Algorithm("sarsa", ONLINE,
+                   lambda e, rng: td_control.sarsa(e.environment, e.basis, e.problem.actions, e.config.gamma,
+                                                   rng=rng, **_td_schedules(e)),
+                   view="online", bases=LINEAR_BASES, plants=("pendulum",), check=_no_replay,
+                   doc="approximate SARSA"))
+register(Algorithm("actor_critic", ONLINE,
+                   lambda e, rng: actor_critic.run(e.environment, e.basis, e.config.gamma,
+                                                   Schedule(e.config.online.alpha_critic),
+                                                   Schedule(e.config.online.alpha_actor), e.config.online.sigma, rng),
+                   view="actor_critic", bases=("rbf",), plants=("pendulum",),
+                   doc="actor-critic with a Gaussian policy on normalized RBFs"))
+register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,),
+                   doc="the discounted Riccati solution"))
+register(Algorithm("riccati_vi", LQR, lambda e, rng: lqr.value_iteration(*e.model, e.Q, e.R, e.config.gamma),
+                   view="lqr", needs=(LINEAR_MODEL,), doc="Riccati value iteration"))
+register(Algorithm("riccati_pi", LQR,
+                   lambda e, rng: lqr.policy_iteration(*e.model, e.Q, e.R, e.initial_gain, e.config.gamma),
+                   view="lqr", needs=(LINEAR_MODEL,), remedies=((NotStabilizing, "lqr.initial_gain"),),
+                   doc="Riccati policy iteration (Hewer)"))
+register(Algorithm("riccati_vi_vs_pi", LQR, lambda e, rng: e.vi_vs_pi(), view="lqr", needs=(LINEAR_MODEL,),
+                   remedies=((NotStabilizing, "lqr.initial_gain"),), doc="Riccati value and policy iteration side by side"))
+register(Algorithm("lqr_q_learning", LQR,
+                   lambda e, rng: adp_lqr.q_policy_iteration(e.measure, e.n, e.m, e.initial_gain, **_learner(e, rng)),
+                   view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.lqr_learner_cost,
+                   remedies=((NotPersistentlyExciting, "lqr.noise"), (Singular, "lqr.initial_gain"),
+                             (NotStabilizing, "lqr.initial_gain")),
+                   doc="model-free Q-learning for LQR (Bradtke)"))
+register(Algorithm("hdp", LQR,
+                   lambda e, rng: adp_lqr.hdp(e.measure, e.model[1], actor_steps=e.config.lqr.actor_steps,
+                                              **_learner(e, rng)),
+                   view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.lqr_learner_cost,
+                   remedies=((AlgorithmError, "lqr.noise"),), doc="heuristic dynamic programming"))
+register(Algorithm("reinforce", LQR, _reinforce, view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT),
+                   cost=budget.policy_gradient_cost, remedies=((Diverged, "online.alpha"),),
+                   doc="REINFORCE on a Gaussian linear policy"))
+register(Algorithm("energy_swing_up", BASELINE, _swing_up, view="acrobot_design", plants=("acrobot",),
+                   doc="the acrobot's energy-based swing-up with an LQR catch (Spong)"))
+
+
+def estimate(config) -> budget.Estimate:
+    """What a run of this config may cost (memory, time), as its algorithm's entry estimates it."""
+    spec = ALGORITHMS[config.algorithm.name]
+    return (spec.cost or spec.family.cost)(config, PLANTS[config.system]())

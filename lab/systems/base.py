@@ -1,0 +1,103 @@
+"""What the rest of the lab relies on in a plant, declared once with its defaults.
+
+A plant is a batch-vectorized numpy model (the planning model): rows of states `x` (N, n) and
+inputs `u` (N, m). Every optional feature is a declared attribute with a default here, so no
+caller has to probe for it; a plant overrides what it has.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Binding:
+    """How a plant's state vector maps to the named joints and actuators of its MJCF (lab/assets/mjcf/NAME.xml)."""
+
+    positions: tuple[str, ...]  # joints whose qpos are the first state entries
+    velocities: tuple[str, ...]  # joints whose qvel follow
+    actuators: tuple[str, ...]  # one per input
+    angles: tuple[str, ...] = ()  # joints whose angle is wrapped to [-pi, pi)
+
+
+class Plant:
+    """A discrete-time plant x_{k+1} = f̄(x_k, u_k) with its sampling time, bounds, names and named rewards.
+
+    Required: `name`, `state_names`, `input_names`, `dt`, `x_low`, `x_high` (the state box the lab samples
+    and draws), `step(x, u)` and `reward(kind, q, r)`. Everything below has a default.
+    """
+
+    name: str
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...]
+    dt: float
+    x_low: np.ndarray
+    x_high: np.ndarray
+
+    rewards: tuple[str, ...] = ("quadratic",)  # the named rewards `reward` accepts
+    linear = False  # x_{k+1} = A x_k + B u_k exactly (the LQR learners' plants)
+    linearizable = False  # `linearize` gives the Jacobians at `upright`
+    u_low: np.ndarray | None = None  # input bounds; None = unbounded
+    u_high: np.ndarray | None = None
+    mujoco: Binding | None = None  # the MJCF's joints and actuators, for plants the page animates
+    roa_axes: tuple[int, int] = (0, 1)  # the two states of the maps and region-of-attraction slices
+    roa_half_width: tuple[float, float] | None = None  # slice around `upright` (None = the whole state box)
+    scene_scale = 10.0  # MuJoCo model units per scene unit
+    scene_follow: str | None = None  # a body the page keeps in view (a cart on its track)
+
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        return ("–",) * len(self.state_names)
+
+    @property
+    def input_units(self) -> tuple[str, ...]:
+        return ("–",) * len(self.input_names)
+
+    @property
+    def upright(self) -> np.ndarray:
+        """The equilibrium the regulators hold and the maps are sliced through (default: the origin)."""
+        return np.zeros(len(self.state_names))
+
+    @property
+    def u_eq(self) -> np.ndarray:
+        """The input that holds `upright` (a quadrotor's hover thrust; 0 by default)."""
+        return np.zeros(len(self.input_names))
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def step_one(self, x, u: float) -> tuple[float, ...]:
+        """`step` for one state and a scalar input in plain floats (online learners' inner loop); plants with a
+        hand-written float version override it."""
+        return tuple(float(v) for v in self.step(np.array([x], float), np.array([[u]], float))[0])
+
+    def linearize(self, x0=None, u0=None) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError(f"{self.name} has no linear model")
+
+    def reward(self, kind: str, q=(), r=1.0):
+        raise NotImplementedError
+
+    def summary_of(self, t: np.ndarray, x: np.ndarray) -> dict:
+        """Extra summary entries about a rollout: times t (T+1,), states x (T+1, n) (the acrobot: time above the line)."""
+        return {}
+
+
+class TargetFunction:
+    """A function f(x) on a box, the target of the function-approximation lesson (not a plant to control)."""
+
+    name: str
+    state_names: tuple[str, ...]
+    input_names: tuple[str, ...] = ()
+    x_low: np.ndarray
+    x_high: np.ndarray
+    rewards: tuple[str, ...] = ()
+    linear = linearizable = False
+    mujoco: Binding | None = None
+    u_low: np.ndarray | None = None
+    state_units = ("–", "–")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def validation_grid(self, n: int) -> np.ndarray:
+        raise NotImplementedError

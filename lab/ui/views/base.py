@@ -1,0 +1,264 @@
+"""Lesson views: what a lesson draws in the scene and in its own panel, given the session's run.
+
+A view is built for one lesson and removed when the learner picks another. The session calls
+`on_run(run)` when a run starts, `on_iterate(it)` for every iterate, and `frame(dt)` about
+20 times a second (inside `client.atomic()`); a view never runs the algorithm itself."""
+
+import time
+from collections import deque
+
+import numpy as np
+
+from lab.sim import MujocoPlant
+from lab.systems import PLANTS
+from lab.ui import scene as sc
+from lab.ui import svg
+from lab.ui.views.html import rollout_rows, state_text
+
+
+# The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter shared
+# by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels). A lesson's
+# own folders take ORDER["lesson"] + 0 … 899.
+ORDER = {"Run": 10, "Parameters": 20, "View": 30, "lesson": 100, "Plots": 1000}
+SURFACE_PERIOD_S = 0.2  # while a run goes on, surfaces redraw at most 5 times a second; the plant at the frame rate
+
+
+CAPTION_Y = -0.72  # a caption sits under the front edge of what it names (and under that object's axis caption)
+
+
+class View:
+    scene_box = ((-2.0, -0.85, 0.0), (2.0, 0.65, 1.05))  # what the camera frames: plant, surface and map in a row
+    elevation = sc.ELEVATION
+    session_plots: tuple[str, ...] = ("delta", "return")  # which of the session's Plots this lesson shows
+    finished_word = "converged"  # the state readout of a finished run
+    caption_height = sc.CAPTION_HEIGHT
+
+    def __init__(self, session, lesson, config):
+        self.session, self.lesson, self.config = session, lesson, config
+        self.client = session.client
+        self.run = None
+        self.drawn = "–"  # which run and iterate the scene shows, for the learner and the latency benchmark
+        self.nodes = {}  # scene name → handle; adding a name again replaces the node
+        self.gui = []
+        self.captions: dict[str, tuple[str, tuple, str, float]] = {}  # scene name → (text, position, anchor, height)
+
+    def put(self, handle):
+        self.nodes[handle.name] = handle
+        return handle
+
+    def drop(self, name: str) -> None:
+        if name in self.nodes:
+            self.nodes.pop(name).remove()
+        self.captions.pop(name, None)
+
+    def caption(self, name: str, text: str, position, anchor: str = "top-center"):
+        """A caption in the scene, remembered with its place and size (the page's layout check projects them)."""
+        self.captions[name] = (text, tuple(float(v) for v in position), anchor, self.caption_height)
+        return self.put(sc.caption(self.client.scene, name, text, position, anchor, self.caption_height))
+
+    def map_captions(self, name: str, axes, low, high, origin) -> None:
+        """The axes of a unit-square map or surface: names, ranges and units along its edges."""
+        units = self.system.state_units
+        names = [self.system.state_names[i] for i in axes]
+        for key, text, pos, anchor in sc.map_axis_captions(names, [units[i] for i in axes], low, high, origin):
+            if key == "y" and name == "surface":
+                pos = (pos[0], pos[1], sc.SURFACE_HEIGHT + 0.05)  # over the surface's back edge, not through it
+            self.caption(f"/captions/{name}-axis-{key}", text, pos, anchor)
+
+    def on_run(self, run) -> None:
+        self.run, self.config = run, run.config
+
+    def on_iterate(self, it) -> None:
+        pass
+
+    def frame(self, dt: float) -> None:
+        pass
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        """(name, element id, value) rows saying how far the algorithm is."""
+        last = run.last
+        return [("iteration", "readout-k", str(last.k if last else 0)),
+                ("δ, change per iteration", "readout-delta", svg.number(last.delta) if last else "–"),
+                ("γ (discount)", "readout-gamma", f"{run.config.gamma:g}")]
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        """The greedy rollout's readouts, from the lesson's start (the run's own evaluation)."""
+        if not run.exp.is_control:
+            return []
+        ev = (run.summary or {}).get("evaluation") or {}
+        ro = run.rollout
+        ret = ev.get("return", ro.discounted_return if ro else None)
+        success = ev.get("success", ro.success if ro else None)
+        ttg = ev.get("time_to_goal_s", ro.time_to_goal_s if ro else None)
+        where = f"{state_text(run.exp.system.state_names, run.config.evaluation.initial_state)} (the lesson's start)"
+        return rollout_rows(run, ret, success, ttg, where, gamma_changed)
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        """Extra (name, element id, value) rows of the session's readout table."""
+        return []
+
+    def remove(self) -> None:
+        """Remove the view's panel and scene nodes (a node goes with its parent: /target takes /target/ring)."""
+        roots = [h for name, h in self.nodes.items() if not any(name.startswith(other + "/") for other in self.nodes)]
+        for handle in [*self.gui, *roots]:
+            try:
+                handle.remove()
+            except Exception:  # the client may be gone
+                pass
+        self.gui, self.nodes = [], {}
+
+
+class AnimatedPlantView(View):
+    """A plant animated by MuJoCo under the run's policy, from a start the learner picks; its trail on a map.
+
+    The map shows two states, `map_axes` (the plant's `roa_axes`, else the first two); a slider sets each state's start.
+
+    Subclasses add their own controls to the View folder (`_view_controls`), say what policy
+    drives the plant (`policy_of`), and draw their maps (`_draw_surfaces`); the trail goes on the map at trail_origin.
+    """
+
+    trail_origin = sc.POLICY_ORIGIN
+    loop_animation = True  # start again from the start sliders after the rollout's duration
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        self.system = PLANTS[config.system]()
+        self.map_axes = list(self.system.roa_axes)
+        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
+        self.shown_k = None
+        self.drawn_at = self.first_drawn_at = self.trail_at = 0.0
+        self.animate = session.animate_default
+        self.anim_speed = 1.0
+        self.start = np.array(config.evaluation.initial_state, float)
+        self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
+        self._start_rollout = self._start_rollout_key = None
+        gui = self.client.gui
+        post = session.post
+        with gui.add_folder("View", order=ORDER["View"]) as folder:
+            self.gui.append(folder)
+            self._view_controls(gui)
+            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
+            self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×", "5×", "20×"], initial_value="1×")
+            # each start slider spans the state box's width centred on the equilibrium (the acrobot's top is at π)
+            center = self.system.upright
+            half = (self.system.x_high - self.system.x_low) / 2
+            units = self.system.state_units
+            self.start_sliders = [
+                gui.add_slider(f"start {name}", min=float(center[i] - half[i]), max=float(center[i] + half[i]),
+                               step=0.001 if units[i] == "rad" else 0.01 if half[i] < 10 else 0.1,
+                               initial_value=float(self.start[i]), hint="initial state of the animation")
+                for i, name in enumerate(self.system.state_names)]
+            self.restart_button = gui.add_button("restart animation")
+        guard = session.guard
+        guard.on_update(self.animate_box, lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
+        guard.on_update(self.speed_box, lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
+        for slider in self.start_sliders:
+            guard.on_update(slider, lambda _: post(self._restart_from_sliders))
+        guard.on_update(self.restart_button, lambda _: post(self._restart_animation))
+        s = self.client.scene
+        self.sim = None if self.system.mujoco is None else MujocoPlant(self.system)
+        if self.sim is not None:
+            self.plant = sc.PlantView(s, self.sim.model, scale=self.system.scene_scale, follow=self.system.scene_follow)
+            self.put(self.plant.root)
+        self.caption("/captions/plant", f"MuJoCo {self.system.name.replace('_', ' ')}", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
+        self._restart_animation()
+
+    def _view_controls(self, gui) -> None:
+        pass
+
+    def policy_of(self, run):
+        raise NotImplementedError
+
+    def start_rollout(self, run):
+        """The greedy rollout from the View's start (what the animated plant does), None when that is the lesson's
+        start. Recomputed when the start changes and once more when the run ends (not for every iterate)."""
+        if run.last is None or np.allclose(self.start, run.config.evaluation.initial_state):
+            return None
+        key = (id(run), tuple(self.start), run.stopped)
+        if self._start_rollout_key != key:
+            self._start_rollout = run.exp.evaluate_iterate(run.last, x0=self.start)
+            self._start_rollout_key = key
+        return self._start_rollout
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        ro = self.start_rollout(run)
+        if ro is None:
+            return super().evaluation_rows(run, gamma_changed)
+        where = f"{state_text(self.system.state_names, self.start)} (your start, under View)"
+        return rollout_rows(run, ro.discounted_return, ro.success, ro.time_to_goal_s, where, gamma_changed)
+
+    def _draw_surfaces(self, run) -> None:
+        raise NotImplementedError
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        self.shown_k = None
+        self._restart_animation()
+
+    def _invalidate(self) -> None:
+        self.shown_k = None
+
+    def _restart_from_sliders(self) -> None:
+        self.start = np.array([slider.value for slider in self.start_sliders], float)
+        self._restart_animation()
+
+    def _restart_animation(self) -> None:
+        self.trajectory = deque([self.start.copy()], maxlen=sc.TRAIL + 1)
+        self.t_anim = 0.0
+        if self.sim is not None:
+            self.sim.set_state(self.start)
+            self.plant.update(self.sim.data)
+
+    # -- drawing --------------------------------------------------------------------
+    def frame(self, dt: float) -> None:
+        run = self.run
+        if run is None or run.last is None:
+            return
+        now = time.monotonic()
+        new_run = self.shown_k is None or self.shown_k[1] != id(run)
+        if self.shown_k != (run.last.k, id(run)) and (new_run or run.stopped or now - self.drawn_at >= SURFACE_PERIOD_S):
+            self._draw_surfaces(run)
+            self.shown_k, self.drawn_at = (run.last.k, id(run)), now
+            if new_run:
+                self.first_drawn_at = now
+        if self.animate:
+            self._step_plant(run, dt)
+
+    def _step_plant(self, run, dt: float) -> None:
+        if self.sim is None:
+            return
+        policy = self.policy_of(run)
+        steps = min(int(round(dt * self.anim_speed / self.system.dt)), 100)
+        for _ in range(steps):
+            x = self.sim.state()
+            self.sim.step(policy(x[None])[0])
+            self.trajectory.append(self.sim.state())
+        self.t_anim += steps * self.system.dt
+        if self.loop_animation and self.t_anim > run.exp.config.evaluation.duration_s + 1.0:
+            self._restart_animation()
+        self.plant.update(self.sim.data)
+        if time.monotonic() - self.trail_at >= SURFACE_PERIOD_S:
+            self._draw_trajectory()
+            self.trail_at = time.monotonic()
+
+    def _draw_trajectory(self) -> None:
+        """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
+        states = np.array(self.trajectory)[:, self.map_axes]
+        units = self.system.state_units
+        center = (self.low + self.high) / 2
+        for j, axis in enumerate(self.map_axes):  # an angle is drawn at its turn nearest to the map's centre
+            if axis < len(units) and units[axis] == "rad":
+                states[:, j] = center[j] + (states[:, j] - center[j] + np.pi) % (2 * np.pi) - np.pi
+        traj = sc.normalize(states, self.low, self.high)
+        if len(traj) < 2:
+            return
+        seg = np.stack([traj[:-1], traj[1:]], axis=1)
+        seg[np.abs(np.diff(traj[:, 0])) > 0.5] = seg[-1]  # angle wrap: do not draw across the map
+        seg = np.concatenate([np.repeat(seg[:1], sc.TRAIL - len(seg), axis=0), seg])  # pad to TRAIL
+        pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2).astype(np.float32)
+        if "/policy/trajectory" in self.nodes:
+            self.nodes["/policy/trajectory"].points = pts
+        else:
+            self.put(self.client.scene.add_line_segments(
+                "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
+                position=self.trail_origin))

@@ -1,0 +1,110 @@
+"""The Q-function lessons' view: MuJoCo, the V or Q(·, u) surface and the greedy policy map."""
+
+from collections import deque
+
+import numpy as np
+
+from lab.experiments import Slice, default_slice
+from lab.ui import scene as sc
+from lab.ui.views.base import CAPTION_Y, AnimatedPlantView
+from lab.ui.views.html import legend_html
+
+
+class StateSpaceView(AnimatedPlantView):
+    """MuJoCo animation, the V or Q(·, u) surface and the greedy policy map with the live trajectory; over the
+    state space of a 2-D plant, over a 2-D slice (chosen in the page) of a larger one."""
+
+    cut: Slice | None = None  # the slice drawn, for plants of more than 2 states
+    q_surfaces = True  # the surface dropdown offers V and each Q(·, u) (not so for actor-critic)
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        if config.algorithm.name == "lspi":  # policy iteration: how many greedy actions the last step changed
+            self.session_plots = (*self.session_plots, "changes")
+        self._label_surface()
+        self.caption("/captions/policy", "greedy policy", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
+
+    def _view_controls(self, gui) -> None:
+        self.surface_choice = gui.add_dropdown("surface", options=["V = max_u Q"], initial_value="V = max_u Q",
+                                               hint="what the 3D surface shows")
+        self.show_centers = gui.add_checkbox("basis centers", False, hint="show the basis centers on the policy map")
+        self.legend = gui.add_html("")
+        self.session.guard.on_update(self.surface_choice, lambda _: self.session.post(self._invalidate))
+        self.session.guard.on_update(self.show_centers, lambda _: self.session.post(self._invalidate))
+        names = list(self.system.state_names)
+        if len(names) > 2:  # a plant of more states: the surface and the map show a 2-D slice
+            self.cut = default_slice(self.system)
+            axes, values = self.cut.axes, self.cut.values
+            self.slice_x = gui.add_dropdown("slice: right", options=names, initial_value=names[axes[0]],
+                                            hint="the state along the maps' horizontal axis")
+            self.slice_y = gui.add_dropdown("slice: up", options=names, initial_value=names[axes[1]],
+                                            hint="the state along the maps' vertical axis")
+            lo, hi = self.system.x_low, self.system.x_high
+            self.slice_values = [gui.add_slider(f"slice {name}", min=float(lo[i]), max=float(hi[i]),
+                                                step=float((hi[i] - lo[i]) / 200), initial_value=float(values[i]),
+                                                hint="the value of this state on the slice (when it is not an axis)")
+                                 for i, name in enumerate(names)]
+            for handle in (self.slice_x, self.slice_y, *self.slice_values):
+                self.session.guard.on_update(handle, lambda _: self.session.post(self._set_slice))
+
+    surface_name = "V = max_u Q"
+
+    def _label_surface(self) -> None:
+        where = "" if self.cut is None else " on a slice"
+        self.caption("/captions/surface", f"{self.surface_name}{where}", (sc.SURFACE_ORIGIN[0], CAPTION_Y, 0))
+        self.map_captions("surface", self.map_axes, self.low, self.high, sc.SURFACE_ORIGIN)
+        self.map_captions("policy", self.map_axes, self.low, self.high, sc.POLICY_ORIGIN)
+
+    def _set_slice(self) -> None:
+        names = list(self.system.state_names)
+        i, j = names.index(self.slice_x.value), names.index(self.slice_y.value)
+        if i == j:
+            return  # two different states are needed; wait for the other dropdown
+        self.cut = Slice((i, j), tuple(float(h.value) for h in self.slice_values))
+        self.map_axes = [i, j]
+        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
+        self.trajectory = deque([self.trajectory[-1]], maxlen=sc.TRAIL + 1)
+        self._label_surface()
+        self._invalidate()
+
+    def policy_of(self, run):
+        return run.exp.q_function(run.last.theta).policy
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        rows = super().progress_rows(run)
+        if run.last is not None and "policy_changes" in run.last.diagnostics:
+            rows.append(("greedy actions changed", "readout-policy-changes",
+                         f"{run.last.diagnostics['policy_changes']:,} of {run.config.samples:,} samples"))
+        return rows
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        if not self.q_surfaces:
+            return
+        options = self.surface_options(run)
+        if list(self.surface_choice.options) != options:
+            self.surface_choice.options = options
+
+    def surface_options(self, run) -> list[str]:
+        return ["V = max_u Q"] + [f"Q(x, u = {a:g})" for a in run.exp.problem.actions.ravel()]
+
+    def _draw_surfaces(self, run) -> None:
+        exp = run.exp
+        q = exp.q_on_plot_grid(run.last.theta, self.cut)
+        choice = self.surface_choice.value
+        values = q.max(axis=2) if choice.startswith("V") else q[..., self.surface_choice.options.index(choice) - 1]
+        lo, hi = float(values.min()), float(values.max())
+        s = self.client.scene
+        mesh = sc.surface_mesh(values, lo, hi)
+        img = sc.policy_image(q.argmax(axis=2), exp.problem.actions)
+        # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
+        self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
+        self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
+        if self.show_centers.value and exp.basis.centers is not None and self.cut is None:
+            pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
+            self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
+                                                point_shape="circle", position=sc.POLICY_ORIGIN))
+        else:
+            self.drop("/policy/centers")
+        self.legend.content = legend_html(lo, hi, exp.problem.actions, choice)
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · iteration {run.last.k}"
