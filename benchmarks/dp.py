@@ -20,12 +20,12 @@ from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
+from timing import best_of
 
 from lab.algorithms import fuzzy_q_iteration, lspi
 from lab.approximators import RBF, Grid, Interpolation
 from lab.problem import Problem
 from lab.systems import Pendulum
-from timing import best_of
 
 QUOTED = {  # peers.md, measured on a machine of this kind
     "drake_41": 0.06, "drake_201": 1.60, "mushroom_features": 7.6, "mushroom_iter": 0.084, "numpy_lspi_total": 1.1,

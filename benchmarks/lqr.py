@@ -13,10 +13,11 @@ Rows:
 import argparse
 import time
 
-from lab.evaluation import final_states_inside
-from lab.lessons import resolve
-from lab.experiments import LQRExperiment
 from timing import best_of
+
+from lab.evaluation import final_states_inside
+from lab.experiments import LQRExperiment
+from lab.lessons import resolve
 
 
 def run_lesson(lesson: str, **overrides):

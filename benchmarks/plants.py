@@ -12,13 +12,13 @@ import time
 import tracemalloc
 
 import numpy as np
+from timing import rate
 
 from lab.algorithms import fuzzy_q_iteration
 from lab.approximators import Grid, Interpolation
 from lab.problem import Problem
 from lab.sim import MujocoPlant
 from lab.systems import PLANTS
-from timing import rate
 
 
 def acrobot_value_iteration(shape=(15, 15, 11, 11), gamma=0.99, tol=0.01):

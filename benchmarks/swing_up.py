@@ -11,8 +11,8 @@ import time
 
 import numpy as np
 
-from lab.lessons import resolve
 from lab.experiments.swing_up import BALANCED_TOL, SwingUpExperiment
+from lab.lessons import resolve
 
 TORQUES = (1, 2, 3, 4, 5, 6, 8, 10, 15, 20)
 

@@ -19,7 +19,15 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
-from browser import CHROMIUM_FLAGS, chromium_path, free_port, number_box, readout, type_into, wait_until  # noqa: E402
+from browser import (  # noqa: E402
+    CHROMIUM_FLAGS,
+    chromium_path,
+    free_port,
+    number_box,
+    readout,
+    type_into,
+    wait_until,
+)
 
 from lab.ui.app import LabApp  # noqa: E402
 

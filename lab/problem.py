@@ -2,6 +2,7 @@
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -21,7 +22,7 @@ class Transitions:
 
 @dataclass(frozen=True, eq=False)
 class Problem:
-    system: object
+    system: Any  # a Plant (lab/systems/base.py), or a stand-in in the tests
     reward: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
     gamma: float
     actions: np.ndarray  # (m, n_u)

@@ -167,8 +167,8 @@ class RunRecorder:
                             recording=self.rec.to_native(), write_footer=True)
         self.rec.send_recording_name(name)
         self.rec.send_recording_start_time_nanos(time.time_ns())
-        self.rec.send_property("config", rr.AnyValues(**flatten(config)))
-        self.rec.send_property("versions", rr.AnyValues(**versions))
+        self.rec.send_property("config", rr.AnyValues(**flatten(config)))  # type: ignore[arg-type]
+        self.rec.send_property("versions", rr.AnyValues(**versions))  # type: ignore[arg-type]
         self.timeline = timeline  # "episode" for the online learners
         self._series: dict[str, tuple[list[int], list[float]]] = {}
         self._last_flush = time.monotonic()
@@ -293,7 +293,7 @@ class RunRecorder:
         if system_name == "pendulum":
             alpha = rollout.x[:, 0]  # rotation about the hinge (y axis), 0 = upright
             quat = np.stack([np.zeros_like(alpha), np.sin(alpha / 2), np.zeros_like(alpha), np.cos(alpha / 2)], axis=1)
-            self.rec.log("rollout/plant/pendulum/rod", rr.LineStrips3D([[[0, 0, 0], [0, 0, 0.042]]], radii=0.002), static=True)
+            self.rec.log("rollout/plant/pendulum/rod", rr.LineStrips3D(np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.042]]]), radii=0.002), static=True)
             self.rec.log("rollout/plant/pendulum/mass", rr.Points3D([[0, 0, 0.042]], radii=0.006), static=True)
             self.rec.send_columns("rollout/plant/pendulum", indexes=times, columns=rr.Transform3D.columns(quaternion=quat))
         elif system_name == "cleaning_robot":

@@ -17,9 +17,27 @@ from typing import Any
 import numpy as np
 
 from lab import budget
-from lab.algorithms import (actor_critic, adp_lqr, energy_swing_up, fitted_q_iteration, function_approximation,
-                            fuzzy_q_iteration, lqr, lspi, q_iteration, reinforce, td_control)
-from lab.algorithms.errors import AlgorithmError, Diverged, NoData, NotPersistentlyExciting, NotStabilizing, Singular
+from lab.algorithms import (
+    actor_critic,
+    adp_lqr,
+    energy_swing_up,
+    fitted_q_iteration,
+    function_approximation,
+    fuzzy_q_iteration,
+    lqr,
+    lspi,
+    q_iteration,
+    reinforce,
+    td_control,
+)
+from lab.algorithms.errors import (
+    AlgorithmError,
+    Diverged,
+    NoData,
+    NotPersistentlyExciting,
+    NotStabilizing,
+    Singular,
+)
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Schedule
 from lab.systems import PLANTS
@@ -256,10 +274,10 @@ register(Algorithm("actor_critic", ONLINE,
                    doc="actor-critic with a Gaussian policy on normalized RBFs"))
 register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,),
                    doc="the discounted Riccati solution"))
-register(Algorithm("riccati_vi", LQR, lambda e, rng: lqr.value_iteration(*e.model, e.Q, e.R, e.config.gamma),
+register(Algorithm("riccati_vi", LQR, lambda e, rng: lqr.value_iteration(e.A, e.B, e.Q, e.R, e.config.gamma),
                    view="lqr", needs=(LINEAR_MODEL,), doc="Riccati value iteration"))
 register(Algorithm("riccati_pi", LQR,
-                   lambda e, rng: lqr.policy_iteration(*e.model, e.Q, e.R, e.initial_gain, e.config.gamma),
+                   lambda e, rng: lqr.policy_iteration(e.A, e.B, e.Q, e.R, e.initial_gain, e.config.gamma),
                    view="lqr", needs=(LINEAR_MODEL,), remedies=((NotStabilizing, "lqr.initial_gain"),),
                    doc="Riccati policy iteration (Hewer)"))
 register(Algorithm("riccati_vi_vs_pi", LQR, lambda e, rng: e.vi_vs_pi(), view="lqr", needs=(LINEAR_MODEL,),
@@ -271,7 +289,7 @@ register(Algorithm("lqr_q_learning", LQR,
                              (NotStabilizing, "lqr.initial_gain")),
                    doc="model-free Q-learning for LQR (Bradtke)"))
 register(Algorithm("hdp", LQR,
-                   lambda e, rng: adp_lqr.hdp(e.measure, e.model[1], actor_steps=e.config.lqr.actor_steps,
+                   lambda e, rng: adp_lqr.hdp(e.measure, e.B, actor_steps=e.config.lqr.actor_steps,
                                               **_learner(e, rng)),
                    view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.lqr_learner_cost,
                    remedies=((AlgorithmError, "lqr.noise"),), doc="heuristic dynamic programming"))

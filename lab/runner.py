@@ -15,7 +15,14 @@ from lab import __version__
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
 from lab.experiments import make_experiment
-from lab.files import OutputError, npz_bytes, prepare_output, remove_if_empty, strict_json, write_atomic
+from lab.files import (
+    OutputError,
+    npz_bytes,
+    prepare_output,
+    remove_if_empty,
+    strict_json,
+    write_atomic,
+)
 from lab.progress import Progress
 from lab.recording import RunRecorder
 from lab.signals import check as check_signals

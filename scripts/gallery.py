@@ -18,6 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 from browser import CHROMIUM_FLAGS, free_port  # noqa: E402  (the browser tests' own flags: one place for them)
+
 from lab.ui.app import LabApp  # noqa: E402
 
 

@@ -84,9 +84,8 @@ def fill(disk: Path, leave: int = 0) -> Path:
 @pytest.fixture(scope="module")
 def browser():
     """Debian's Chromium, headless, driven by Playwright (never a downloaded browser): one per test module."""
-    from playwright.sync_api import sync_playwright
-
     from browser import CHROMIUM_FLAGS, chromium_path
+    from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from lab.lessons import resolve
 from lab.experiments import LQRExperiment
+from lab.lessons import resolve
 from lab.sim import MujocoPlant
 from lab.systems import Acrobot
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from lab.algorithms import adp_lqr, errors, lqr
-from lab.lessons import resolve
 from lab.experiments import LQRExperiment
+from lab.lessons import resolve
 from lab.systems.aircraft import Aircraft
 
 Q, R = np.eye(5), np.eye(2)

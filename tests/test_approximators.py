@@ -3,7 +3,15 @@
 import numpy as np
 import pytest
 
-from lab.approximators import MLP, RBF, Grid, Interpolation, LinearModel, LocalLinearRegression, Tabular
+from lab.approximators import (
+    MLP,
+    RBF,
+    Grid,
+    Interpolation,
+    LinearModel,
+    LocalLinearRegression,
+    Tabular,
+)
 from lab.systems import Rosenbrock
 
 

@@ -7,7 +7,6 @@ of the best action and the pendulum often stays down), 7500 uniform transitions,
 """
 
 import pytest
-
 from conftest import run_to_end
 
 

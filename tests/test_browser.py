@@ -6,8 +6,16 @@ from typing import NamedTuple
 
 import numpy as np
 import pytest
+from browser import (
+    choose,
+    free_port,
+    number_box,
+    readout,
+    text_box,
+    type_into,
+    wait_until,
+)
 
-from browser import choose, free_port, number_box, readout, text_box, type_into, wait_until
 from lab.recording import read_recording
 from lab.ui.app import LabApp
 

@@ -1,7 +1,6 @@
 """Q-iteration on the cleaning robot reproduces the lecture's table, iteration by iteration."""
 
 import numpy as np
-
 from conftest import run_to_end
 
 # Q_ℓ(x, left); Q_ℓ(x, right) for x = 0..5, ℓ = 0..4 (problems.md).

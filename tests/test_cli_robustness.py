@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import fill
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lab.__main__ import main
 from lab.config import field_paths
-from conftest import fill
 from lab.recording import read_recording
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -10,10 +10,10 @@ import pytest
 from lab.algorithms import lqr
 from lab.algorithms.energy_swing_up import EnergySwingUp, sampled_linearization
 from lab.config import ConfigError
+from lab.experiments import SwingUpExperiment
 from lab.lessons import Control, resolve
 from lab.recording import read_recording
 from lab.sim import MujocoPlant
-from lab.experiments import SwingUpExperiment
 from lab.systems import Acrobot
 
 

@@ -1,7 +1,6 @@
 """Fuzzy Q-iteration on the pendulum: contraction, convergence, swing-up."""
 
 import numpy as np
-
 from conftest import run_to_end
 
 

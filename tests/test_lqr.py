@@ -6,9 +6,9 @@ import scipy.linalg
 from scipy.optimize import minimize_scalar
 
 from lab.algorithms import lqr
+from lab.algorithms.errors import NotStabilizing
 from lab.systems.aircraft import Aircraft
 from lab.systems.double_integrator import DoubleIntegrator
-from lab.algorithms.errors import NotStabilizing
 from lab.systems.scalar import Scalar
 
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from lab.algorithms import lqr
-from lab.lessons import resolve
 from lab.experiments import LQRExperiment
+from lab.lessons import resolve
 from lab.sim import MujocoPlant
 from lab.systems import Pendulum
 from lab.systems.linear import zero_order_hold

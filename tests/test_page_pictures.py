@@ -9,8 +9,16 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from browser import (
+    choose,
+    free_port,
+    number_box,
+    readout,
+    text_box,
+    type_into,
+    wait_until,
+)
 
-from browser import choose, free_port, number_box, readout, text_box, type_into, wait_until
 from lab.lessons import all_lessons
 from lab.ui import scene as sc
 from lab.ui.app import LabApp

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from lab.algorithms import reinforce
-from lab.lessons import resolve
 from lab.algorithms.errors import Diverged
 from lab.experiments import LQRExperiment
+from lab.lessons import resolve
 from lab.systems.scalar import Scalar
 
 PLANT, GAMMA, SIGMA, T = Scalar(), 0.9, 0.5, 30

@@ -6,8 +6,8 @@ import subprocess
 import sys
 
 import pytest
-
 from browser import free_port
+
 from lab.ui.app import LabApp, PortInUse
 
 

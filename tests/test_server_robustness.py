@@ -10,11 +10,11 @@ import threading
 import time
 
 import pytest
-
 from browser import free_port, wait_until
-from lab.ui.app import LabApp
-from student import Student
 from conftest import fill
+from student import Student
+
+from lab.ui.app import LabApp
 
 pytestmark = pytest.mark.slow
 

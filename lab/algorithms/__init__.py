@@ -1,6 +1,12 @@
 """Algorithms: one file each, every one a generator of Iterate snapshots."""
 
-from lab.algorithms import fitted_q_iteration, function_approximation, fuzzy_q_iteration, lspi, q_iteration
+from lab.algorithms import (
+    fitted_q_iteration,
+    function_approximation,
+    fuzzy_q_iteration,
+    lspi,
+    q_iteration,
+)
 from lab.algorithms.iterate import Iterate
 
 ALGORITHMS = {

@@ -15,8 +15,13 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
+from lab.algorithms.errors import (
+    Diverged,
+    NotPersistentlyExciting,
+    NotStabilizing,
+    Singular,
+)
 from lab.algorithms.iterate import Iterate
-from lab.algorithms.errors import Diverged, NotPersistentlyExciting, NotStabilizing, Singular
 
 Measure = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
 CONDITION_LIMIT = 1e10

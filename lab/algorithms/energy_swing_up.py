@@ -26,6 +26,7 @@ M. W. Spong, "The swing up control problem for the acrobot", IEEE Control System
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ from lab.systems.linear import zero_order_hold
 class EnergySwingUp:
     """The hybrid controller τ = π(x), batched over rows of x: energy pumping with PFL, LQR near the top."""
 
-    plant: object  # an Acrobot (its dt is the control period, its max_torque the motor)
+    plant: Any  # an Acrobot (its dt is the control period, its max_torque the motor)
     K: np.ndarray  # (1, 4) discrete LQR gain at the top
     P: np.ndarray  # (4, 4) its Riccati solution, whose level sets define the catch region
     k_p: float
@@ -81,7 +82,8 @@ class EnergySwingUp:
 
 def sampled_linearization(plant) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of x_{k+1} − x_up ≈ A (x_k − x_up) + B τ_k: the zero-order hold of the upright linearization."""
-    return zero_order_hold(*plant.linearize(plant.upright, np.zeros(1)), plant.dt)
+    A, B = plant.linearize(plant.upright, np.zeros(1))
+    return zero_order_hold(A, B, plant.dt)
 
 
 def run(plant, Q: np.ndarray, R: np.ndarray, k_p: float, k_d: float, k_e: float, catch: float) -> Iterator[Iterate]:

@@ -14,8 +14,8 @@ from collections.abc import Iterator
 import numpy as np
 import scipy.sparse as sp
 
-from lab.algorithms.iterate import Iterate
 from lab.algorithms.errors import NoData
+from lab.algorithms.iterate import Iterate
 from lab.problem import Problem, Transitions
 
 

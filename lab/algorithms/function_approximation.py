@@ -7,13 +7,14 @@ Source: Buşoniu, lecture notes on approximate RL, Part II (the Rosenbrock examp
 """
 
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
 
 
-def run(target: Callable, models: dict[str, Callable[[], object]], x_train: np.ndarray,
+def run(target: Callable, models: dict[str, Callable[[], Any]], x_train: np.ndarray,
         x_valid: np.ndarray) -> Iterator[Iterate]:
     """Yield one iterate per approximator: delta = its validation MSE, values = f̂ on the validation grid."""
     y_train, y_valid = target(x_train), target(x_valid)

@@ -13,8 +13,8 @@ import control
 import numpy as np
 import scipy.linalg
 
-from lab.algorithms.iterate import Iterate
 from lab.algorithms.errors import NotStabilizing
+from lab.algorithms.iterate import Iterate
 
 
 def _check(A, B, Q, R):

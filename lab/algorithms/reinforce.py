@@ -15,8 +15,8 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 
-from lab.algorithms.iterate import Iterate
 from lab.algorithms.errors import Diverged
+from lab.algorithms.iterate import Iterate
 
 
 def score_function_gradient(K: np.ndarray, step: Callable, reward: Callable, x0: np.ndarray, steps: int,

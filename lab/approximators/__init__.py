@@ -2,7 +2,13 @@
 
 from lab.approximators.grid import Grid
 from lab.approximators.interpolation import Interpolation
-from lab.approximators.linear import Basis, LinearModel, QFunction, greedy, least_squares
+from lab.approximators.linear import (
+    Basis,
+    LinearModel,
+    QFunction,
+    greedy,
+    least_squares,
+)
 from lab.approximators.llr import LocalLinearRegression
 from lab.approximators.mlp import MLP
 from lab.approximators.rbf import RBF

@@ -34,7 +34,7 @@ class Interpolation(GridBasis, LocalBasis):
         cols = np.ravel_multi_index(tuple(np.moveaxis(idx, 2, 0)), self.grid.shape)
         return cols, w
 
-    def weights_one(self, x) -> tuple[list[int], list[float]]:
+    def weights_one(self, x) -> tuple:
         """`weights` of one state in plain Python (the online learners' inner loop)."""
         base, frac = 0, []
         for xd, (lo, hi, h, n, stride) in zip(x, self._axes):

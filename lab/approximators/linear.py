@@ -1,7 +1,7 @@
 """Linear-in-parameters approximation: Q̂(x, u_j) = φ(x)ᵀ θ[:, j], fitted by least squares."""
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -29,7 +29,7 @@ def least_squares(phi, y: np.ndarray, ridge: float = 0.0) -> np.ndarray:
 class LinearModel:
     """A fitted linear approximator f̂(x) = φ(x)ᵀ θ (for the function-approximation lesson)."""
 
-    basis: object
+    basis: Any  # a basis with `features(x)` and `q(x, θ)`
     theta: np.ndarray | None = None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -43,7 +43,7 @@ class LinearModel:
 class QFunction:
     """Q̂(x, ·) = φ(x)ᵀ θ for a discrete action set; θ has shape (n_features, n_actions)."""
 
-    basis: object
+    basis: Any
     theta: np.ndarray
     actions: np.ndarray
 

@@ -22,7 +22,7 @@ class LocalBasis:
         cols, w = self.weights(x)
         return np.einsum("nc,nc...->n...", w, theta[cols])
 
-    def weights_one(self, x) -> tuple[np.ndarray, np.ndarray]:
+    def weights_one(self, x) -> tuple:
         """`weights` of one state (bases with a faster plain-Python path override it)."""
         cols, w = self.weights(np.asarray(x, float)[None])
         return cols[0], w[0]

@@ -6,7 +6,13 @@ A new family's experiment: a module here (a subclass of `base.Experiment`) and o
 
 from lab.config import ExperimentConfig
 from lab.experiments.approximation import ApproximationExperiment
-from lab.experiments.base import Experiment, Slice, default_slice, record_map_axes, slice_grid
+from lab.experiments.base import (
+    Experiment,
+    Slice,
+    default_slice,
+    record_map_axes,
+    slice_grid,
+)
 from lab.experiments.lqr import LQRExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.swing_up import SwingUpExperiment

@@ -55,6 +55,14 @@ class LQRExperiment(Experiment):
         A, B = self.system.linearize(self.system.upright, np.zeros(self.m))
         return zero_order_hold(A, B, self.system.dt)
 
+    @property
+    def A(self) -> np.ndarray:
+        return self.model[0]
+
+    @property
+    def B(self) -> np.ndarray:
+        return self.model[1]
+
     @cached_property
     def optimum(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(K*, P*, E*): the discounted Riccati solution the iterations converge to."""
@@ -97,7 +105,7 @@ class LQRExperiment(Experiment):
 
     def _gain_error(self, K: np.ndarray) -> float:
         K_star = self.optimum[0]
-        return float(np.linalg.norm(K - K_star) / max(np.linalg.norm(K_star), 1e-300))
+        return float(np.linalg.norm(K - K_star) / max(float(np.linalg.norm(K_star)), 1e-300))
 
     def _annotate(self, it: Iterate) -> Iterate:
         """Add what the model knows: ||P_j − P*||, the relative gain error, the closed loop's spectral radius."""

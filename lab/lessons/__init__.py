@@ -13,7 +13,14 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from lab import LESSONS_DIR
-from lab.config import ConfigError, ExperimentConfig, choices, describe_error, field_paths, make_config
+from lab.config import (
+    ConfigError,
+    ExperimentConfig,
+    choices,
+    describe_error,
+    field_paths,
+    make_config,
+)
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
 DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"
@@ -75,12 +82,13 @@ def field_bounds(info) -> tuple[float | None, float | None]:
     """(lower, upper) bounds of a pydantic field from its ge/gt/le/lt metadata."""
     from annotated_types import Ge, Gt, Le, Lt
 
-    lo = hi = None
+    lo: float | None = None
+    hi: float | None = None
     for m in info.metadata:
         if isinstance(m, (Ge, Gt)):
-            lo = m.ge if isinstance(m, Ge) else m.gt
+            lo = float(m.ge if isinstance(m, Ge) else m.gt)  # type: ignore[arg-type]
         if isinstance(m, (Le, Lt)):
-            hi = m.le if isinstance(m, Le) else m.lt
+            hi = float(m.le if isinstance(m, Le) else m.lt)  # type: ignore[arg-type]
     return lo, hi
 
 

@@ -16,10 +16,10 @@ from lab.systems.quadrotor import Quadrotor
 from lab.systems.rosenbrock import Rosenbrock
 from lab.systems.scalar import Scalar
 
-PLANTS: dict[str, type] = {}
+PLANTS: dict[str, type[Plant] | type[TargetFunction]] = {}
 
 
-def register(cls: type) -> type:
+def register(cls: type[Plant] | type[TargetFunction]) -> type[Plant] | type[TargetFunction]:
     """Add a plant class under its `name` (the config's `system`)."""
     if cls.name in PLANTS:
         raise ValueError(f"plant {cls.name!r} is registered twice")

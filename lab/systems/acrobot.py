@@ -54,8 +54,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.base import Binding, Plant
+from lab.systems.integrators import rk4, wrap_angle
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ inputs `u` (N, m). Every optional feature is a declared attribute with a default
 caller has to probe for it; a plant overrides what it has.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,19 +32,33 @@ class Plant:
     state_names: tuple[str, ...]
     input_names: tuple[str, ...]
     dt: float
-    x_low: np.ndarray
-    x_high: np.ndarray
 
     rewards: tuple[str, ...] = ("quadratic",)  # the named rewards `reward` accepts
     linear = False  # x_{k+1} = A x_k + B u_k exactly (the LQR learners' plants)
     linearizable = False  # `linearize` gives the Jacobians at `upright`
-    u_low: np.ndarray | None = None  # input bounds; None = unbounded
-    u_high: np.ndarray | None = None
     mujoco: Binding | None = None  # the MJCF's joints and actuators, for plants the page animates
     roa_axes: tuple[int, int] = (0, 1)  # the two states of the maps and region-of-attraction slices
     roa_half_width: tuple[float, float] | None = None  # slice around `upright` (None = the whole state box)
     scene_scale = 10.0  # MuJoCo model units per scene unit
     scene_follow: str | None = None  # a body the page keeps in view (a cart on its track)
+
+    @property
+    def x_low(self) -> np.ndarray:
+        """The state box's lower corner (a plant may declare it as a class attribute)."""
+        raise NotImplementedError
+
+    @property
+    def x_high(self) -> np.ndarray:
+        raise NotImplementedError
+
+    @property
+    def u_low(self) -> np.ndarray | None:
+        """Input bounds (the plant clips to them); None = unbounded."""
+        return None
+
+    @property
+    def u_high(self) -> np.ndarray | None:
+        return None
 
     @property
     def state_units(self) -> tuple[str, ...]:
@@ -74,7 +89,8 @@ class Plant:
     def linearize(self, x0=None, u0=None) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError(f"{self.name} has no linear model")
 
-    def reward(self, kind: str, q=(), r=1.0):
+    def reward(self, kind: str, q=(), r=1.0) -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+        """The named reward ρ(x, u, x_next), batched over rows; q and r weigh the quadratic one."""
         raise NotImplementedError
 
     def summary_of(self, t: np.ndarray, x: np.ndarray) -> dict:
@@ -94,7 +110,8 @@ class TargetFunction:
     linear = linearizable = False
     mujoco: Binding | None = None
     u_low: np.ndarray | None = None
-    state_units = ("–", "–")
+    u_high: np.ndarray | None = None
+    state_units: tuple[str, ...] = ("–", "–")
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError

@@ -39,6 +39,7 @@ import numpy as np
 
 from lab.systems.base import Plant
 
+
 @dataclass(frozen=True)
 class CleaningRobot(Plant):
     n_cells: int = 6
@@ -80,7 +81,7 @@ class CleaningRobot(Plant):
         moved = np.clip(x + np.sign(u), 0, self.n_cells - 1)
         return np.where(self.terminal(x)[:, None], x, moved)
 
-    def reward(self, kind: str = "lecture", **_):
+    def reward(self, kind: str = "lecture", q=(), r=1.0):
         if kind != "lecture":
             raise ValueError(f"cleaning_robot has no reward {kind!r}; allowed: {list(self.rewards)}")
         last = self.n_cells - 1

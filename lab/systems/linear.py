@@ -38,7 +38,7 @@ class DiscreteLinear(Plant):
         """The plant is linear: (A, B) everywhere (discrete time)."""
         return self.A, self.B
 
-    def reward(self, kind: str, q, r=1.0):
+    def reward(self, kind: str, q=(), r=1.0):
         """ρ(x, u) = −xᵀ diag(q) x − r uᵀu, the negative LQR stage cost."""
         if kind != "quadratic":
             raise ValueError(f"{self.name} has no reward {kind!r}; allowed: {list(self.rewards)}")

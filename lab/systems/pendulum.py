@@ -42,9 +42,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from lab.systems.base import Binding, Plant
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
-from lab.systems.base import Binding, Plant
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import numpy as np
 
 from lab.systems.base import TargetFunction
 
+
 @dataclass(frozen=True)
 class Rosenbrock(TargetFunction):
     name = "rosenbrock"

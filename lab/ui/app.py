@@ -13,8 +13,8 @@ import viser
 
 from lab.config import ConfigError
 from lab.lessons import DEFAULT_LESSON, all_lessons
-from lab.ui.views import VIEWS, view_name
 from lab.ui.session import Session
+from lab.ui.views import VIEWS, view_name
 
 
 class PortInUse(RuntimeError):

@@ -21,14 +21,15 @@ import numpy as np
 
 from lab.algorithms.errors import AlgorithmError
 from lab.config import ConfigError
+from lab.lessons import Lesson
 from lab.narrative import to_html
 from lab.runner import Run, default_out_dir
+from lab.systems import PLANTS
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Redraw, Series
-from lab.systems import PLANTS
-from lab.ui.views import ORDER, view_for
+from lab.ui.views import ORDER, View, view_for
 
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
@@ -87,8 +88,8 @@ class Session:
         self.closed = threading.Event()
         self.run: Run | None = None
         self.runs_started = 0
-        self.lesson = None
-        self.view = None
+        self.lesson: Lesson | None = None
+        self.view: View | None = None
         self.controls: dict[str, ControlView] = {}
         self.overrides: dict = {}
         self.pending: dict = {}
@@ -98,7 +99,7 @@ class Session:
         self.credit = 0.0
         self.started_at = self.changed_at = 0.0
         self.frames = 0
-        self._readout_html = None
+        self._readout_html: str | None = None
         self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
@@ -202,9 +203,12 @@ class Session:
         guard.on_update(self.picker, lambda e: self.post(lambda: self._load(e.target.value)))
         guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
         guard.on_update(self.step_button, lambda _: self.post(self._step_once))
-        guard.on_update(self.reset_button, lambda _: self.post(lambda: self._start_run(self.config)))
+        guard.on_update(self.reset_button, lambda _: self.post(self._restart))
         guard.on_update(self.speed_box, lambda e: self.post(lambda: self._set_speed(e.target.value)))
         self._load(lesson_id)
+
+    def _restart(self) -> None:
+        self._start_run(self.config)
 
     def _load(self, lesson_id: str) -> None:
         """Show a lesson: its narrative, its controls, its view; start its default run."""

@@ -243,7 +243,8 @@ class Chart:
         items = [(ln.color, ln.label) for ln in self.lines if ln.label] + [(m.color, m.label) for m in self.markers if m.label]
         if len(items) == 1 and not self.markers and self.lines[0].label == self.ylabel:
             return []  # one series named by its axis: no legend over the data
-        out, x, y = [], PAD_L + 4, PAD_T + 4
+        out: list[str] = []
+        x, y = PAD_L + 4.0, PAD_T + 4.0
         for color, label in items:
             width = 16 + 5.5 * len(label)
             if x + width > W - PAD_R and x > PAD_L + 4:  # wrap onto a second row

@@ -80,7 +80,7 @@ class AcrobotDesignView(StateSpaceView):
         c, s = run.config, run.summary
         if "swing_up" in s:
             sw = s["swing_up"]
-            key = ("energy + LQR", sw["max_torque"], sw["k_p"], sw["k_d"], sw["k_e"], sw["catch"])
+            key: tuple = ("energy + LQR", sw["max_torque"], sw["k_p"], sw["k_d"], sw["k_e"], sw["catch"])
             method = (f"energy + LQR (Spong), |τ| ≤ {sw['max_torque']:g} N m", "–", "–", "–",
                       "never" if sw["caught_at_s"] is None else f"{sw['caught_at_s']:.1f} s")
         else:

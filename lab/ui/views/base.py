@@ -15,7 +15,6 @@ from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.views.html import rollout_rows, state_text
 
-
 # The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter shared
 # by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels). A lesson's
 # own folders take ORDER["lesson"] + 0 … 899.
@@ -41,6 +40,7 @@ class View:
         self.nodes = {}  # scene name → handle; adding a name again replaces the node
         self.gui = []
         self.captions: dict[str, tuple[str, tuple, str, float]] = {}  # scene name → (text, position, anchor, height)
+        self.system = PLANTS[config.system]()  # the plant drawn (the baseline's has a stronger motor)
 
     def put(self, handle):
         self.nodes[handle.name] = handle
@@ -122,7 +122,6 @@ class AnimatedPlantView(View):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        self.system = PLANTS[config.system]()
         self.map_axes = list(self.system.roa_axes)
         self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
         self.shown_k = None

@@ -12,7 +12,6 @@ from lab.ui import svg
 from lab.ui.plots import Plot, Series
 from lab.ui.views.base import ORDER, SURFACE_PERIOD_S, View
 
-
 TRAIL_ITERATES = 200  # the eigenvalues of the last iterates drawn as a grey path (and all that is kept)
 SERIES_COLORS = ["#3b6fd4", "#c0392b", "#27ae60", "#8e44ad", "#e67e22", "#16a085", "#7f8c8d"]
 STABLE, UNSTABLE = (60, 170, 90), (200, 70, 60)

@@ -14,7 +14,6 @@ from lab.ui.views.base import ORDER
 from lab.ui.views.html import legend_html
 from lab.ui.views.state_space import StateSpaceView
 
-
 MOVING_AVERAGE = 20
 
 

@@ -47,7 +47,9 @@ class StateSpaceView(AnimatedPlantView):
             for handle in (self.slice_x, self.slice_y, *self.slice_values):
                 self.session.guard.on_update(handle, lambda _: self.session.post(self._set_slice))
 
-    surface_name = "V = max_u Q"
+    @property
+    def surface_name(self) -> str:
+        return "V = max_u Q"
 
     def _label_surface(self) -> None:
         where = "" if self.cut is None else " on a slice"
