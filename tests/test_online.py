@@ -111,20 +111,41 @@ def test_recording_holds_the_episodes_on_an_episode_timeline(tmp_path):
     assert "/surfaces/V" in data and "/rollout/signals/alpha" in data
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 5])
-def test_actor_critic_improves_its_episodes_and_respects_the_input_bounds(seed, rng):
+def actor_critic_runs(seeds) -> dict:
+    """400 episodes of the actor-critic lesson per seed: (experiment, iterates, greedy rollout), computed once."""
     lesson = resolve("pendulum-actor-critic")
-    exp, its = iterates(lesson, 400, seed=seed)
-    r = np.array([it.diagnostics["episode_return"] for it in its])
-    assert r[-100:].mean() > r[:50].mean() + 1000  # seed 0: −4286 → −1138; seed 5: −2977 → −1269
-    x = rng.uniform(exp.system.x_low, exp.system.x_high, size=(2000, 2))
-    u = exp.policy(its[-1].theta)(x)
-    assert u.shape == (2000, 1) and np.abs(u).max() <= 3.0
-    rollout = exp.evaluate(its[-1].theta)
-    assert np.abs(rollout.u).max() <= 3.0
-    if seed == 5:  # the lesson's default seed swings up and holds it (most others find the 2.2-rad local optimum)
-        assert rollout.success
+    out = {}
+    for seed in seeds:
+        exp, its = iterates(lesson, 400, seed=seed)
+        out[seed] = exp, its, exp.evaluate(its[-1].theta)
+    return out
+
+
+@pytest.fixture(scope="module")
+def actor_critic_seeds():
+    return actor_critic_runs(range(6))
+
+
+@pytest.mark.slow
+def test_actor_critic_improves_on_every_seed_and_respects_the_input_bounds(actor_critic_seeds, rng):
+    for seed, (exp, its, rollout) in actor_critic_seeds.items():
+        r = np.array([it.diagnostics["episode_return"] for it in its])
+        assert r[-100:].mean() > r[:50].mean() + 1000, seed  # e.g. seed 0: −4286 → −958
+        x = rng.uniform(exp.system.x_low, exp.system.x_high, size=(2000, 2))
+        u = exp.policy(its[-1].theta)(x)
+        assert u.shape == (2000, 1) and np.abs(u).max() <= 3.0
+        assert np.abs(rollout.u).max() <= 3.0
+
+
+@pytest.mark.slow
+def test_some_seeds_of_0_to_5_swing_up_and_hold_and_the_others_find_the_local_optimum(actor_critic_seeds):
+    """The lesson's claim, on any machine: which seeds swing up depends on the last bits of the arithmetic (this
+    machine: 0 and 2; an AVX-512 one: 5), that some do and that most others hold ≈ 2.2 rad does not."""
+    up = [seed for seed, (_, _, ro) in actor_critic_seeds.items() if ro.success]
+    held = [seed for seed, (_, _, ro) in actor_critic_seeds.items()
+            if not ro.success and abs(abs(ro.x[-1, 0]) - 2.39) < 0.2 and abs(ro.x[-1, 1]) < 0.5]
+    assert 1 <= len(up) <= 4, up
+    assert len(held) >= 2, held
 
 
 def test_held_actions_are_the_plant_stepped_several_times(rng):
