@@ -7,7 +7,7 @@ the generator of Iterates). The config's allowed names, its "did you mean", the 
 and `lab.experiments.make_experiment` all read these entries.
 
 Adding an algorithm of an existing family: its file in lab/algorithms/ and one `register(...)` line
-below. A new family: a Family, and its experiment class in lab/experiments/ (one line in its registry).
+below (`register` is `ALGORITHMS.add`). A new family: a Family, and its experiment class in lab/experiments/ (one line in its registry).
 """
 
 from collections.abc import Callable, Iterator
@@ -40,6 +40,7 @@ from lab.algorithms.errors import (
 )
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Schedule
+from lab.names import Registry
 from lab.systems import PLANTS
 
 GRID_BASES = ("tabular", "interpolation", "rbf", "tiles")  # bases built on approximator.grid, one size per state
@@ -122,18 +123,8 @@ def either(names) -> str:
     return names[0] if len(names) == 1 else f"{', '.join(names[:-1])} or {names[-1]}"
 
 
-ALGORITHMS: dict[str, Algorithm] = {}
-
-
-def register(algorithm: Algorithm) -> Algorithm:
-    if algorithm.name in ALGORITHMS:
-        raise ValueError(f"algorithm {algorithm.name!r} is registered twice")
-    ALGORITHMS[algorithm.name] = algorithm
-    return algorithm
-
-
-def unregister(name: str) -> None:
-    ALGORITHMS.pop(name, None)
+ALGORITHMS = Registry("algorithm")  # algorithm.name → its Algorithm entry
+register = ALGORITHMS.add
 
 
 # -- the families' checks -------------------------------------------------------------------

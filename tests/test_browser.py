@@ -275,7 +275,7 @@ def test_q_learning_page_learns_live_with_a_learning_curve_and_the_episode_repla
     page.get_by_text("animate plant").click()  # the test server starts with animation off
     wait_until(lambda: view.replay_of is not None and "/policy/trajectory" in view.nodes, what="an episode replayed")
     page.get_by_text("animate plant").click()
-    curve = view.curve.data
+    curve = view.curve.plot.data
     assert len(curve[0]) >= 3 and np.all(np.isfinite(curve[1])) and np.allclose(curve[3], curve[3][0])
     page.get_by_role("button", name="Pause").click()
     wait_until(lambda: not session.playing, what="pause")
@@ -348,10 +348,10 @@ def test_acrobot_reward_designs_and_the_energy_baseline_fill_the_comparison_tabl
     assert readout(page, "caught") == "2.0 s"
     wait_until(lambda: session.view.shown_k is not None, what="the baseline drawn")
     assert page.get_by_text("E − E_top, J").count() and session.view.surface_choice.value == "E − E_top"
-    assert tuple(session.view.sim.model.actuator("elbow").ctrlrange) == (-10.0, 10.0)
+    assert tuple(session.view.plant_scene.sim.model.actuator("elbow").ctrlrange) == (-10.0, 10.0)
     choose(page, "method", "fuzzy_q_iteration")  # back to learning: the Q surfaces and the 1-N m motor again
     wait_until(lambda: session.view.surface_choice.value == "V = max_u Q", what="the Q surface back")
-    assert tuple(session.view.sim.model.actuator("elbow").ctrlrange) == (-1.0, 1.0)
+    assert tuple(session.view.plant_scene.sim.model.actuator("elbow").ctrlrange) == (-1.0, 1.0)
 
 
 def test_number_boxes_take_what_people_type(app, open_tab):

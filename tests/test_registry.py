@@ -86,15 +86,15 @@ hold_s = 1.0
 
 @pytest.fixture
 def toy():
-    systems.register(ToyChain)
-    registry.register(registry.Algorithm(
+    systems.PLANTS.add(ToyChain)
+    registry.ALGORITHMS.add(registry.Algorithm(
         "toy_value_iteration", registry.DP, lambda exp, rng: toy_value_iteration(exp.problem, exp.basis),
         bases=("tabular",), doc="exact value iteration by enumeration (a test's)"))
     try:
         yield
     finally:
-        registry.unregister("toy_value_iteration")
-        systems.unregister("toy_chain")
+        registry.ALGORITHMS.remove("toy_value_iteration")
+        systems.PLANTS.remove("toy_chain")
 
 
 def test_a_plant_and_an_algorithm_added_through_the_registries_run_a_lesson(toy, tmp_path):

@@ -74,7 +74,7 @@ def test_values_beyond_the_lesson_controls_are_refused_at_the_server(app):
 def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, what, value):
     student, session = connect(app)
     try:
-        handles = {"speed": session.view.speed_box, "start alpha": session.view.start_sliders[0],
+        handles = {"speed": session.view.plant_scene.speed_box, "start alpha": session.view.plant_scene.start_sliders[0],
                    "lesson": session.picker, "iterations/s": session.speed_box}
         handle = handles[what]
         before = handle.value
@@ -84,7 +84,7 @@ def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, 
         wait_until(lambda: "⚠" in session.status.content, what="the refusal in the page")
         wait_until(lambda: session.frames > frames + 20, what="a second of frames")
         assert handle.value == before
-        assert session.lesson.id == "pendulum-fuzzy-q-iteration" and math.isfinite(session.view.anim_speed)
+        assert session.lesson.id == "pendulum-fuzzy-q-iteration" and math.isfinite(session.view.plant_scene.speed)
         err = capfd.readouterr().err
         assert "Traceback" not in err
         assert err.count("refused") == 1, err

@@ -23,5 +23,5 @@ def run(target: Callable, models: dict[str, Callable[[], Any]], x_train: np.ndar
         values = model(x_valid)
         mse = float(np.mean((values - y_valid) ** 2))
         train = float(np.mean((model(x_train) - y_train) ** 2))
-        yield Iterate(k=k, delta=mse, theta=getattr(model, "theta", None), label=name, values=values,
+        yield Iterate(k=k, delta=mse, theta=model.theta, label=name, values=values,
                       diagnostics={"validation_mse": mse, "training_mse": train})

@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 
 class LocalLinearRegression:
     kind = "llr"
+    theta = None  # a nonlinear regressor has no linear weights θ (the lesson shows its values)
 
     def __init__(self, low: np.ndarray, high: np.ndarray, k: int = 5):
         self.low, self.high, self.k = np.asarray(low, float), np.asarray(high, float), int(k)

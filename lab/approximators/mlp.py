@@ -11,6 +11,7 @@ import numpy as np
 
 class MLP:
     kind = "mlp"
+    theta = None  # a nonlinear regressor has no linear weights θ (the lesson shows its values)
 
     def __init__(self, low, high, hidden: int = 10, epochs: int = 500, seed: int = 0):
         self.low, self.high = np.asarray(low, float), np.asarray(high, float)

@@ -14,7 +14,7 @@ from lab.ui.views.lqr import LQRView, ScalarLQRView
 from lab.ui.views.online import ActorCriticView, OnlineView
 from lab.ui.views.state_space import StateSpaceView
 
-VIEWS: dict[str, type[View]] = {
+VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "state_space": StateSpaceView,
     "cleaning_robot": CleaningRobotView,
     "approximation": ApproximationView,

@@ -42,8 +42,8 @@ class AcrobotDesignView(StateSpaceView):
     def on_run(self, run) -> None:
         self.config = run.config
         self.system = run.exp.system  # the baseline's plant has a stronger motor
-        if self.sim is not None:
-            self.sim.set_input_limits(self.system.u_low, self.system.u_high)
+        if self.plant_scene.sim is not None:
+            self.plant_scene.sim.set_input_limits(self.system.u_low, self.system.u_high)
         super().on_run(run)
         self._label_surface()
         self.caption("/captions/policy", "energy + LQR: τ(x)" if self.baseline else "greedy policy",

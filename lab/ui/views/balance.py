@@ -40,10 +40,6 @@ class BalanceView(AnimatedPlantView):
     def policy_of(self, run):
         return run.exp.policy(run.last.K)
 
-    def _restart_animation(self) -> None:
-        super()._restart_animation()
-        self.saturation_of = None
-
     def frame(self, dt: float) -> None:
         super().frame(dt)
         run = self.run
@@ -54,15 +50,15 @@ class BalanceView(AnimatedPlantView):
         exp = run.exp
         self.panel.update(run)
         s = self.client.scene
-        self.low, self.high = exp.roa_box  # the trail is drawn on the map's own extent
-        self.map_captions("roa", exp.roa_axes, self.low, self.high, sc.SURFACE_ORIGIN)
+        lo, hi = exp.roa_box
+        self.plant_scene.set_map(exp.roa_axes, lo, hi)  # the trail is drawn on the map's own extent
+        self.map_captions("roa", exp.roa_axes, lo, hi, sc.SURFACE_ORIGIN)
         inside = exp.region_of_attraction(exp.policy(run.last.K))
         img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
         self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
         self.roa_fraction = float(inside.mean())
         names = [exp.system.state_names[i] for i in exp.roa_axes]
         swatch = '<span style="display:inline-block;width:10px;height:10px;background:rgb{}"></span>'
-        lo, hi = exp.roa_box
         legend = (f'<div style="font-size:12px">map over {names[0]} ∈ [{lo[0]:.3g}, {hi[0]:.3g}] → right, {names[1]} ∈ '
                   f'[{lo[1]:.3g}, {hi[1]:.3g}] → up, the other states at equilibrium. '
                   f'LQR: {swatch.format(STABLE)} caught, {swatch.format(UNSTABLE)} not.</div>')
@@ -157,9 +153,9 @@ class QuadrotorView(BalanceView):
             self.gizmo.position = tuple(scene_position)
 
     def _push(self) -> None:
-        if self.sim is not None:
-            self.sim.set_state(self.sim.state() + self.PUSH)
-            self.pushed_at = self.t_anim
+        sim = self.plant_scene.sim
+        if sim is not None:
+            sim.set_state(sim.state() + self.PUSH)
 
     def setpoint(self) -> np.ndarray:
         x_ref = np.zeros(len(self.system.state_names))
@@ -171,8 +167,8 @@ class QuadrotorView(BalanceView):
 
     def frame(self, dt: float) -> None:
         super().frame(dt)
-        if self.sim is not None:
-            x = self.sim.state()
+        if self.plant_scene.sim is not None:
+            x = self.plant_scene.sim.state()
             error = float(np.linalg.norm(x[:3] - self.target))
             self.flight.content = (f'<div id="flight-readout" style="font-size:12px">target ({", ".join(f"{v:.2f}" for v in self.target)}) m; '
                                    f'distance {100 * error:.1f} cm; thrusts {", ".join(f"{u:.3f}" for u in self.policy_of(self.run)(x[None])[0])} N</div>'

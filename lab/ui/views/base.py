@@ -5,15 +5,14 @@ A view is built for one lesson and removed when the learner picks another. The s
 20 times a second (inside `client.atomic()`); a view never runs the algorithm itself."""
 
 import time
-from collections import deque
 
 import numpy as np
 
-from lab.sim import MujocoPlant
 from lab.systems import PLANTS
 from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.views.html import rollout_rows, state_text
+from lab.ui.views.plant_scene import PlantScene
 
 # The tab's top-level folders, in this order whatever the tab did before (viser's default order is a counter shared
 # by every tab of the server, so a folder made later in a busy server would sort after a lesson's panels). A lesson's
@@ -109,12 +108,11 @@ class View:
 
 
 class AnimatedPlantView(View):
-    """A plant animated by MuJoCo under the run's policy, from a start the learner picks; its trail on a map.
+    """A view with a plant scene (lab/ui/views/plant_scene.py): MuJoCo under the run's policy from a start the
+    learner picks, its trail on a map, the rollout readouts from that start.
 
-    The map shows two states, `map_axes` (the plant's `roa_axes`, else the first two); a slider sets each state's start.
-
-    Subclasses add their own controls to the View folder (`_view_controls`), say what policy
-    drives the plant (`policy_of`), and draw their maps (`_draw_surfaces`); the trail goes on the map at trail_origin.
+    Subclasses add their own controls to the View folder (`_view_controls`), say what policy drives the plant
+    (`policy_of`) and draw their maps (`_draw_surfaces`); the trail goes on the map at `trail_origin`.
     """
 
     trail_origin = sc.POLICY_ORIGIN
@@ -122,45 +120,20 @@ class AnimatedPlantView(View):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        self.map_axes = list(self.system.roa_axes)
-        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
         self.shown_k = None
-        self.drawn_at = self.first_drawn_at = self.trail_at = 0.0
-        self.animate = session.animate_default
-        self.anim_speed = 1.0
-        self.start = np.array(config.evaluation.initial_state, float)
-        self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
+        self.drawn_at = self.first_drawn_at = 0.0
         self._start_rollout = self._start_rollout_key = None
         gui = self.client.gui
-        post = session.post
         with gui.add_folder("View", order=ORDER["View"]) as folder:
             self.gui.append(folder)
             self._view_controls(gui)
-            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
-            self.speed_box = gui.add_dropdown("animation speed", options=["0.25×", "0.5×", "1×", "2×", "5×", "20×"], initial_value="1×")
-            # each start slider spans the state box's width centred on the equilibrium (the acrobot's top is at π)
-            center = self.system.upright
-            half = (self.system.x_high - self.system.x_low) / 2
-            units = self.system.state_units
-            self.start_sliders = [
-                gui.add_slider(f"start {name}", min=float(center[i] - half[i]), max=float(center[i] + half[i]),
-                               step=0.001 if units[i] == "rad" else 0.01 if half[i] < 10 else 0.1,
-                               initial_value=float(self.start[i]), hint="initial state of the animation")
-                for i, name in enumerate(self.system.state_names)]
-            self.restart_button = gui.add_button("restart animation")
-        guard = session.guard
-        guard.on_update(self.animate_box, lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
-        guard.on_update(self.speed_box, lambda e: post(lambda: setattr(self, "anim_speed", float(e.target.value[:-1]))))
-        for slider in self.start_sliders:
-            guard.on_update(slider, lambda _: post(self._restart_from_sliders))
-        guard.on_update(self.restart_button, lambda _: post(self._restart_animation))
-        s = self.client.scene
-        self.sim = None if self.system.mujoco is None else MujocoPlant(self.system)
-        if self.sim is not None:
-            self.plant = sc.PlantView(s, self.sim.model, scale=self.system.scene_scale, follow=self.system.scene_follow)
-            self.put(self.plant.root)
-        self.caption("/captions/plant", f"MuJoCo {self.system.name.replace('_', ' ')}", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
-        self._restart_animation()
+            self.plant_scene = PlantScene(self, self.system, config.evaluation.initial_state, self.trail_origin,
+                                          self.loop_animation, CAPTION_Y)
+
+    @property
+    def start(self) -> np.ndarray:
+        """The animation's start, from the View folder's sliders."""
+        return self.plant_scene.start
 
     def _view_controls(self, gui) -> None:
         pass
@@ -192,21 +165,10 @@ class AnimatedPlantView(View):
     def on_run(self, run) -> None:
         super().on_run(run)
         self.shown_k = None
-        self._restart_animation()
+        self.plant_scene.restart()
 
     def _invalidate(self) -> None:
         self.shown_k = None
-
-    def _restart_from_sliders(self) -> None:
-        self.start = np.array([slider.value for slider in self.start_sliders], float)
-        self._restart_animation()
-
-    def _restart_animation(self) -> None:
-        self.trajectory = deque([self.start.copy()], maxlen=sc.TRAIL + 1)
-        self.t_anim = 0.0
-        if self.sim is not None:
-            self.sim.set_state(self.start)
-            self.plant.update(self.sim.data)
 
     # -- drawing --------------------------------------------------------------------
     def frame(self, dt: float) -> None:
@@ -220,44 +182,9 @@ class AnimatedPlantView(View):
             self.shown_k, self.drawn_at = (run.last.k, id(run)), now
             if new_run:
                 self.first_drawn_at = now
-        if self.animate:
+        if self.plant_scene.animate:
             self._step_plant(run, dt)
 
     def _step_plant(self, run, dt: float) -> None:
-        if self.sim is None:
-            return
-        policy = self.policy_of(run)
-        steps = min(int(round(dt * self.anim_speed / self.system.dt)), 100)
-        for _ in range(steps):
-            x = self.sim.state()
-            self.sim.step(policy(x[None])[0])
-            self.trajectory.append(self.sim.state())
-        self.t_anim += steps * self.system.dt
-        if self.loop_animation and self.t_anim > run.exp.config.evaluation.duration_s + 1.0:
-            self._restart_animation()
-        self.plant.update(self.sim.data)
-        if time.monotonic() - self.trail_at >= SURFACE_PERIOD_S:
-            self._draw_trajectory()
-            self.trail_at = time.monotonic()
-
-    def _draw_trajectory(self) -> None:
-        """The last TRAIL states on the policy map: a fixed number of segments, updated in place."""
-        states = np.array(self.trajectory)[:, self.map_axes]
-        units = self.system.state_units
-        center = (self.low + self.high) / 2
-        for j, axis in enumerate(self.map_axes):  # an angle is drawn at its turn nearest to the map's centre
-            if axis < len(units) and units[axis] == "rad":
-                states[:, j] = center[j] + (states[:, j] - center[j] + np.pi) % (2 * np.pi) - np.pi
-        traj = sc.normalize(states, self.low, self.high)
-        if len(traj) < 2:
-            return
-        seg = np.stack([traj[:-1], traj[1:]], axis=1)
-        seg[np.abs(np.diff(traj[:, 0])) > 0.5] = seg[-1]  # angle wrap: do not draw across the map
-        seg = np.concatenate([np.repeat(seg[:1], sc.TRAIL - len(seg), axis=0), seg])  # pad to TRAIL
-        pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2).astype(np.float32)
-        if "/policy/trajectory" in self.nodes:
-            self.nodes["/policy/trajectory"].points = pts
-        else:
-            self.put(self.client.scene.add_line_segments(
-                "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
-                position=self.trail_origin))
+        """What moves the plant each frame: the policy in closed loop (the online view replays episodes instead)."""
+        self.plant_scene.advance(self.policy_of(run), dt, run.config.evaluation.duration_s)

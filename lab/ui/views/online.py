@@ -2,19 +2,16 @@
 against fuzzy Q-iteration's return, and the latest episode replayed in MuJoCo (what the learner actually did)."""
 
 import html
-from collections import deque
 
 import numpy as np
 
 from lab.colors import to_uint8, viridis
 from lab.experiments.reference import reference_return
 from lab.ui import scene as sc
-from lab.ui.plots import Plot, Redraw, Series
 from lab.ui.views.base import ORDER
 from lab.ui.views.html import legend_html
+from lab.ui.views.learning_curve import LearningCurve
 from lab.ui.views.state_space import StateSpaceView
-
-MOVING_AVERAGE = 20
 
 
 class OnlineView(StateSpaceView):
@@ -23,13 +20,9 @@ class OnlineView(StateSpaceView):
         gui = self.client.gui
         with gui.add_folder("Learning curve", order=ORDER["lesson"] + 850) as folder:
             self.gui.append(folder)
-            self.curve = Plot(gui, "learning-curve", f"return per episode (discounted, γ = {config.gamma:g})", "episode",
-                              "return", [Series("return", "#9bb7e8", 1.0), Series(f"mean of {MOVING_AVERAGE}", "#1f4fb0", 2.0),
-                                         Series("fuzzy Q-iteration", "#27ae60", 2.0, "6 4")],
-                              x_integer=True, empty_text="no episode finished yet")
+            self.curve = LearningCurve(gui, config.gamma, "fuzzy Q-iteration")
         self.reference = None
         self.replay, self.replay_at, self.replay_of = None, 0, None
-        self.curve_redraw = Redraw()
 
     def on_run(self, run) -> None:
         super().on_run(run)
@@ -38,29 +31,20 @@ class OnlineView(StateSpaceView):
 
     def frame(self, dt: float) -> None:
         super().frame(dt)
-        run = self.run
-        if run is not None and self.curve_redraw.due(run):
-            r = np.array([e["episode_return"] for e in run.history], float)
-            k = np.arange(1, len(r) + 1, dtype=float)
-            c = np.cumsum(np.concatenate([[0.0], r]))
-            lo = np.maximum(0, np.arange(len(r)) + 1 - MOVING_AVERAGE)
-            mean = (c[1:] - c[lo]) / (np.arange(1, len(r) + 1) - lo)
-            self.curve.set(k, r, mean, np.full(len(r), self.reference))
+        if self.run is not None:
+            self.curve.update(self.run, self.reference)
 
     def _step_plant(self, run, dt: float) -> None:
         """Replay the newest finished episode's states in MuJoCo at the animation speed, then take the next one."""
-        if self.sim is None or run.last is None or run.last.trajectory is None:
+        if self.plant_scene.sim is None or run.last is None or run.last.trajectory is None:
             return
-        if self.replay is None or self.replay_at >= len(self.replay):
+        new = self.replay is None or self.replay_at >= len(self.replay)
+        if new:
             self.replay, self.replay_at, self.replay_of = run.last.trajectory, 0, run.last.k
-            self.trajectory = deque(maxlen=sc.TRAIL + 1)
-        steps = max(1, int(round(dt * self.anim_speed / run.exp.system.dt)))  # states are one control period apart
+        steps = max(1, int(round(dt * self.plant_scene.speed / run.exp.system.dt)))  # one control period apart
         chunk = self.replay[self.replay_at:self.replay_at + steps]
         self.replay_at += steps
-        self.sim.set_state(chunk[-1])
-        self.plant.update(self.sim.data)
-        self.trajectory.extend(chunk)
-        self._draw_trajectory()
+        self.plant_scene.show(chunk, new)
 
     def readout_rows(self) -> list[tuple[str, str, str]]:
         run = self.run

@@ -1,6 +1,5 @@
 """The Q-function lessons' view: MuJoCo, the V or Q(·, u) surface and the greedy policy map."""
 
-from collections import deque
 
 import numpy as np
 
@@ -54,8 +53,9 @@ class StateSpaceView(AnimatedPlantView):
     def _label_surface(self) -> None:
         where = "" if self.cut is None else " on a slice"
         self.caption("/captions/surface", f"{self.surface_name}{where}", (sc.SURFACE_ORIGIN[0], CAPTION_Y, 0))
-        self.map_captions("surface", self.map_axes, self.low, self.high, sc.SURFACE_ORIGIN)
-        self.map_captions("policy", self.map_axes, self.low, self.high, sc.POLICY_ORIGIN)
+        m = self.plant_scene
+        self.map_captions("surface", m.map_axes, m.low, m.high, sc.SURFACE_ORIGIN)
+        self.map_captions("policy", m.map_axes, m.low, m.high, sc.POLICY_ORIGIN)
 
     def _set_slice(self) -> None:
         names = list(self.system.state_names)
@@ -63,9 +63,7 @@ class StateSpaceView(AnimatedPlantView):
         if i == j:
             return  # two different states are needed; wait for the other dropdown
         self.cut = Slice((i, j), tuple(float(h.value) for h in self.slice_values))
-        self.map_axes = [i, j]
-        self.low, self.high = self.system.x_low[self.map_axes], self.system.x_high[self.map_axes]
-        self.trajectory = deque([self.trajectory[-1]], maxlen=sc.TRAIL + 1)
+        self.plant_scene.set_map([i, j], self.system.x_low[[i, j]], self.system.x_high[[i, j]])
         self._label_surface()
         self._invalidate()
 
@@ -103,7 +101,7 @@ class StateSpaceView(AnimatedPlantView):
         self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
         self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
         if self.show_centers.value and exp.basis.centers is not None and self.cut is None:
-            pts = np.column_stack([sc.normalize(exp.basis.centers, self.low, self.high), np.full(len(exp.basis.centers), 0.004)])
+            pts = np.column_stack([sc.normalize(exp.basis.centers, self.plant_scene.low, self.plant_scene.high), np.full(len(exp.basis.centers), 0.004)])
             self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
                                                 point_shape="circle", position=sc.POLICY_ORIGIN))
         else:

@@ -1,0 +1,21 @@
+"""The mechanism behind the lab's registries (PLANTS, ALGORITHMS, VIEWS): names → entries, each added once."""
+
+from typing import Any
+
+
+class Registry(dict[str, Any]):
+    """A dict of entries by their `name`; `add` refuses a name twice, `remove` forgets one (tests, plug-ins)."""
+
+    def __init__(self, what: str):
+        super().__init__()
+        self.what = what
+
+    def add(self, entry, name: str | None = None):
+        name = entry.name if name is None else name
+        if name in self:
+            raise ValueError(f"{self.what} {name!r} is registered twice")
+        self[name] = entry
+        return entry
+
+    def remove(self, name: str) -> None:
+        self.pop(name, None)

@@ -1,0 +1,125 @@
+"""The plant scene, a part of the views that show a MuJoCo plant: the plant animated under the run's policy
+from a start the learner sets, and its trail on a 2-D map beside it."""
+
+import time
+from collections import deque
+
+import numpy as np
+
+from lab.sim import MujocoPlant
+from lab.ui import scene as sc
+
+TRAIL_PERIOD_S = 0.2  # the trail is re-sent at most 5 times a second; the plant moves at the frame rate
+SPEEDS = ["0.25×", "0.5×", "1×", "2×", "5×", "20×"]
+
+
+class PlantScene:
+    """The view's plant in MuJoCo (none for a plant without an MJCF) and its animation controls.
+
+    Made inside the view's "View" folder: it adds "animate plant", "animation speed", a start slider per
+    state (each spanning the state box's width around the equilibrium) and "restart animation". Its scene
+    nodes belong to the view (they go when the view goes). The trail shows the states `map_axes` on the map
+    at `trail_origin`, over [low, high].
+    """
+
+    def __init__(self, view, system, start, trail_origin, loop: bool = True, caption_y: float = -0.72):
+        self.view, self.system, self.trail_origin, self.loop = view, system, trail_origin, loop
+        self.start = np.array(start, float)
+        self.map_axes = list(system.roa_axes)
+        self.low, self.high = system.x_low[self.map_axes], system.x_high[self.map_axes]
+        self.animate, self.speed = view.session.animate_default, 1.0
+        self.t_anim = self.trail_at = 0.0
+        self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
+        gui, post, guard = view.client.gui, view.session.post, view.session.guard
+        self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
+        self.speed_box = gui.add_dropdown("animation speed", options=SPEEDS, initial_value="1×")
+        center, half, units = system.upright, (system.x_high - system.x_low) / 2, system.state_units
+        self.start_sliders = [
+            gui.add_slider(f"start {name}", min=float(center[i] - half[i]), max=float(center[i] + half[i]),
+                           step=0.001 if units[i] == "rad" else 0.01 if half[i] < 10 else 0.1,
+                           initial_value=float(self.start[i]), hint="initial state of the animation")
+            for i, name in enumerate(system.state_names)]
+        self.restart_button = gui.add_button("restart animation")
+        guard.on_update(self.animate_box, lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
+        guard.on_update(self.speed_box, lambda e: post(lambda: setattr(self, "speed", float(e.target.value[:-1]))))
+        for slider in self.start_sliders:
+            guard.on_update(slider, lambda _: post(self.restart_from_sliders))
+        guard.on_update(self.restart_button, lambda _: post(self.restart))
+        self.sim = None if system.mujoco is None else MujocoPlant(system)
+        if self.sim is not None:
+            self.plant = sc.PlantView(view.client.scene, self.sim.model, scale=system.scene_scale,
+                                      follow=system.scene_follow)
+            view.put(self.plant.root)
+        view.caption("/captions/plant", f"MuJoCo {system.name.replace('_', ' ')}", (sc.PLANT_ORIGIN[0], caption_y, 0))
+        self.restart()
+
+    # -- the animation ------------------------------------------------------------------
+    def restart_from_sliders(self) -> None:
+        self.start = np.array([slider.value for slider in self.start_sliders], float)
+        self.restart()
+
+    def restart(self) -> None:
+        self.trajectory = deque([self.start.copy()], maxlen=sc.TRAIL + 1)
+        self.t_anim = 0.0
+        if self.sim is not None:
+            self.sim.set_state(self.start)
+            self.plant.update(self.sim.data)
+
+    def advance(self, policy, dt: float, duration_s: float) -> None:
+        """Step MuJoCo under the policy for dt of wall time at the chosen speed (at most 100 samples a frame);
+        start again after the rollout's duration and a second (when the view loops)."""
+        if self.sim is None:
+            return
+        steps = min(int(round(dt * self.speed / self.system.dt)), 100)
+        for _ in range(steps):
+            x = self.sim.state()
+            self.sim.step(policy(x[None])[0])
+            self.trajectory.append(self.sim.state())
+        self.t_anim += steps * self.system.dt
+        if self.loop and self.t_anim > duration_s + 1.0:
+            self.restart()
+        self.plant.update(self.sim.data)
+        if time.monotonic() - self.trail_at >= TRAIL_PERIOD_S:
+            self.draw_trail()
+            self.trail_at = time.monotonic()
+
+    def show(self, states: np.ndarray, new: bool = False) -> None:
+        """Put the plant at the last of `states` and add them to the trail (a replay of recorded states)."""
+        if self.sim is None:
+            return
+        if new:
+            self.trajectory = deque(maxlen=sc.TRAIL + 1)
+        self.sim.set_state(states[-1])
+        self.plant.update(self.sim.data)
+        self.trajectory.extend(states)
+        self.draw_trail()
+
+    # -- the trail on the map ---------------------------------------------------------------
+    def set_map(self, axes, low, high) -> None:
+        """The map the trail is drawn on: its two states and their ranges (a change of states restarts the trail)."""
+        if list(axes) != self.map_axes and self.trajectory:
+            self.trajectory = deque([self.trajectory[-1]], maxlen=sc.TRAIL + 1)
+        self.map_axes, self.low, self.high = list(axes), np.asarray(low, float), np.asarray(high, float)
+
+    def draw_trail(self) -> None:
+        """The last TRAIL states on the map: a fixed number of segments, updated in place."""
+        states = np.array(self.trajectory)[:, self.map_axes]
+        units = self.system.state_units
+        center = (self.low + self.high) / 2
+        for j, axis in enumerate(self.map_axes):  # an angle is drawn at its turn nearest to the map's centre
+            if units[axis] == "rad":
+                states[:, j] = center[j] + (states[:, j] - center[j] + np.pi) % (2 * np.pi) - np.pi
+        traj = sc.normalize(states, self.low, self.high)
+        if len(traj) < 2:
+            return
+        seg = np.stack([traj[:-1], traj[1:]], axis=1)
+        seg[np.abs(np.diff(traj[:, 0])) > 0.5] = seg[-1]  # angle wrap: do not draw across the map
+        seg = np.concatenate([np.repeat(seg[:1], sc.TRAIL - len(seg), axis=0), seg])  # pad to TRAIL
+        pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2).astype(np.float32)
+        nodes = self.view.nodes
+        if "/policy/trajectory" in nodes:
+            nodes["/policy/trajectory"].points = pts
+        else:
+            self.view.put(self.view.client.scene.add_line_segments(
+                "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
+                position=self.trail_origin))
