@@ -34,7 +34,7 @@ def one_of(registry, what: str, value: str) -> str:
     if value not in registry:
         close = difflib.get_close_matches(value, list(registry), n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ValueError(f"unknown {what} {value!r}{hint}; allowed: {', '.join(registry)}")
+        raise ValueError(f"unknown {what}{hint}; allowed: {', '.join(registry)} (got {value!r})")
     return value
 
 

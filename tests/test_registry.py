@@ -115,10 +115,10 @@ def test_a_plant_and_an_algorithm_added_through_the_registries_run_a_lesson(toy,
 
 def test_the_config_takes_its_names_from_the_registries(toy):
     assert "toy_value_iteration" in choices("algorithm.name") and "toy_chain" in choices("system")
-    with pytest.raises(ConfigError, match="algorithm.name: unknown algorithm 'fuzy_q_iteration' "
-                                          r"\(did you mean 'fuzzy_q_iteration'\?\)"):
+    with pytest.raises(ConfigError, match=r"algorithm.name: unknown algorithm \(did you mean 'fuzzy_q_iteration'\?\); "
+                                          r"allowed: .*lspi.* \(got 'fuzy_q_iteration'\)$"):
         make_config({"system": "pendulum", "algorithm": {"name": "fuzy_q_iteration"}})
-    with pytest.raises(ConfigError, match="system: unknown plant 'pendulumm'"):
+    with pytest.raises(ConfigError, match="system: unknown plant .*got 'pendulumm'"):
         make_config({"system": "pendulumm", "algorithm": {"name": "fuzzy_q_iteration"}})
 
 
