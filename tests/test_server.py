@@ -75,13 +75,14 @@ def test_sigterm_finishes_every_tabs_run_and_a_restart_takes_the_same_port(tmp_p
     try:
         students = [Student(f"http://127.0.0.1:{port}") for _ in range(2)]
         runs = tmp_path / "runs"
-        wait_until(lambda: runs.exists() and len(list(runs.iterdir())) >= 2, what="a run for each tab")
+        wait_until(lambda: runs.exists() and len(list(runs.glob("tab*/*"))) >= 2, what="a run for each tab")
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert proc.returncode == 143 and "Traceback" not in err, err
-    folders = list(runs.iterdir())
+    assert "recordings: " in err and " MB in " in err  # the disk use, said at exit
+    folders = list(runs.glob("tab*/*"))
     assert len(folders) >= 2
     for folder in folders:
         complete_run(folder)

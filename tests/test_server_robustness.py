@@ -115,7 +115,7 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     student.close()
     assert session.closed.wait(30), "the session's thread ends when its tab closes"
-    unfinished = [sorted(p.name for p in run.iterdir()) for run in app.runs_dir.iterdir()
+    unfinished = [sorted(p.name for p in run.iterdir()) for run in app.runs_dir.glob("tab*/*")
                   if sorted(p.name for p in run.iterdir()) != ["params.npz", "run.rrd", "summary.json"]]
     assert not unfinished, f"every run folder holds a finished run: {unfinished}"
 
@@ -158,7 +158,7 @@ def test_a_full_runs_folder_is_reported_beside_the_control_and_the_server_goes_o
         ballast.unlink()
         student.send_value(control_handle(session, "gamma"), 0.96)
         wait_until(lambda: session.run is not first and session.config.gamma == 0.96, what="a run once there is room")
-        assert not [p for p in (small_disk / "runs").iterdir() if not any(p.iterdir())], "no empty run folders"
+        assert not [p for p in (small_disk / "runs").glob("tab*/*") if not any(p.iterdir())], "no empty run folders"
     finally:
         if student is not None:
             student.close()

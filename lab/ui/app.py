@@ -13,6 +13,7 @@ import viser
 
 from lab.config import ConfigError
 from lab.lessons import DEFAULT_LESSON, all_lessons
+from lab.retention import MB, RunStore
 from lab.ui.session import Session
 from lab.ui.views import VIEWS, view_name
 
@@ -52,7 +53,8 @@ def check_address(host: str, port: int) -> None:
 
 class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
-                 runs_dir: Path = Path("runs"), animate: bool = True):
+                 runs_dir: Path = Path("runs"), animate: bool = True, session_disk_mb: float = 200,
+                 disk_mb: float = 2000):
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
             name = view_name(item, item.experiment_config())
@@ -63,6 +65,7 @@ class LabApp:
             raise ValueError(f"unknown lesson {lesson!r}; known lessons: {', '.join(self.lessons)}")
         check_address(host, port)
         self.default_lesson, self.runs_dir, self.animate = lesson, Path(runs_dir), animate
+        self.store = RunStore(self.runs_dir, int(session_disk_mb * MB), int(disk_mb * MB))
         self.server = viser.ViserServer(host=host, port=port, label="Bellman Lab", verbose=False)
         if self.server.get_port() != port:
             served = self.server.get_port()
@@ -82,7 +85,7 @@ class LabApp:
         return f"http://{host}:{self.port}"
 
     def _connect(self, client) -> None:
-        session = Session(client, self.lessons, self.default_lesson, self.runs_dir, self.animate)
+        session = Session(client, self.lessons, self.default_lesson, self.store, self.animate)
         with self._lock:
             self.sessions[client.client_id] = session
 

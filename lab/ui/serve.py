@@ -13,6 +13,16 @@ from lab import signals
 from lab.lessons import DEFAULT_LESSON
 
 
+def positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a number of megabytes, e.g. 200 (got {text!r})") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number of megabytes (got {text})")
+    return value
+
+
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
     parser = parser or argparse.ArgumentParser(prog="server.py", description="Serve Bellman Lab in the browser")
     parser.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
@@ -20,6 +30,10 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--lesson", default=DEFAULT_LESSON, help=f"lesson a new tab opens (default {DEFAULT_LESSON})")
     parser.add_argument("--runs-dir", type=Path, default=Path("runs"), help="where each run's recording goes")
     parser.add_argument("--no-animation", action="store_true", help="start tabs with the plant animation off")
+    parser.add_argument("--session-disk-mb", type=positive, default=200, metavar="MB",
+                        help="recordings one tab may keep on disk (default 200); over it its oldest unkept runs go")
+    parser.add_argument("--disk-mb", type=positive, default=2000, metavar="MB",
+                        help="recordings all tabs together may keep (default 2000); runs marked 'keep' never go")
     return parser
 
 
@@ -30,12 +44,13 @@ def serve(args) -> int:
 
     try:
         runs_dir = prepare_runs_dir(args.runs_dir)
-        app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation)
+        app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation,
+                     session_disk_mb=args.session_disk_mb, disk_mb=args.disk_mb)
     except (PortInUse, ValueError, ConfigError, OutputError) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
-    print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/; Ctrl-C stops)",
-          flush=True)
+    print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/<tab>/, at most "
+          f"{args.session_disk_mb:g} MB a tab and {args.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
     code = 0
     try:
         while True:
@@ -46,6 +61,7 @@ def serve(args) -> int:
     finally:
         with signals.deferred_signals():
             app.stop()
+            print(f"recordings: {app.store.usage()} under {runs_dir}/", file=sys.stderr, flush=True)
     return code
 
 

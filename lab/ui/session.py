@@ -15,7 +15,6 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from lab.algorithms.errors import AlgorithmError
 from lab.config import ConfigError
 from lab.lessons import Lesson
 from lab.narrative import to_html
+from lab.retention import RunStore
 from lab.runner import Run, default_out_dir
 from lab.systems import PLANTS
 from lab.ui import scene as sc
@@ -78,10 +78,11 @@ STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 
 
 class Session:
-    def __init__(self, client, lessons: dict, lesson_id: str, runs_dir: Path, animate: bool = True):
+    def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, animate: bool = True):
         self.client = client
         self.lessons = lessons
-        self.runs_dir = Path(runs_dir)
+        self.store = store
+        self.runs_dir = store.session_dir(f"tab{client.client_id}")  # this tab's runs, under the disk budget
         self.animate_default = animate
         self.commands: queue.Queue[Callable[[], None]] = queue.Queue()
         self.closing = threading.Event()
@@ -144,7 +145,29 @@ class Session:
                     self.run.close()
                 except OSError as err:
                     print(f"lab: tab {self.client.client_id}: {err}", file=sys.stderr)
+                finally:
+                    self._release(self.run)
             self.closed.set()
+
+    def _release(self, run: Run) -> None:
+        """A run the tab no longer shows (superseded, or the tab closed) joins the disk budget."""
+        self.store.end(run.out_dir)
+        self._enforce_budget()
+
+    def _enforce_budget(self) -> None:
+        """Over the disk budget, the oldest recordings that are neither kept nor shown in a tab are deleted."""
+        try:
+            self.store.enforce()
+        except OSError as err:
+            print(f"lab: tab {self.client.client_id}: could not apply the disk budget: {err}", file=sys.stderr)
+
+    def _keep_changed(self, event) -> None:  # viser thread
+        kept = bool(event.target.value)
+        self.post(lambda: self._keep(kept))
+
+    def _keep(self, kept: bool) -> None:
+        if self.run is not None and self.run.out_dir.exists():
+            self.store.keep(self.run.out_dir, kept)
 
     def _guarded(self, fn: Callable[[], None]) -> None:
         """Run one piece of the session's work; a failure is reported in the page, the session lives on.
@@ -184,6 +207,8 @@ class Session:
             self.play_button = gui.add_button("Pause", hint="pause or resume the algorithm")
             self.step_button = gui.add_button("Step", hint="one iterate (pauses)")
             self.reset_button = gui.add_button("Reset", hint="start the run again from scratch")
+            self.keep_box = gui.add_checkbox("keep this run", False, hint="exempt this run's recording from the "
+                                             "disk budget (over it, the oldest recordings not kept are deleted)")
             self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
                                               hint="how fast the algorithm runs, so that you can watch it converge")
             self.readout = gui.add_html("")
@@ -204,6 +229,7 @@ class Session:
         guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
         guard.on_update(self.step_button, lambda _: self.post(self._step_once))
         guard.on_update(self.reset_button, lambda _: self.post(self._restart))
+        guard.on_update(self.keep_box, self._keep_changed)
         guard.on_update(self.speed_box, lambda e: self.post(lambda: self._set_speed(e.target.value)))
         self._load(lesson_id)
 
@@ -320,6 +346,7 @@ class Session:
         tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
         try:
             run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
+            self.store.begin(run.out_dir)
         except STOPS as err:  # OSError: the runs folder is full or unwritable
             return self._refused(self._explain(err, config))
         except Exception as err:
@@ -328,10 +355,15 @@ class Session:
             first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
         except Exception as err:
             self._finish_quietly(run, interrupted=True)
+            self._release(run)
             return self._refused(self._explain(err, config) if isinstance(err, STOPS) else self._bug(err))
-        if self.run is not None:
-            self._finish_quietly(self.run, interrupted=True)
+        old = self.run
+        if old is not None:
+            self._finish_quietly(old, interrupted=True)
         self.run, self.config = run, config
+        if old is not None:
+            self._release(old)
+        self.keep_box.value = False  # a new run is not kept until the learner says so
         self.runs_started += 1
         self.started_at = time.monotonic()
         self.credit = 0.0
@@ -351,6 +383,8 @@ class Session:
             run.finish(interrupted=interrupted)
         except OSError as err:
             self.status.content = f"⚠ {html.escape(str(err))}"
+        finally:
+            self._enforce_budget()
 
     def _explain(self, err: BaseException, config) -> str:
         """An algorithm's typed stop in words; shown beside the control that can avoid it, when the page has it."""
