@@ -67,8 +67,10 @@ def test_a_tab_over_its_budget_keeps_the_run_it_shows_and_the_one_it_kept(tmp_pa
     from student import Student
 
     from lab.ui.app import LabApp
+    from lab.ui.limits import Limits
 
-    app = LabApp(port=free_port(), runs_dir=tmp_path / "runs", animate=False, session_disk_mb=0.001)  # ≈ 1 kB
+    app = LabApp(port=free_port(), runs_dir=tmp_path / "runs", animate=False,
+                 limits=Limits(session_disk_mb=0.001))  # ≈ 1 kB
     student = None
     try:
         before = set(app.sessions)

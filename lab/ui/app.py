@@ -14,6 +14,7 @@ import viser
 from lab.config import ConfigError
 from lab.lessons import DEFAULT_LESSON, all_lessons
 from lab.retention import MB, RunStore
+from lab.ui.limits import Limits
 from lab.ui.session import Session
 from lab.ui.views import VIEWS, view_name
 
@@ -53,8 +54,7 @@ def check_address(host: str, port: int) -> None:
 
 class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
-                 runs_dir: Path = Path("runs"), animate: bool = True, session_disk_mb: float = 200,
-                 disk_mb: float = 2000):
+                 runs_dir: Path = Path("runs"), animate: bool = True, limits: Limits = Limits()):
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
             name = view_name(item, item.experiment_config())
@@ -65,7 +65,9 @@ class LabApp:
             raise ValueError(f"unknown lesson {lesson!r}; known lessons: {', '.join(self.lessons)}")
         check_address(host, port)
         self.default_lesson, self.runs_dir, self.animate = lesson, Path(runs_dir), animate
-        self.store = RunStore(self.runs_dir, int(session_disk_mb * MB), int(disk_mb * MB))
+        self.limits = limits
+        self.store = RunStore(self.runs_dir, int(limits.session_disk_mb * MB), int(limits.disk_mb * MB))
+        self.turned_away = 0  # tabs refused because the class was full (--max-sessions)
         self.server = viser.ViserServer(host=host, port=port, label="Bellman Lab", verbose=False)
         if self.server.get_port() != port:
             served = self.server.get_port()
@@ -85,7 +87,16 @@ class LabApp:
         return f"http://{host}:{self.port}"
 
     def _connect(self, client) -> None:
-        session = Session(client, self.lessons, self.default_lesson, self.store, self.animate)
+        with self._lock:
+            full = len(self.sessions) >= self.limits.max_sessions
+            if full:
+                self.turned_away += 1
+        if full:
+            client.gui.add_markdown(f"**This lab is full**: it serves at most {self.limits.max_sessions} tabs at once "
+                                    "(the teacher's --max-sessions). Close another tab of the lab, or ask the teacher; "
+                                    "then reload this page.")
+            return
+        session = Session(client, self.lessons, self.default_lesson, self.store, self.animate, self.limits)
         with self._lock:
             self.sessions[client.client_id] = session
 

@@ -22,11 +22,13 @@ from lab.algorithms.errors import AlgorithmError
 from lab.config import ConfigError
 from lab.lessons import Lesson
 from lab.narrative import to_html
+from lab.registry import GRID_BASES, estimate
 from lab.retention import RunStore
 from lab.runner import Run, default_out_dir
 from lab.systems import PLANTS
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
+from lab.ui.limits import Limits
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Redraw, Series
 from lab.ui.views import ORDER, View, view_for
@@ -38,15 +40,18 @@ SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
 
 
-def check_page_cap(lesson, config) -> None:
-    """The page keeps runs live: a lesson may cap the basis grid below what `lab run` accepts."""
+def check_page_cap(lesson, config, limits: Limits = Limits()) -> None:
+    """The page keeps runs live: the lesson and the server (--max-grid-points) may cap the basis grid below what
+    `lab run` accepts."""
     n = int(np.prod(config.approximator.grid))
-    if config.approximator.type in ("tabular", "interpolation", "rbf", "tiles") and n > lesson.page_max_grid_points:
-        raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; this lesson's page "
-                          f"allows at most {lesson.page_max_grid_points} (run larger grids with `lab run`)")
+    cap = min(lesson.page_max_grid_points, limits.max_grid_points)
+    if config.approximator.type in GRID_BASES and n > cap:
+        whose = "this lesson's page" if cap == lesson.page_max_grid_points else "this server (--max-grid-points)"
+        raise ConfigError(f"approximator.grid: {config.approximator.grid} has {n} points; {whose} allows at most "
+                          f"{cap} (run larger grids with `lab run`)")
 
 
-def merge_changes(lesson, overrides: dict, staged: dict):
+def merge_changes(lesson, overrides: dict, staged: dict, limits: Limits = Limits()):
     """Apply staged control values one by one on top of the accepted overrides.
 
     Each value must be one the lesson's control offers (its min/max, its options: checked here, at
@@ -65,7 +70,7 @@ def merge_changes(lesson, overrides: dict, staged: dict):
             except ValueError as err:
                 raise ConfigError(f"{key}: {err}") from None
             candidate = lesson.experiment_config({**accepted, key: value})
-            check_page_cap(lesson, candidate)
+            check_page_cap(lesson, candidate, limits)
         except ConfigError as err:
             errors[key] = str(err)
             continue
@@ -78,8 +83,12 @@ STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 
 
 class Session:
-    def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, animate: bool = True):
+    def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, animate: bool = True,
+                 limits: Limits = Limits()):
         self.client = client
+        self.limits = limits
+        self.compute_s = 0.0  # seconds the current run has computed (its steps), against limits.max_run_s
+        self.started_by: list[str] = []  # the controls whose change started the current run
         self.lessons = lessons
         self.store = store
         self.runs_dir = store.session_dir(f"tab{client.client_id}")  # this tab's runs, under the disk budget
@@ -314,7 +323,7 @@ class Session:
         if not self.pending or (now - self.pending_at < DEBOUNCE_S and now - self.started_at < DEBOUNCE_S):
             return
         staged, self.pending = self.pending, {}
-        accepted, config, errors = merge_changes(self.lesson, self.overrides, staged)
+        accepted, config, errors = merge_changes(self.lesson, self.overrides, staged, self.limits)
         for key in staged:
             if key in errors:
                 self._show_error(key, errors[key])
@@ -324,6 +333,7 @@ class Session:
             reason = self._start_run(config)
             if reason is None:
                 self.overrides = accepted
+                self.started_by = [key for key in staged if key not in errors]
             else:
                 for key in staged:
                     if key not in errors:
@@ -351,6 +361,7 @@ class Session:
             return self._refused(self._explain(err, config))
         except Exception as err:
             return self._refused(self._bug(err))
+        t0 = time.perf_counter()
         try:
             first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
         except Exception as err:
@@ -361,6 +372,7 @@ class Session:
         if old is not None:
             self._finish_quietly(old, interrupted=True)
         self.run, self.config = run, config
+        self.compute_s, self.started_by = time.perf_counter() - t0, []
         if old is not None:
             self._release(old)
         self.keep_box.value = False  # a new run is not kept until the learner says so
@@ -419,6 +431,7 @@ class Session:
             self._step(run)
 
     def _step(self, run: Run) -> None:
+        t0 = time.perf_counter()
         try:
             it = run.step()
         except Exception as err:
@@ -427,10 +440,26 @@ class Session:
             reason = self._explain(err, run.config) if isinstance(err, STOPS) else self._bug(err)
             self.status.content = f"⚠ the algorithm stopped: {html.escape(reason)}"
             return
+        self.compute_s += time.perf_counter() - t0
         if it is not None:
             self.view.on_iterate(it)
+        if not run.stopped and self.compute_s > self.limits.max_run_s:
+            self._over_time(run)
         if run.stopped:
             self._finish_quietly(run)
+
+    def _over_time(self, run: Run) -> None:
+        """The run has computed longer than the server allows: it stops, its recording is closed (as interrupted)."""
+        run.stopped = True
+        self._finish_quietly(run, interrupted=True)
+        driver = estimate(run.config).time_driver
+        message = (f"the run stopped after {self.compute_s:.0f} s of computing, this server's limit per run "
+                   f"(--max-run-s {self.limits.max_run_s:g}); its recording is closed. To finish sooner, make "
+                   f"smaller: {driver}")
+        for key in self.started_by:
+            if key in self.controls:
+                self.controls[key].show_error(labelled(self.controls[key].label, key, message))
+        self.status.content = f"⚠ {html.escape(message)}"
 
     def _step_once(self) -> None:
         self.playing = False
