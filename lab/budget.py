@@ -98,14 +98,19 @@ def policy_gradient_cost(config, system) -> Estimate:
                     f"{steps} steps")
 
 
-def lqr_learner_cost(config, system) -> Estimate:
-    """Model-free LQR learners: least squares over samples_per_iter transitions of (n + m)² features."""
+def lqr_learner_cost(config, system, actor_steps: int = 0) -> Estimate:
+    """Model-free LQR learners: least squares over samples_per_iter transitions of (n + m)² features (and HDP's
+    actor steps)."""
     max_iter, c = config.algorithm.max_iter, config.lqr
     n = len(system.x_low) + len(system.input_names)
-    per_iter = c.samples_per_iter * n ** 4 + (c.actor_steps if config.algorithm.name == "hdp" else 0) * n ** 2
+    per_iter = c.samples_per_iter * n ** 4 + actor_steps * n ** 2
     return Estimate(HISTORY_BYTES * max_iter + 8.0 * c.samples_per_iter * n ** 2, max_iter * per_iter / FLOPS,
                     f"lqr.samples_per_iter ({c.samples_per_iter})",
                     f"algorithm.max_iter ({max_iter}) iterations × lqr.samples_per_iter ({c.samples_per_iter})")
+
+
+def hdp_cost(config, system) -> Estimate:
+    return lqr_learner_cost(config, system, actor_steps=config.lqr.actor_steps)
 
 
 def matrix_cost(config, system) -> Estimate:

@@ -40,11 +40,12 @@ from lab.algorithms.errors import (
 )
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Schedule
+from lab.approximators import BASES
 from lab.names import Registry
 from lab.systems import PLANTS
 
-GRID_BASES = ("tabular", "interpolation", "rbf", "tiles")  # bases built on approximator.grid, one size per state
-LINEAR_BASES = ("interpolation", "rbf", "tiles")
+GRID_BASES = tuple(BASES)  # every linear basis is built on approximator.grid, one size per state
+ONLINE_BASES = ("interpolation", "rbf", "tiles")  # the bases with a one-state fast path (`weights_one`)
 
 
 @dataclass(frozen=True)
@@ -56,9 +57,9 @@ class Needs:
 
 
 LINEAR_MODEL = Needs("a plant with a linear model", lambda p: p.linearizable)
-LINEAR_PLANT = Needs("a linear plant (scalar, aircraft, double_integrator)", lambda p: p.linear)
+LINEAR_PLANT = Needs("a linear plant", lambda p: p.linear)
 NONLINEAR_PLANT = Needs("a nonlinear plant (the linear ones are the LQR family's)", lambda p: not p.linear)
-TARGET_FUNCTION = Needs("a target function (rosenbrock)", lambda p: callable(p) and not p.input_names)
+TARGET_FUNCTION = Needs("a target function", lambda p: callable(p) and not p.input_names)
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,12 @@ class Algorithm:
     experiment: str | None = None  # another experiment class than its family's
     cost: Callable[[Any, Any], budget.Estimate] | None = None  # another estimate than its family's
     remedies: tuple[tuple[type[AlgorithmError], str], ...] = ()  # (error, the config key that can avoid it)
+    policy: str = "greedy"  # how an iterate acts: greedy in its Q-function, or "actor" (θ = critic and actor)
+    plots: tuple[str, ...] = ()  # the page's extra session charts (e.g. "changes": greedy actions changed)
+
+    def estimate(self, config, plant) -> budget.Estimate:
+        """What a run of this config may cost (memory, time), before it starts."""
+        return (self.cost or self.family.cost)(config, plant)
 
     def remedy(self, err: AlgorithmError) -> str | None:
         """The config key a learner can change to avoid `err` (None if none is known)."""
@@ -114,7 +121,7 @@ class Algorithm:
             raise ValueError(f"gamma: must be in (0, 1] for the LQR family (got {config.gamma})")
         self.family.check(config, plant)
         self.check(config, plant)
-        budget.check((self.cost or self.family.cost)(config, plant))
+        budget.check(self.estimate(config, plant))
 
 
 def either(names) -> str:
@@ -241,7 +248,7 @@ register(Algorithm("fitted_q_iteration", BATCH,
                    bases=GRID_BASES, needs=(NONLINEAR_PLANT,), remedies=((NoData, "samples"),),
                    doc="fitted Q-iteration on sampled transitions"))
 register(Algorithm("lspi", BATCH, lambda e, rng: lspi.run(e.problem, e.basis, e.transitions(rng)),
-                   bases=GRID_BASES, needs=(NONLINEAR_PLANT,), remedies=((NoData, "samples"),),
+                   bases=GRID_BASES, needs=(NONLINEAR_PLANT,), remedies=((NoData, "samples"),), plots=("changes",),
                    doc="least-squares policy iteration (LSTD-Q)"))
 register(Algorithm("function_approximation", APPROXIMATION,
                    lambda e, rng: function_approximation.run(e.system, e.models(), e.training_points(rng),
@@ -251,17 +258,17 @@ register(Algorithm("q_learning", ONLINE,
                    lambda e, rng: td_control.q_learning(e.environment, e.basis, e.problem.actions, e.config.gamma,
                                                         rng=rng, replay_batch=e.config.online.replay_batch
                                                         if e.config.online.replay else 0, **_td_schedules(e)),
-                   view="online", bases=LINEAR_BASES, plants=("pendulum",), doc="approximate Q-learning"))
+                   view="online", bases=ONLINE_BASES, plants=("pendulum",), doc="approximate Q-learning"))
 register(Algorithm("sarsa", ONLINE,
                    lambda e, rng: td_control.sarsa(e.environment, e.basis, e.problem.actions, e.config.gamma,
                                                    rng=rng, **_td_schedules(e)),
-                   view="online", bases=LINEAR_BASES, plants=("pendulum",), check=_no_replay,
+                   view="online", bases=ONLINE_BASES, plants=("pendulum",), check=_no_replay,
                    doc="approximate SARSA"))
 register(Algorithm("actor_critic", ONLINE,
                    lambda e, rng: actor_critic.run(e.environment, e.basis, e.config.gamma,
                                                    Schedule(e.config.online.alpha_critic),
                                                    Schedule(e.config.online.alpha_actor), e.config.online.sigma, rng),
-                   view="actor_critic", bases=("rbf",), plants=("pendulum",),
+                   view="actor_critic", bases=("rbf",), plants=("pendulum",), policy="actor",
                    doc="actor-critic with a Gaussian policy on normalized RBFs"))
 register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,),
                    doc="the discounted Riccati solution"))
@@ -282,7 +289,7 @@ register(Algorithm("lqr_q_learning", LQR,
 register(Algorithm("hdp", LQR,
                    lambda e, rng: adp_lqr.hdp(e.measure, e.B, actor_steps=e.config.lqr.actor_steps,
                                               **_learner(e, rng)),
-                   view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.lqr_learner_cost,
+                   view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.hdp_cost,
                    remedies=((AlgorithmError, "lqr.noise"),), doc="heuristic dynamic programming"))
 register(Algorithm("reinforce", LQR, _reinforce, view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT),
                    cost=budget.policy_gradient_cost, remedies=((Diverged, "online.alpha"),),
@@ -293,5 +300,4 @@ register(Algorithm("energy_swing_up", BASELINE, _swing_up, view="acrobot_design"
 
 def estimate(config) -> budget.Estimate:
     """What a run of this config may cost (memory, time), as its algorithm's entry estimates it."""
-    spec = ALGORITHMS[config.algorithm.name]
-    return (spec.cost or spec.family.cost)(config, PLANTS[config.system]())
+    return ALGORITHMS[config.algorithm.name].estimate(config, PLANTS[config.system]())

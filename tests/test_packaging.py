@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -15,7 +16,10 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.mark.slow
 def test_the_wheel_installed_outside_the_checkout_runs_a_lesson_and_loads_every_model(tmp_path):
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(ROOT), "-w", str(wheels)],
+    source = tmp_path / "source"  # a copy: building writes build/ and *.egg-info into the tree it builds
+    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "build", "runs", "*.egg-info",
+                                                                "__pycache__", ".*_cache", "test-artifacts"))
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(source), "-w", str(wheels)],
                    check=True, capture_output=True, text=True, timeout=600)
     wheel = next(wheels.glob("bellman_lab-*.whl"))
     # A fresh venv whose only lab is the wheel's; the dependencies are this environment's, seen through a .pth

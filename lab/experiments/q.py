@@ -65,7 +65,7 @@ class QExperiment(Experiment):
     @property
     def is_actor_critic(self) -> bool:
         """The iterate's θ holds a critic and an actor (not a Q-function)."""
-        return self.config.algorithm.name == "actor_critic"
+        return self.config.spec.policy == "actor"
 
     def policy(self, theta: np.ndarray):
         """The run's deterministic policy: the actor for actor-critic, else greedy in Q̂."""

@@ -1,13 +1,43 @@
-"""What a teacher bounds for a class on one server (server.py's flags), with defaults that keep a 2-core machine
-responsive."""
+"""What a teacher bounds for a class on one server, with defaults that keep a 2-core machine responsive.
 
-from dataclasses import dataclass
+The server's flags (--max-grid-points, --max-run-s, …) are these fields, their bounds and help texts.
+"""
+
+import argparse
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 
-@dataclass(frozen=True)
-class Limits:
-    max_grid_points: int = 40_000  # the largest basis grid a page accepts (a lesson may allow fewer)
-    max_run_s: float = 120.0  # seconds of computing one run may take; then it stops, its recording closed
-    max_sessions: int = 60  # open tabs; one more is told the class is full
-    session_disk_mb: float = 200.0  # recordings one tab may keep on disk
-    disk_mb: float = 2000.0  # recordings all tabs together may keep
+class Limits(BaseModel):
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
+
+    max_grid_points: int = Field(40_000, ge=4, description="largest basis grid a page accepts (a lesson may allow "
+                                 "fewer)")
+    max_run_s: float = Field(120.0, gt=0, description="seconds of computing one run may take in the page; then it "
+                             "stops with a message, its recording closed")
+    max_sessions: int = Field(60, ge=1, description="tabs served at once; one more is told the lab is full")
+    session_disk_mb: float = Field(200.0, gt=0, description="MB of recordings one tab may keep; over it, its oldest "
+                                   "runs not kept go")
+    disk_mb: float = Field(2000.0, gt=0, description="MB of recordings all tabs together may keep; runs marked "
+                           "'keep this run' never go")
+
+
+def flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def add_flags(parser: argparse.ArgumentParser) -> None:
+    for name, info in Limits.model_fields.items():
+        kind = int if info.annotation is int else float
+        parser.add_argument(flag(name), type=kind, default=info.default, metavar="N",
+                            help=f"{info.description} (default {info.default:g})")
+
+
+def from_args(args: argparse.Namespace) -> Limits:
+    """The limits of the parsed flags; a value out of range raises ValueError naming its flag."""
+    try:
+        return Limits(**{name: getattr(args, name) for name in Limits.model_fields})
+    except ValidationError as err:
+        e = err.errors()[0]
+        raise ValueError(f"{flag(str(e['loc'][0]))}: {e['msg'].removeprefix('Input ').lower()} (got {e['input']})") \
+            from None

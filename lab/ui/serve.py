@@ -11,17 +11,7 @@ from pathlib import Path
 
 from lab import signals
 from lab.lessons import DEFAULT_LESSON
-from lab.ui.limits import Limits
-
-
-def positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"a number of megabytes, e.g. 200 (got {text!r})") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"must be a positive number of megabytes (got {text})")
-    return value
+from lab.ui.limits import add_flags, from_args
 
 
 def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
@@ -31,20 +21,7 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--lesson", default=DEFAULT_LESSON, help=f"lesson a new tab opens (default {DEFAULT_LESSON})")
     parser.add_argument("--runs-dir", type=Path, default=Path("runs"), help="where each run's recording goes")
     parser.add_argument("--no-animation", action="store_true", help="start tabs with the plant animation off")
-    parser.add_argument("--max-grid-points", type=int, default=Limits.max_grid_points, metavar="N",
-                        help=f"largest basis grid a page accepts (default {Limits.max_grid_points}; a lesson may allow "
-                        "fewer)")
-    parser.add_argument("--max-run-s", type=positive, default=Limits.max_run_s, metavar="S",
-                        help=f"seconds of computing one run may take in the page (default {Limits.max_run_s:g}); then "
-                        "it stops with a message, its recording closed")
-    parser.add_argument("--max-sessions", type=int, default=Limits.max_sessions, metavar="N",
-                        help=f"tabs served at once (default {Limits.max_sessions}); one more is told the lab is full")
-    parser.add_argument("--session-disk-mb", type=positive, default=Limits.session_disk_mb, metavar="MB",
-                        help=f"recordings one tab may keep on disk (default {Limits.session_disk_mb:g}); over it its "
-                        "oldest unkept runs go")
-    parser.add_argument("--disk-mb", type=positive, default=Limits.disk_mb, metavar="MB",
-                        help=f"recordings all tabs together may keep (default {Limits.disk_mb:g}); runs marked 'keep' "
-                        "never go")
+    add_flags(parser)
     return parser
 
 
@@ -55,18 +32,15 @@ def serve(args) -> int:
 
     try:
         runs_dir = prepare_runs_dir(args.runs_dir)
-        for name in ("max_grid_points", "max_sessions"):
-            if getattr(args, name) < 1:
-                raise ValueError(f"--{name.replace('_', '-')}: must be at least 1 (got {getattr(args, name)})")
-        limits = Limits(args.max_grid_points, args.max_run_s, args.max_sessions, args.session_disk_mb, args.disk_mb)
+        limits = from_args(args)
         app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation, limits=limits)
     except (PortInUse, ValueError, ConfigError, OutputError) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
-    print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/<tab>/, at most "
-          f"{args.session_disk_mb:g} MB a tab and {args.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
     code = 0
-    try:
+    try:  # from the banner on, Ctrl-C is a normal stop (a client may send it the moment it reads the banner)
+        print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/<tab>/, at most "
+              f"{limits.session_disk_mb:g} MB a tab and {limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt as stop:

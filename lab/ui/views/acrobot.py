@@ -29,7 +29,7 @@ class AcrobotDesignView(StateSpaceView):
     @property
     def baseline(self) -> bool:
         """The run shows the classical baseline (energy + LQR), not a learned Q-function."""
-        return self.config.algorithm.name == "energy_swing_up"
+        return self.config.spec.family.name == "baseline"
 
     @property
     def surface_name(self) -> str:

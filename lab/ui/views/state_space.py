@@ -18,8 +18,7 @@ class StateSpaceView(AnimatedPlantView):
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
-        if config.algorithm.name == "lspi":  # policy iteration: how many greedy actions the last step changed
-            self.session_plots = (*self.session_plots, "changes")
+        self.session_plots = (*self.session_plots, *config.spec.plots)  # e.g. LSPI: greedy actions changed
         self._label_surface()
         self.caption("/captions/policy", "greedy policy", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
 
