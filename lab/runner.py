@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from lab import __version__
+from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
 from lab.experiments import make_experiment
@@ -27,6 +28,9 @@ from lab.progress import Progress
 from lab.recording import RunRecorder
 from lab.signals import check as check_signals
 from lab.signals import deferred_signals, exit_code
+
+# What stops a run without being a bug: the algorithm's typed stops, numerical breakdowns, memory, the disk.
+STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 
 PACKAGES = ("numpy", "scipy", "control", "pydantic", "mujoco", "rerun-sdk", "viser")
 

@@ -50,7 +50,8 @@ def deferred_signals():
         yield  # Python runs signal handlers in the main thread only
         return
     noted: list[int] = []
-    previous = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in STOP_SIGNALS}
+    ignored = {s for s in STOP_SIGNALS if signal.getsignal(s) is signal.SIG_IGN}  # a worker process: left ignored
+    previous = {s: signal.signal(s, lambda signum, frame: noted.append(signum)) for s in STOP_SIGNALS - ignored}
     try:
         yield
     finally:

@@ -16,6 +16,7 @@ from browser import (
     wait_until,
 )
 
+from lab.executor import LocalExecutor
 from lab.recording import read_recording
 from lab.ui.app import LabApp
 
@@ -26,7 +27,8 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 @pytest.fixture(scope="module")
 def app(tmp_path_factory):
     runs = tmp_path_factory.mktemp("runs")
-    lab = LabApp(port=free_port(), runs_dir=runs, animate=False)
+    # the workers import tests/faults.py: one configuration (γ = 0.901) fails mid-run, as a bug in an algorithm would
+    lab = LabApp(port=free_port(), runs_dir=runs, animate=False, executor=LocalExecutor(2, imports=("faults",)))
     yield lab
     lab.stop()
 
@@ -79,7 +81,9 @@ def test_change_gamma_reruns_converges_and_records(app, open_tab):
     assert 100 < k_new < first.last.k  # γ = 0.9 converges in fewer sweeps (~150 vs 668)
 
     new = session.run
-    assert new is not first and first.recorder.closed
+    assert new is not first
+    wait_until(lambda: first.summary is not None, what="the superseded run finished into its folder by its worker")
+    assert first.summary["interrupted"] or first.summary["converged"]
     assert rrd_gamma(first.recording) == 0.98
     wait_until(lambda: new.summary is not None, what="the new run's summary")
     assert rrd_gamma(new.recording) == 0.9
@@ -155,7 +159,7 @@ def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, open_ta
     wait_until(lambda: session.closed.is_set(), what="the session to stop")
     assert not session.thread.is_alive()
     assert session.client.client_id not in app.sessions
-    assert run.recorder.closed and run.summary is not None
+    assert run.summary is not None and (run.out_dir / "summary.json").exists()  # written before the tab's end
     assert not any(t.name == session.thread.name for t in threading.enumerate())
     data = read_recording(run.recording)  # finalized: readable with every iterate so far
     assert run.summary["interrupted"] and not run.summary["converged"] and run.summary["iterations"] >= 5
@@ -165,7 +169,7 @@ def test_closing_a_tab_stops_its_worker_and_finalizes_its_recording(app, open_ta
 def test_picking_a_lesson_loads_its_narrative_controls_and_view(app, open_tab):
     _, page, session = open_tab()
     choose(page, "lesson", "cleaning-robot-q-iteration")
-    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run.summary is not None,
+    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and getattr(session.run, "summary", None),
                what="the cleaning-robot run to finish")
     # the lecture's table, row ℓ = 4: Q(3, left); Q(3, right) = 0.625; 2.5
     table = page.locator("#q-table")
@@ -188,22 +192,12 @@ def test_view_shows_q_of_one_action_and_the_basis_centers(app, open_tab):
     assert len(session.view.nodes["/policy/centers"].points) == 41 * 21
 
 
-def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, open_tab, monkeypatch):
-    from lab.experiments import base as experiment
-
-    real = experiment.Experiment.iterates
-
-    def failing(self):
-        for it in real(self):
-            if self.config.gamma == 0.9 and it.k == 3:
-                raise np.linalg.LinAlgError("singular matrix (injected)")
-            yield it
-
-    monkeypatch.setattr(experiment.Experiment, "iterates", failing)
+def test_an_algorithm_that_fails_mid_run_is_reported_and_the_session_lives_on(app, open_tab):
     _, page, session = open_tab()
-    type_into(number_box(page, "γ (discount)"), "0.9")
+    type_into(number_box(page, "γ (discount)"), "0.901")  # tests/faults.py: this run fails at its third iterate
     page.get_by_text("the algorithm stopped: singular matrix (injected)").wait_for(timeout=30_000)
     run = session.run
+    wait_until(lambda: run.summary is not None, what="the failed run's files, written by its worker")
     assert run.summary["interrupted"] and not run.converged and run.summary["iterations"] == 2
     assert session.thread.is_alive()
     wait_until(lambda: readout(page, "state") == "stopped (error)", what="the readout to say the run failed")
@@ -233,7 +227,7 @@ def test_scalar_lesson_says_when_the_discounted_optimal_gain_stops_stabilizing(a
 def test_q_learning_without_noise_is_refused_and_the_converged_run_goes_on(app, open_tab):
     _, page, session = open_tab()
     choose(page, "lesson", "aircraft-q-learning")
-    wait_until(lambda: session.run.lesson_id == "aircraft-q-learning" and session.run.converged
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == "aircraft-q-learning" and session.run.converged
                and readout(page, "k") == str(session.run.last.k), timeout=90, what="Q-learning to converge on the page")
     good = session.run
     assert float(readout(page, "gain-error")) < 0.01
@@ -264,7 +258,7 @@ def test_pendulum_balance_shows_the_region_of_attraction_and_saturation(app, ope
 def test_q_learning_page_learns_live_with_a_learning_curve_and_the_episode_replayed(app, open_tab):
     _, page, session = open_tab()
     choose(page, "lesson", "pendulum-q-learning")
-    wait_until(lambda: session.run.lesson_id == "pendulum-q-learning" and session.run.last is not None
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == "pendulum-q-learning" and session.run.last is not None
                and session.run.last.k >= 3, what="a few episodes")
     samples = lambda: int(readout(page, "samples").replace(",", ""))  # noqa: E731
     first = samples()
@@ -287,7 +281,7 @@ def test_q_learning_page_learns_live_with_a_learning_curve_and_the_episode_repla
 def test_actor_critic_page_shows_the_critic_and_the_actor_within_the_bounds(app, open_tab):
     _, page, session = open_tab()
     choose(page, "lesson", "pendulum-actor-critic")
-    wait_until(lambda: session.run.lesson_id == "pendulum-actor-critic" and session.run.last is not None
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == "pendulum-actor-critic" and session.run.last is not None
                and session.run.last.k >= 2, what="a few episodes")
     actor = page.locator("#actor-range")
     wait_until(lambda: actor.count() and "V" in actor.inner_text(), what="the actor map's legend")
@@ -301,7 +295,7 @@ def test_reinforce_page_shows_the_learned_gain_beside_the_lqr_gain(app, open_tab
     _, page, session = open_tab()
     choose(page, "lesson", "reinforce-lqr")
     learned = page.locator("#lqr-learned")
-    wait_until(lambda: session.run.lesson_id == "reinforce-lqr" and session.run.last is not None
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == "reinforce-lqr" and session.run.last is not None
                and session.run.last.k >= 20 and learned.count(), what="20 REINFORCE iterations")
     text = learned.inner_text()
     k = float(text.split("k = ")[1].split(",")[0])
@@ -312,7 +306,7 @@ def test_reinforce_page_shows_the_learned_gain_beside_the_lqr_gain(app, open_tab
 def test_quadrotor_page_flies_to_a_moved_target_and_the_push_button_kicks_it(app, open_tab):
     _, page, session = open_tab()
     choose(page, "lesson", "quadrotor-lqr-hover")
-    wait_until(lambda: session.run.lesson_id == "quadrotor-lqr-hover" and session.run.summary is not None,
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == "quadrotor-lqr-hover" and session.run.summary is not None,
                what="the hover gain")
     view = session.view
     page.get_by_text("animate plant").click()

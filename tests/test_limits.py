@@ -32,7 +32,8 @@ def test_a_run_over_its_computing_budget_stops_with_its_message_beside_the_contr
         student, session = open_tab(app)
         first = session.run
         wait_until(lambda: "--max-run-s 1" in session.status.content, what="the default run stopped by the limit")
-        assert first.stopped and first.summary is not None and first.summary["interrupted"]
+        wait_until(lambda: first.summary is not None, timeout=10, what="its files, written by its worker")
+        assert first.stopped and first.summary["interrupted"]
         assert 1 <= first.summary["iterations"] < 1000  # stopped early, what it learned so far recorded
         assert "/diagnostics/episode_return" in read_recording(first.recording)  # closed, and readable
         student.send_value(session.controls["gamma"].handles[0], 0.97)

@@ -19,17 +19,22 @@ from lab.ui.app import LabApp
 pytestmark = pytest.mark.slow
 
 
-def threads() -> int:
-    return len(os.listdir("/proc/self/task"))
+def threads(pid="self") -> int:
+    return len(os.listdir(f"/proc/{pid}/task"))
 
 
-def open_files() -> int:
-    return len(os.listdir("/proc/self/fd"))
+def open_files(pid="self") -> int:
+    return len(os.listdir(f"/proc/{pid}/fd"))
 
 
-def rss_mib() -> float:
-    with open("/proc/self/statm") as f:
+def rss_mib(pid="self") -> float:
+    with open(f"/proc/{pid}/statm") as f:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def worker_use(app) -> list[tuple[int, int, float]]:
+    """(threads, open files, MiB) of each of the server's worker processes."""
+    return [(threads(w.process.pid), open_files(w.process.pid), rss_mib(w.process.pid)) for w in app.executor.workers]
 
 
 @pytest.fixture
@@ -95,7 +100,8 @@ def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, 
 def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
     student, session = connect(app)
     student.send_value(session.picker, "cleaning-robot-q-iteration")  # runs of a fraction of a second
-    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run.stopped, what="the robot")
+    wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run is not None
+               and session.run.stopped, what="the robot")
     student.send_value(session.speed_box, "max")
     gamma = control_handle(session, "gamma")
 
@@ -107,6 +113,7 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
     for value in (0.95, 0.96, 0.97, 0.98, 0.99):  # warm up (viser's callback pool grows to what it needs)
         change(value, "a warm-up run")
     t0, f0, m0 = threads(), open_files(), rss_mib()
+    w0 = worker_use(app)
     for j in range(50):
         change(0.9 + 0.001 * j, f"change {j}")
     assert session.runs_started >= 56
@@ -115,6 +122,12 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     student.close()
     assert session.closed.wait(30), "the session's thread ends when its tab closes"
+    assert app.executor.runs == 0, "a closed tab leaves no run in any worker"
+
+    def workers_back() -> bool:  # a recording's writer threads end a moment after it is closed
+        return all(t1 <= t + 1 and f1 <= f + 2 and m1 < m + 60 for (t, f, m), (t1, f1, m1) in zip(w0, worker_use(app)))
+
+    wait_until(workers_back, timeout=10, what=f"the workers' threads, files and memory back to {w0}")
     unfinished = [sorted(p.name for p in run.iterdir()) for run in app.runs_dir.glob("tab*/*")
                   if sorted(p.name for p in run.iterdir()) != ["params.npz", "run.rrd", "summary.json"]]
     assert not unfinished, f"every run folder holds a finished run: {unfinished}"

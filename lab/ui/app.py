@@ -12,6 +12,7 @@ from pathlib import Path
 import viser
 
 from lab.config import ConfigError
+from lab.executor import Executor, LocalExecutor
 from lab.lessons import DEFAULT_LESSON, all_lessons
 from lab.retention import MB, RunStore
 from lab.ui.limits import Limits
@@ -54,7 +55,8 @@ def check_address(host: str, port: int) -> None:
 
 class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
-                 runs_dir: Path = Path("runs"), animate: bool = True, limits: Limits = Limits()):
+                 runs_dir: Path = Path("runs"), animate: bool = True, limits: Limits = Limits(),
+                 executor: Executor | None = None):
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
             name = view_name(item, item.experiment_config())
@@ -68,10 +70,12 @@ class LabApp:
         self.limits = limits
         self.store = RunStore(self.runs_dir, int(limits.session_disk_mb * MB), int(limits.disk_mb * MB))
         self.turned_away = 0  # tabs refused because the class was full (--max-sessions)
+        self.executor = executor or LocalExecutor(limits.workers)
         self.server = viser.ViserServer(host=host, port=port, label="Bellman Lab", verbose=False)
         if self.server.get_port() != port:
             served = self.server.get_port()
             self.server.stop()
+            self.executor.close()
             raise PortInUse(f"port {port} became busy (viser moved to {served}); pass --port with a free port")
         self.host, self.port = host, port
         self.sessions: dict[int, Session] = {}
@@ -96,7 +100,8 @@ class LabApp:
                                     "(the teacher's --max-sessions). Close another tab of the lab, or ask the teacher; "
                                     "then reload this page.")
             return
-        session = Session(client, self.lessons, self.default_lesson, self.store, self.animate, self.limits)
+        session = Session(client, self.lessons, self.default_lesson, self.store, self.executor, self.animate,
+                          self.limits)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -111,4 +116,5 @@ class LabApp:
             sessions, self.sessions = list(self.sessions.values()), {}
         for s in sessions:
             s.close()
+        self.executor.close()
         self.server.stop()

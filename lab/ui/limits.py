@@ -4,6 +4,7 @@ The server's flags (--max-grid-points, --max-run-s, …) are these fields, their
 """
 
 import argparse
+import os
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -15,6 +16,8 @@ class Limits(BaseModel):
                                  "fewer)")
     max_run_s: float = Field(120.0, gt=0, description="seconds of computing one run may take in the page; then it "
                              "stops with a message, its recording closed")
+    workers: int = Field(default_factory=lambda: os.cpu_count() or 1, ge=1, le=256,
+                         description="worker processes that compute the runs (default: one per core)")
     max_sessions: int = Field(60, ge=1, description="tabs served at once; one more is told the lab is full")
     session_disk_mb: float = Field(200.0, gt=0, description="MB of recordings one tab may keep; over it, its oldest "
                                    "runs not kept go")
@@ -29,8 +32,9 @@ def flag(name: str) -> str:
 def add_flags(parser: argparse.ArgumentParser) -> None:
     for name, info in Limits.model_fields.items():
         kind = int if info.annotation is int else float
-        parser.add_argument(flag(name), type=kind, default=info.default, metavar="N",
-                            help=f"{info.description} (default {info.default:g})")
+        default = info.get_default(call_default_factory=True)
+        parser.add_argument(flag(name), type=kind, default=default, metavar="N",
+                            help=f"{info.description} (default {default:g})")
 
 
 def from_args(args: argparse.Namespace) -> Limits:

@@ -39,8 +39,9 @@ def serve(args) -> int:
         return 2
     code = 0
     try:  # from the banner on, Ctrl-C is a normal stop (a client may send it the moment it reads the banner)
-        print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; recordings in {runs_dir}/<tab>/, at most "
-              f"{limits.session_disk_mb:g} MB a tab and {limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
+        print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; runs computed by {app.executor.size} worker "
+              f"processes; recordings in {runs_dir}/<tab>/, at most {limits.session_disk_mb:g} MB a tab and "
+              f"{limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt as stop:

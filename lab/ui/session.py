@@ -3,39 +3,44 @@
 viser callbacks never do work themselves: they `post` a function to the session's queue.
 The owner thread applies posted changes (at once when no run started in the last 300 ms,
 else 300 ms after the learner stops moving the control, so that a drag re-runs once),
-advances the run at the chosen speed, and redraws about 20 times a second inside
-`client.atomic()`.
+and redraws about 20 times a second inside `client.atomic()`. Runs compute in the server's
+worker processes (lab/executor.py): the session submits a run, tells its worker how fast to go
+(the speed, pause, step), and draws the iterates the worker streams back, which the executor's
+reader thread posts to the queue like any other event.
 """
 
 import html
 import itertools
+import math
 import queue
 import sys
 import threading
 import time
 import traceback
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from lab.algorithms.errors import AlgorithmError
 from lab.config import ConfigError
+from lab.executor import Batch, Executor, Failure, Finished, RunRequest
 from lab.lessons import Lesson
 from lab.narrative import to_html
 from lab.registry import GRID_BASES, estimate
 from lab.retention import RunStore
-from lab.runner import Run, default_out_dir
+from lab.runner import default_out_dir
 from lab.systems import PLANTS
 from lab.ui import scene as sc
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Redraw, Series
+from lab.ui.remote_run import RemoteRun
 from lab.ui.views import ORDER, View, view_for
 
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
-WORK_BUDGET_S = 0.03
+WAITING_NOTICE_S = 0.25  # a run not started after this long: the page says it waits for a worker
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
 
@@ -78,14 +83,21 @@ def merge_changes(lesson, overrides: dict, staged: dict, limits: Limits = Limits
     return accepted, config, errors
 
 
-# What stops a run without being a bug: the algorithm's typed stops, numerical breakdowns, memory, the disk.
-STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
+@dataclass
+class Starting:
+    """A run submitted and not answered yet, with what it will make the page's state once it starts."""
+
+    run: RemoteRun
+    accepted: dict  # the overrides it runs
+    started_by: list[str] = field(default_factory=list)  # the controls whose change started it
+    at: float = field(default_factory=time.monotonic)
 
 
 class Session:
-    def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, animate: bool = True,
-                 limits: Limits = Limits()):
+    def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, executor: Executor,
+                 animate: bool = True, limits: Limits = Limits()):
         self.client = client
+        self.executor = executor
         self.limits = limits
         self.compute_s = 0.0  # seconds the current run has computed (its steps), against limits.max_run_s
         self.started_by: list[str] = []  # the controls whose change started the current run
@@ -96,7 +108,8 @@ class Session:
         self.commands: queue.Queue[Callable[[], None]] = queue.Queue()
         self.closing = threading.Event()
         self.closed = threading.Event()
-        self.run: Run | None = None
+        self.run: RemoteRun | None = None  # the run the page shows
+        self.starting: Starting | None = None  # the run that will replace it once its first iterate comes
         self.runs_started = 0
         self.lesson: Lesson | None = None
         self.view: View | None = None
@@ -122,7 +135,7 @@ class Session:
         self.commands.put(fn)
 
     def close(self, timeout: float = 10.0) -> None:
-        """Stop the worker and finalize the recording (a closed tab)."""
+        """Stop the owner thread; the runs of the tab are cancelled and finished into their folders."""
         self.closing.set()
         self.post(lambda: None)
         self.thread.join(timeout)
@@ -147,19 +160,25 @@ class Session:
                 if now >= next_frame:
                     self._guarded(lambda: self._frame(now - last_frame))
                     last_frame, next_frame = now, now + FRAME_S
-                self._guarded(lambda: self._advance(deadline=min(next_frame, time.monotonic() + WORK_BUDGET_S)))
+                self._guarded(self._pace)
         finally:
-            if self.run is not None:
-                try:
-                    self.run.close()
-                except OSError as err:
-                    print(f"lab: tab {self.client.client_id}: {err}", file=sys.stderr)
-                finally:
-                    self._release(self.run)
+            runs = [r for r in (self.run, self.starting.run if self.starting else None) if r is not None]
+            for run in runs:
+                self._drop(run)
+            for run in runs:  # the worker writes summary.json, params.npz and the recording
+                if not run.handle.wait(30):
+                    print(f"lab: tab {self.client.client_id}: the run in {run.out_dir} did not finish in 30 s",
+                          file=sys.stderr)
             self.closed.set()
 
-    def _release(self, run: Run) -> None:
-        """A run the tab no longer shows (superseded, or the tab closed) joins the disk budget."""
+    def _drop(self, run: RemoteRun) -> None:
+        """The tab no longer shows the run: cancelled in its worker (if still computing), then free for the budget."""
+        run.handle.cancel()
+        if run.unwanted():
+            self._finished(run)
+
+    def _finished(self, run: RemoteRun) -> None:  # the reader thread or the owner thread
+        """A run's files are written and no tab shows it: it joins the disk budget (the tab may be gone)."""
         self.store.end(run.out_dir)
         self._enforce_budget()
 
@@ -199,7 +218,7 @@ class Session:
             print(f"lab: tab {self.client.client_id}: refused {text}", file=sys.stderr)
 
     def _busy(self) -> bool:
-        return self.run is not None and self.playing and not self.run.stopped
+        return self.starting is not None or (self.run is not None and self.playing and not self.run.stopped)
 
     # -- building the page ------------------------------------------------------------------
     def _build(self, lesson_id: str) -> None:
@@ -221,6 +240,7 @@ class Session:
             self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
                                               hint="how fast the algorithm runs, so that you can watch it converge")
             self.readout = gui.add_html("")
+            self.waiting = gui.add_html("")
             self.status = gui.add_markdown("")
         with self.lab_tab:
             self.params_folder = gui.add_folder("Parameters", order=ORDER["Parameters"])
@@ -243,11 +263,15 @@ class Session:
         self._load(lesson_id)
 
     def _restart(self) -> None:
-        self._start_run(self.config)
+        self._start_run(self.config, self.overrides)
 
     def _load(self, lesson_id: str) -> None:
         """Show a lesson: its narrative, its controls, its view; start its default run."""
         lesson = self.lessons[lesson_id]
+        for run in (self.run, self.starting.run if self.starting else None):  # another lesson's: not shown any more
+            if run is not None:
+                self._drop(run)
+        self.run = self.starting = None
         if self.view is not None:
             self.view.remove()
         for c in self.controls.values():
@@ -273,7 +297,7 @@ class Session:
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.playing = True
-        self._start_run(self.config)
+        self._start_run(self.config, {})
 
     def _frame_camera(self) -> None:
         """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
@@ -323,21 +347,16 @@ class Session:
         if not self.pending or (now - self.pending_at < DEBOUNCE_S and now - self.started_at < DEBOUNCE_S):
             return
         staged, self.pending = self.pending, {}
-        accepted, config, errors = merge_changes(self.lesson, self.overrides, staged, self.limits)
+        start = self.starting  # changes made while a run waits to start add to that run's
+        base, started_by = (start.accepted, start.started_by) if start else (self.overrides, [])
+        accepted, config, errors = merge_changes(self.lesson, base, staged, self.limits)
         for key in staged:
             if key in errors:
                 self._show_error(key, errors[key])
             elif key in self.controls:
                 self.controls[key].show_error(None)
         if config is not None:
-            reason = self._start_run(config)
-            if reason is None:
-                self.overrides = accepted
-                self.started_by = [key for key in staged if key not in errors]
-            else:
-                for key in staged:
-                    if key not in errors:
-                        self._show_error(key, f"{key}: {reason}")
+            self._start_run(config, accepted, started_by + [key for key in staged if key not in errors])
 
     def _show_error(self, key: str, message: str) -> None:
         """A bad value: say so beside its control, and put the control back to the value in use, so that the
@@ -350,61 +369,105 @@ class Session:
         self.status.content = f"⚠ {html.escape(message)}"
 
     # -- runs ------------------------------------------------------------------------------
-    def _start_run(self, config) -> str | None:
-        """Start a new run; the old one is closed (its recording finalized) only once the new one exists and has
-        made its first iterate. Returns the reason when it could not start (the previous run then goes on)."""
+    def _mode(self) -> str:
+        return "paused" if not self.playing else "max" if self.speed is None else "paced"
+
+    def _start_run(self, config, accepted: dict | None = None, started_by: list[str] | None = None) -> None:
+        """Submit a new run. The run on the page goes on until the new one has made its first iterate; if the new
+        one cannot start, the page says why and the old one stays. A start not answered yet is superseded."""
+        if self.starting is not None:
+            self._drop(self.starting.run)
+            self.starting = None
         tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
+        mode = self._mode()
+        request = RunRequest(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag),
+                             max_run_s=self.limits.max_run_s, every_iterate=self.view.every_iterate,
+                             credit=math.inf if mode == "max" else 0)
+        run = RemoteRun(request, mode)
+        self.store.begin(run.out_dir)
+
+        def on_event(event) -> None:  # the executor's reader thread
+            if isinstance(event, Finished):
+                run.end(event.summary)  # here, not in the owner thread: a closed tab's runs end too
+                if run.written():
+                    self._finished(run)
+            self.post(lambda: self._received(run, event))
+
         try:
-            run = Run(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag))
-            self.store.begin(run.out_dir)
-        except STOPS as err:  # OSError: the runs folder is full or unwritable
-            return self._refused(self._explain(err, config))
+            run.handle = self.executor.submit(request, on_event)
         except Exception as err:
-            return self._refused(self._bug(err))
-        t0 = time.perf_counter()
-        try:
-            first = run.step()  # e.g. data that are not persistently exciting fail here, before anything is lost
-        except Exception as err:
-            self._finish_quietly(run, interrupted=True)
-            self._release(run)
-            return self._refused(self._explain(err, config) if isinstance(err, STOPS) else self._bug(err))
-        old = self.run
+            self.store.end(run.out_dir)
+            self._refused(self._bug(err))
+            return
+        self.starting = Starting(run, dict(self.overrides if accepted is None else accepted), list(started_by or []))
+        self.started_at = time.monotonic()
+
+    def _received(self, run: RemoteRun, event) -> None:
+        """What a worker sent about one of this tab's runs."""
+        start = self.starting
+        if start is not None and run is start.run:
+            if isinstance(event, Batch):
+                self._swap_in(start, event)
+            elif isinstance(event, Failure):
+                self.starting = None
+                self._drop(run)
+                self._start_failed(start, event)
+            return
+        if run is not self.run:
+            return  # a superseded run finishing in its worker
+        if isinstance(event, Batch):
+            self._show(run, event)
+        elif isinstance(event, Failure):
+            run.stopped = run.interrupted = True
+            if event.during == "over_time":
+                self._over_time(run, event.compute_s)
+            else:
+                self.status.content = f"⚠ the algorithm stopped: {html.escape(self._explain(event))}"
+        elif isinstance(event, Finished):
+            if event.error:
+                self.status.content = f"⚠ {html.escape(event.error)}"
+            self._plots()
+            self._readout()
+
+    def _swap_in(self, start: Starting, first: Batch) -> None:
+        """The new run has its first iterate: it replaces the one on the page (which is cancelled)."""
+        run, old = start.run, self.run
         if old is not None:
-            self._finish_quietly(old, interrupted=True)
-        self.run, self.config = run, config
-        self.compute_s, self.started_by = time.perf_counter() - t0, []
-        if old is not None:
-            self._release(old)
+            self._drop(old)
+        self.starting = None
+        self.run, self.config = run, run.config
+        self.overrides, self.started_by = start.accepted, start.started_by
         self.keep_box.value = False  # a new run is not kept until the learner says so
         self.runs_started += 1
-        self.started_at = time.monotonic()
         self.credit = 0.0
         self.status.content = ""
+        self.waiting.content = ""
         self.view.on_run(run)
-        if first is not None:
-            self.view.on_iterate(first)
-        if run.stopped:
-            self._finish_quietly(run)
+        self._show(run, first)
         self._plots()
         self._readout()
-        return None
 
-    def _finish_quietly(self, run: Run, interrupted: bool = False) -> None:
-        """Finish a run; a failure to write its files (a full disk) is reported in the page, the session goes on."""
-        try:
-            run.finish(interrupted=interrupted)
-        except OSError as err:
-            self.status.content = f"⚠ {html.escape(str(err))}"
-        finally:
-            self._enforce_budget()
+    def _show(self, run: RemoteRun, batch: Batch) -> None:
+        for it in run.apply(batch):
+            self.view.on_iterate(it)
+        self.compute_s = run.compute_s
+        run.handle.ack()
 
-    def _explain(self, err: BaseException, config) -> str:
-        """An algorithm's typed stop in words; shown beside the control that can avoid it, when the page has it."""
-        text = str(err) or type(err).__name__
-        key = config.spec.remedy(err) if isinstance(err, AlgorithmError) else None
+    def _start_failed(self, start: Starting, failure: Failure) -> None:
+        """The run could not start: the reason in the page, beside the controls that asked for it."""
+        self.waiting.content = ""
+        reason = self._explain(failure)
+        self._refused(reason)
+        for key in start.started_by:
+            if key in self.controls:
+                self._show_error(key, f"{key}: {reason}")
+
+    def _explain(self, failure: Failure) -> str:
+        """A run's stop in words, shown beside the control that can avoid it when the page has it."""
+        key = failure.remedy
         if key is not None and key in self.controls:
-            self.controls[key].show_error(labelled(self.controls[key].label, key, text))
-        return text
+            self.controls[key].show_error(labelled(self.controls[key].label, key, failure.reason))
+        return failure.reason
 
     def _bug(self, err: BaseException) -> str:
         """Not the learner's doing: a programming error, logged with its traceback; the session goes on."""
@@ -416,44 +479,26 @@ class Session:
         self.status.content = f"⚠ could not start the run: {html.escape(reason)}{keeps}"
         return reason
 
-    def _advance(self, deadline: float) -> None:
-        """Iterate until the next frame is due (or the speed's budget of iterates is spent)."""
+    def _pace(self) -> None:
+        """Tell the run's worker how far it may compute: freely (max), not at all (paused), or the iterates the
+        chosen speed has earned since the last frame (paced)."""
         run = self.run
-        if not self._busy():
+        if run is None or run.stopped or run.handle is None:
             return
-        first = True
-        while (first or time.monotonic() < deadline) and not run.stopped:
-            first = False
-            if self.speed is not None:
-                if self.credit < 1.0:
-                    break
-                self.credit -= 1.0
-            self._step(run)
+        mode = self._mode()
+        if mode != run.mode:
+            run.handle.limit(math.inf if mode == "max" else 0)
+            run.mode, run.granted = mode, run.received
+        if mode == "paced" and self.credit >= 1.0 and run.granted - run.received < max(2.0, 2 * self.speed * FRAME_S):
+            n = int(self.credit)
+            run.handle.grant(n)
+            run.granted += n
+            self.credit -= n
 
-    def _step(self, run: Run) -> None:
-        t0 = time.perf_counter()
-        try:
-            it = run.step()
-        except Exception as err:
-            run.stopped = True
-            self._finish_quietly(run, interrupted=True)  # keep what was recorded
-            reason = self._explain(err, run.config) if isinstance(err, STOPS) else self._bug(err)
-            self.status.content = f"⚠ the algorithm stopped: {html.escape(reason)}"
-            return
-        self.compute_s += time.perf_counter() - t0
-        if it is not None:
-            self.view.on_iterate(it)
-        if not run.stopped and self.compute_s > self.limits.max_run_s:
-            self._over_time(run)
-        if run.stopped:
-            self._finish_quietly(run)
-
-    def _over_time(self, run: Run) -> None:
-        """The run has computed longer than the server allows: it stops, its recording is closed (as interrupted)."""
-        run.stopped = True
-        self._finish_quietly(run, interrupted=True)
+    def _over_time(self, run: RemoteRun, compute_s: float) -> None:
+        """The run has computed longer than the server allows: its worker stopped it, its recording is closed."""
         driver = estimate(run.config).time_driver
-        message = (f"the run stopped after {self.compute_s:.0f} s of computing, this server's limit per run "
+        message = (f"the run stopped after {compute_s:.0f} s of computing, this server's limit per run "
                    f"(--max-run-s {self.limits.max_run_s:g}); its recording is closed. To finish sooner, make "
                    f"smaller: {driver}")
         for key in self.started_by:
@@ -464,8 +509,11 @@ class Session:
     def _step_once(self) -> None:
         self.playing = False
         self.play_button.label = "Play"
-        if self.run is not None and not self.run.stopped:
-            self._step(self.run)
+        run = self.run
+        if run is not None and not run.stopped and run.handle is not None:
+            self._pace()  # the worker is told to pause first, then given one iterate
+            run.handle.grant(1)
+            run.granted += 1
 
     def _toggle_play(self) -> None:
         self.playing = not self.playing
@@ -483,6 +531,27 @@ class Session:
             self.view.frame(dt)
             self._plots()
             self._readout()
+            self._waiting_notice()
+
+    def _where(self, run: RemoteRun) -> str:
+        h = run.handle
+        if h is None or run.summary is not None:
+            return "–"
+        shared = f", shared with {h.ahead} other run{'s' if h.ahead != 1 else ''}" if h.ahead else ""
+        return f"worker {h.worker.index + 1} of {self.executor.size}{shared}"
+
+    def _waiting_notice(self) -> None:
+        """A run submitted and not started within WAITING_NOTICE_S: the page says that it waits, and for what."""
+        start = self.starting
+        text = ""
+        if start is not None and time.monotonic() - start.at > WAITING_NOTICE_S:
+            ahead = start.run.handle.ahead
+            text = (f'<div id="waiting-notice" style="font-size:12px">⏳ waiting for a worker: {ahead} other '
+                    f'run{"s" if ahead != 1 else ""} share{"" if ahead != 1 else "s"} it; yours starts after at most '
+                    f'one slice of each</div>' if ahead else
+                    '<div id="waiting-notice" style="font-size:12px">⏳ starting the run in a worker…</div>')
+        if self.waiting.content != text:
+            self.waiting.content = text
 
     def _plots(self) -> None:
         if self.run is None or not self._charts.due(self.run):
@@ -510,6 +579,7 @@ class Session:
         rows += [
             ("drawn", "readout-drawn", html.escape(self.view.drawn)),
             ("wall time", "readout-wall", f"{wall:.2f} s"),
+            ("computed on", "readout-worker", self._where(run)),
             ("recording", "readout-recording", html.escape(str(run.recording))),
         ]
         content = '<table style="font-size:12px">' + "".join(

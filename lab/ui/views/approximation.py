@@ -13,6 +13,7 @@ class ApproximationView(View):
     """The true function and each approximator's fit, side by side, with the validation MSE of each."""
 
     scene_box = ((-3.8, -0.85, 0.0), (3.8, 0.55, 0.55))
+    every_iterate = True  # a row (a fitted surface) per iterate
     session_plots = ()
     finished_word = "done"
     caption_height = 0.1

@@ -1,7 +1,8 @@
 """Lesson views: what a lesson draws in the scene and in its own panel, given the session's run.
 
 A view is built for one lesson and removed when the learner picks another. The session calls
-`on_run(run)` when a run starts, `on_iterate(it)` for every iterate, and `frame(dt)` about
+`on_run(run)` when a run starts, `on_iterate(it)` for each iterate it receives (every one if the view says
+`every_iterate`, else the last of each batch the worker computed), and `frame(dt)` about
 20 times a second (inside `client.atomic()`); a view never runs the algorithm itself."""
 
 import time
@@ -29,6 +30,7 @@ class View:
     elevation = sc.ELEVATION
     session_plots: tuple[str, ...] = ("delta", "return")  # which of the session's Plots this lesson shows
     finished_word = "converged"  # the state readout of a finished run
+    every_iterate = False  # the view draws each iterate's θ (else the worker sends the last of each batch)
     caption_height = sc.CAPTION_HEIGHT
 
     def __init__(self, session, lesson, config):

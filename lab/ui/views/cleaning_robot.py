@@ -10,6 +10,7 @@ class CleaningRobotView(View):
     """The lecture's Q table, one row per iteration, and the robot walking its greedy policy on 6 cells."""
 
     scene_box = ((-3.0, -0.65, 0.0), (3.0, 0.5, 0.7))
+    every_iterate = True  # the Q table has a row per iterate
     session_plots = ("delta",)
     caption_height = 0.1
 

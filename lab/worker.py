@@ -1,0 +1,222 @@
+"""A worker process: computes the runs its executor sends (lab/executor.py), each a `runner.Run`, fairly.
+
+Scheduling, between slices:
+1. every message from the executor is applied (new runs, credit, acks, cancellations: a cancelled run stops
+   before the next slice of any run);
+2. a run waiting for its first iterate goes first: a learner who just moved a slider waits for at most one slice
+   of each run started before theirs, never for a whole run;
+3. then round-robin over the runs that may compute (credit left, fewer than WINDOW batches unacknowledged): each
+   computes for one slice of SLICE_S seconds (at least one iterate), then the next run's turn.
+So with R runs on a worker, a run gets about 1/R of it, whatever the others' sizes. A single iterate is never
+split: a run whose one iterate takes seconds (a huge grid's sweep) holds its worker that long; the page's grid cap
+and the budget (lab/budget.py) bound it before it starts.
+
+The worker ignores Ctrl-C and SIGTERM (its server decides when to stop and finishes the runs through it); when
+its pipe closes it finishes every run as interrupted and exits.
+"""
+
+import importlib
+import signal
+import sys
+import time
+import traceback
+from collections import deque
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+
+from lab.algorithms.errors import AlgorithmError
+from lab.algorithms.iterate import Iterate
+from lab.evaluation import Rollout
+from lab.executor import WINDOW, Batch, Failure, Finished, RunRequest
+from lab.runner import STOPS, Run
+
+SLICE_S = 0.03
+
+
+@dataclass(eq=False)
+class Slot:
+    id: int
+    request: RunRequest
+    credit: float
+    run: Run | None = None  # once its first iterate is asked for
+    in_flight: int = 0
+    sent: int = 0  # history entries already sent
+    rollout: Rollout | None = None  # the last rollout sent
+    compute_s: float = 0.0
+
+    def may_compute(self) -> bool:
+        return self.run is None or (self.credit >= 1 and self.in_flight < WINDOW and not self.run.stopped)
+
+
+def _reason(err: BaseException, config) -> tuple[str, str | None, bool]:
+    """(what to tell the learner, the config key that avoids it, whether it is a bug of the lab)."""
+    if isinstance(err, STOPS):
+        key = config.spec.remedy(err) if isinstance(err, AlgorithmError) else None
+        return str(err) or type(err).__name__, key, False
+    traceback.print_exception(err, file=sys.stderr)
+    return (f"an internal error of the lab ({type(err).__name__}: {err}); the server's log has the details", None,
+            True)
+
+
+class Scheduler:
+    def __init__(self, conn):
+        self.conn = conn
+        self.slots: dict[int, Slot] = {}
+        self.turns: deque[int] = deque()
+
+    # -- messages ---------------------------------------------------------------------------
+    def apply(self, message: tuple) -> bool:
+        """Apply one message; False for the last one (stop)."""
+        kind, *args = message
+        if kind == "stop":
+            return False
+        if kind == "start":
+            run_id, request = args
+            self.slots[run_id] = Slot(run_id, request, request.credit)
+            self.turns.append(run_id)
+            return True
+        slot = self.slots.get(args[0])
+        if slot is None:
+            return True  # the run has ended meanwhile
+        if kind == "limit":
+            slot.credit = args[1]
+        elif kind == "grant":
+            slot.credit += args[1]
+        elif kind == "ack":
+            slot.in_flight = max(0, slot.in_flight - 1)
+        elif kind == "cancel":
+            self.end(slot, interrupted=True)
+        return True
+
+    def send(self, event) -> None:
+        self.conn.send(event)
+
+    # -- computing ----------------------------------------------------------------------------
+    def next_slot(self) -> Slot | None:
+        for slot in self.slots.values():  # in the order they came
+            if slot.run is None:
+                return slot
+        for _ in range(len(self.turns)):
+            run_id = self.turns[0]
+            self.turns.rotate(-1)
+            slot = self.slots.get(run_id)
+            if slot is not None and slot.may_compute():
+                return slot
+        return None
+
+    def start(self, slot: Slot) -> None:
+        r = slot.request
+        t0 = time.perf_counter()
+        try:
+            slot.run = Run(r.lesson_id, r.config, r.out_dir)
+        except Exception as err:
+            self._fail(slot, "start", err)
+            self.drop(slot)
+            self.send(Finished(slot.id))
+            return
+        slot.compute_s = time.perf_counter() - t0
+        self.compute(slot, first=True)
+
+    def compute(self, slot: Slot, first: bool = False) -> None:
+        """One slice: iterates until SLICE_S has passed, the credit is spent or the run ends."""
+        run, r = slot.run, slot.request
+        assert run is not None
+        end = time.perf_counter() + SLICE_S
+        iterates: list[Iterate] = []
+        while True:
+            t0 = time.perf_counter()
+            try:
+                it = run.step()
+            except Exception as err:
+                self._fail(slot, "start" if first else "run", err)
+                self.end(slot, interrupted=True)
+                return
+            slot.compute_s += time.perf_counter() - t0
+            if it is not None:
+                slot.credit = max(0.0, slot.credit - 1)  # a start computes its first iterate even with no credit
+                if r.every_iterate or not iterates:
+                    iterates.append(it)
+                else:
+                    iterates[-1] = it
+            over_time = not run.stopped and slot.compute_s > r.max_run_s
+            if run.stopped or over_time or slot.credit < 1 or time.perf_counter() >= end:
+                break
+        history = run.history[slot.sent:]
+        slot.sent = len(run.history)
+        rollout = run.rollout if run.rollout is not slot.rollout else None
+        slot.rollout = run.rollout
+        slot.in_flight += 1
+        self.send(Batch(slot.id, first, len(history), iterates, history, rollout, run.stopped or over_time,
+                        run.converged, slot.compute_s))
+        if over_time:
+            run.stopped = True
+            self.send(Failure(slot.id, "over_time", f"{slot.compute_s:.1f} s of computing", compute_s=slot.compute_s))
+            self.end(slot, interrupted=True)
+        elif run.stopped:
+            self.end(slot, interrupted=False)
+
+    def _fail(self, slot: Slot, during: str, err: BaseException) -> None:
+        reason, remedy, bug = _reason(err, slot.request.config)
+        self.send(Failure(slot.id, during, reason, remedy, bug, slot.compute_s))
+
+    def end(self, slot: Slot, interrupted: bool) -> None:
+        """Finish the run into its folder (summary.json, params.npz, run.rrd) and forget it."""
+        self.drop(slot)
+        if slot.run is None:
+            self.send(Finished(slot.id))
+            return
+        try:
+            summary, error = slot.run.finish(interrupted=interrupted), None
+        except Exception as err:
+            summary, error = None, str(err)
+            if not isinstance(err, OSError):
+                traceback.print_exception(err, file=sys.stderr)
+        self.send(Finished(slot.id, summary, error))
+
+    def drop(self, slot: Slot) -> None:
+        self.slots.pop(slot.id, None)
+        if slot.id in self.turns:
+            self.turns.remove(slot.id)
+
+    def close(self) -> None:
+        for slot in list(self.slots.values()):
+            try:
+                self.end(slot, interrupted=True)
+            except (OSError, ValueError):  # the pipe is gone: the files are written all the same
+                pass
+
+    # -- the loop -------------------------------------------------------------------------------
+    def serve(self) -> None:
+        try:
+            while True:
+                busy = any(s.may_compute() for s in self.slots.values())
+                if self.conn.poll(0 if busy else None):
+                    while True:
+                        if not self.apply(self.conn.recv()):
+                            return
+                        if not self.conn.poll(0):
+                            break
+                slot = self.next_slot()
+                if slot is None:
+                    continue
+                if slot.run is None:
+                    self.start(slot)
+                else:
+                    self.compute(slot)
+        except (EOFError, OSError):
+            pass
+        finally:
+            self.close()
+
+
+def main(conn) -> None:
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
+    Scheduler(conn).serve()
+    conn.close()
+
+
+if __name__ == "__main__":  # python -m lab.worker FD [MODULE...]: started by lab.executor.LocalExecutor
+    for module in sys.argv[2:]:
+        importlib.import_module(module)
+    main(Connection(int(sys.argv[1])))

@@ -1,0 +1,173 @@
+"""Runs in worker processes (lab/executor.py, lab/worker.py): parallel, fair, cancellable, paced, and robust to a
+worker that dies. Times are ratios and bounds measured in the test's own run."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from lab.executor import Batch, Failure, Finished, LocalExecutor, RunRequest
+from lab.lessons import resolve
+from lab.recording import read_recording
+
+pytestmark = pytest.mark.slow
+
+
+class Watch:
+    """Submits one run and keeps what comes back, acknowledging each batch as a page would."""
+
+    def __init__(self, executor, lesson: str, out, overrides: dict | None = None, **request):
+        self.events: list = []
+        self.first_at: float | None = None
+        self.done_at: float | None = None
+        self.t0 = time.perf_counter()
+        self.started = threading.Event()
+        lesson_ = resolve(lesson)
+        self.handle = executor.submit(RunRequest(lesson, lesson_.experiment_config(overrides or {}), out, **request),
+                                      self._on)
+
+    def _on(self, event) -> None:
+        self.events.append(event)
+        if isinstance(event, Batch):
+            if event.first:
+                self.first_at = time.perf_counter() - self.t0
+                self.started.set()
+            self.handle.ack()
+        if isinstance(event, Finished):
+            self.done_at = time.perf_counter() - self.t0
+
+    def wait(self, timeout: float = 120.0):
+        assert self.handle.wait(timeout), "the run finished"
+        return self.finished
+
+    @property
+    def finished(self) -> Finished:
+        return self.events[-1]
+
+    @property
+    def iterations(self) -> int:
+        return sum(e.steps for e in self.events if isinstance(e, Batch))
+
+    def iterates(self) -> list:
+        return [it for e in self.events if isinstance(e, Batch) for it in e.iterates]
+
+
+@pytest.fixture(scope="module")
+def pool():
+    executor = LocalExecutor(workers=2)
+    yield executor
+    executor.close()
+    assert all(w.process.poll() is not None for w in executor.workers), "close() ends every worker process"
+
+
+LARGE = {"approximator.grid": [301, 151], "algorithm.tol": 1e-6, "evaluation.duration_s": 2.0}
+
+
+def test_two_runs_compute_in_parallel_in_two_workers(pool, tmp_path):
+    Watch(pool, "pendulum-fuzzy-q-iteration", tmp_path / "warm").wait()  # both interpreters warm
+    Watch(pool, "pendulum-fuzzy-q-iteration", tmp_path / "warm2").wait()
+    alone = Watch(pool, "pendulum-fuzzy-q-iteration", tmp_path / "alone", LARGE)
+    alone.wait()
+    pair = [Watch(pool, "pendulum-fuzzy-q-iteration", tmp_path / f"pair{i}", LARGE) for i in range(2)]
+    assert pair[0].handle.worker is not pair[1].handle.worker, "the second run goes to the idle worker"
+    for w in pair:
+        w.wait()
+    both = max(w.done_at for w in pair)
+    assert all(w.finished.summary["converged"] for w in [alone, *pair])
+    # One interpreter would take 2× as long; two workers on two cores about 1×.
+    print(f"one run {alone.done_at:.2f} s, two at once {both:.2f} s")
+    assert both < 1.5 * alone.done_at, (both, alone.done_at)
+
+
+def test_a_long_run_does_not_hold_back_a_short_one_on_the_same_worker(tmp_path):
+    executor = LocalExecutor(workers=1)
+    try:
+        alone = Watch(executor, "cleaning-robot-q-iteration", tmp_path / "alone")
+        alone.wait()
+        solo = alone.done_at
+        long = Watch(executor, "pendulum-sarsa", tmp_path / "long")  # ~1000 episodes, tens of seconds
+        assert long.started.wait(60)
+        short = Watch(executor, "cleaning-robot-q-iteration", tmp_path / "short")
+        short.wait(30)
+        # Round-robin with 30 ms slices: the short run's first iterate comes before the long run's next slice, and it
+        # finishes after at most a slice of the long run per slice of its own (it needs one or two).
+        assert short.first_at < 0.5, short.first_at
+        assert short.done_at < solo + 0.5, (short.done_at, solo)
+        assert not long.handle.finished.is_set(), "the long run is still going"
+        long.handle.cancel()
+        long.wait(10)
+    finally:
+        executor.close()
+
+
+def test_a_cancelled_run_stops_at_once_and_its_recording_is_complete(pool, tmp_path):
+    w = Watch(pool, "pendulum-sarsa", tmp_path / "cancelled")
+    assert w.started.wait(60)
+    time.sleep(0.5)
+    t0 = time.perf_counter()
+    w.handle.cancel()
+    finished = w.wait(10)
+    stop_s = time.perf_counter() - t0
+    assert stop_s < 1.0, f"cancelled in {stop_s:.2f} s (one slice of 30 ms, then the files)"
+    s = finished.summary
+    assert s["interrupted"] and not s["converged"] and 1 <= s["iterations"] < 1000
+    assert s["iterations"] == w.iterations, "the summary holds every iterate the worker sent"
+    returns = read_recording(tmp_path / "cancelled" / "run.rrd")["/diagnostics/episode_return"]
+    assert sum(b.num_rows for b in returns) == s["iterations"]
+    assert sorted(p.name for p in (tmp_path / "cancelled").iterdir()) == ["params.npz", "run.rrd", "summary.json"]
+
+
+def test_credit_paces_the_worker_and_every_iterate_comes_back_when_asked(pool, tmp_path):
+    w = Watch(pool, "pendulum-fuzzy-q-iteration", tmp_path / "paced", credit=0)
+    assert w.started.wait(30)
+    time.sleep(0.5)
+    assert w.iterations == 1, "with no credit, the first iterate only"
+    w.handle.grant(3)
+    time.sleep(0.5)
+    assert w.iterations == 4
+    w.handle.limit(np.inf)
+    finished = w.wait(60)
+    assert finished.summary["converged"] and finished.summary["iterations"] == w.iterations
+    assert len(w.iterates()) < w.iterations, "the last θ of each batch only: what a page can draw"
+
+    every = Watch(pool, "cleaning-robot-q-iteration", tmp_path / "every", every_iterate=True)
+    every.wait(30)
+    assert [it.k for it in every.iterates()] == list(range(1, every.finished.summary["iterations"] + 1))
+
+
+def test_a_run_over_its_computing_budget_stops_in_its_worker(pool, tmp_path):
+    w = Watch(pool, "pendulum-sarsa", tmp_path / "budget", max_run_s=0.5)
+    finished = w.wait(60)
+    failure = next(e for e in w.events if isinstance(e, Failure))
+    assert failure.during == "over_time" and 0.5 <= failure.compute_s < 1.5
+    assert finished.summary["interrupted"]
+
+
+def test_a_bad_start_is_refused_with_its_reason(pool, tmp_path):
+    blocked = tmp_path / "file"
+    blocked.write_text("not a folder")
+    w = Watch(pool, "pendulum-fuzzy-q-iteration", blocked / "run")
+    w.wait(30)
+    failure = next(e for e in w.events if isinstance(e, Failure))
+    assert failure.during == "start" and not failure.bug and "file" in failure.reason
+    assert w.finished.summary is None
+
+
+def test_a_worker_that_dies_is_replaced_and_its_run_says_why(tmp_path):
+    executor = LocalExecutor(workers=1)
+    try:
+        w = Watch(executor, "pendulum-sarsa", tmp_path / "killed")
+        assert w.started.wait(60)
+        pid = w.handle.worker.process.pid
+        os.kill(pid, signal.SIGKILL)
+        w.wait(30)
+        failure = next(e for e in w.events if isinstance(e, Failure))
+        assert failure.bug and "exit code -9" in failure.reason
+        after = Watch(executor, "cleaning-robot-q-iteration", tmp_path / "after")
+        assert after.wait(60).summary["converged"], "a new worker took its place"
+        assert executor.workers[0].process.pid != pid
+    finally:
+        executor.close()
