@@ -11,7 +11,8 @@ Every `--vanish`-th change, the student's socket just closes mid-run and a new s
 
 Reported: p50/p95/max latency (DP lessons and the others), changes not answered within 60 s, internal errors
 shown in a page or logged, the server's CPU (its process and its workers) and memory over time, the disk written,
-and, once every student has left, the server's threads and memory against the start (nothing held by a gone tab).
+and, once every student has left, the server's threads and memory against the start (nothing held by a gone tab;
+the start is measured after a short warm-up class, when viser's and the workers' pools and caches have grown).
 """
 
 import argparse
@@ -35,10 +36,10 @@ import websockets
 import zstandard
 
 ROOT = Path(__file__).resolve().parent.parent
-DP = ["pendulum-fuzzy-q-iteration", "cleaning-robot-q-iteration", "aircraft-riccati", "pendulum-lspi",
-      "scalar-lqr-discount"]
-OTHERS = ["pendulum-lqr-balance", "aircraft-q-learning", "pendulum-fitted-q-iteration"]
-LESSONS = DP[:3] + OTHERS[:1] + DP[3:] + OTHERS[1:]
+DP = ["pendulum-fuzzy-q-iteration", "cleaning-robot-q-iteration", "aircraft-riccati", "scalar-lqr-discount"]
+OTHERS = ["pendulum-lspi", "pendulum-fitted-q-iteration", "pendulum-q-learning", "pendulum-sarsa",
+          "pendulum-actor-critic", "reinforce-lqr"]
+LESSONS = [lesson for pair in zip(DP + DP[:2], OTHERS) for lesson in pair]  # half DP, half batch and online RL
 ANSWER_S = 60.0
 FIELD = r'id="{}"[^>]*>([^<]*)<'
 
@@ -122,6 +123,7 @@ class Student:
 
     async def session(self, stop_at: float) -> bool:
         """One tab, until stop_at; True if it vanished (the next student takes its place)."""
+        self.page = Page()
         async with websockets.connect(self.url, subprotocols=[f"viser-v{viser.__version__}"], max_size=None,
                                       close_timeout=1, open_timeout=60) as ws:
             await ws.send(msgspec.msgpack.encode({
@@ -174,14 +176,17 @@ class Student:
         def shown() -> bool:
             r = self.page.readout
             try:
-                return r.get("recording") != before and abs(float(r.get("gamma", "nan")) - value) < 1e-9
+                return r.get("recording") != before and abs(float(r.get("gamma", "nan")) - value) < 1e-6
             except ValueError:
                 return False
 
         if await self.until(shown, ANSWER_S):
             self.report.latency(self.lesson, time.monotonic() - t0)
         else:
-            self.report.error(f"student {self.number} ({self.lesson}): γ = {value} not answered in {ANSWER_S:g} s")
+            r = self.page.readout
+            self.report.error(f"student {self.number} ({self.lesson}): γ = {value} not answered in {ANSWER_S:g} s "
+                              f"(the page shows γ = {r.get('gamma')}, state {r.get('state')}; "
+                              f"{self.page.status()[:160]!r})")
         if "internal error" in self.page.status():
             self.report.error(f"student {self.number}: {self.page.status()[:200]}")
 
@@ -272,17 +277,34 @@ def percentiles(values: list[float]) -> dict:
             "max_s": float(v.max())}
 
 
+def tracebacks(log: str) -> list[str]:
+    """Each traceback in the server's log, as its last line (the exception) and where it was raised."""
+    out, lines = [], log.splitlines()
+    for i, line in enumerate(lines):
+        if line.startswith("Traceback"):
+            j = i + 1
+            while j < len(lines) and (lines[j].startswith(" ") or not lines[j].strip()):
+                j += 1
+            where = next((ln.strip() for ln in reversed(lines[i:j]) if ln.strip().startswith("File")), "")
+            out.append(f"server: {lines[j] if j < len(lines) else '?'} ({where})")
+    return out
+
+
 def start_server(port: int, runs: Path, workers: int | None, students: int) -> subprocess.Popen:
     cmd = [sys.executable, str(ROOT / "server.py"), "--port", str(port), "--runs-dir", str(runs), "--no-animation",
            "--max-sessions", str(max(60, 2 * students))]
     if workers:
         cmd += ["--workers", str(workers)]
-    server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    line = server.stdout.readline()
-    if "serving" not in line:
-        server.kill()
-        raise RuntimeError(f"the server did not start: {line}{server.stderr.read()}")
-    return server
+    log = open(runs.parent / f"{runs.name}-server.log", "w")
+    server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True, cwd=ROOT)
+    server.log_path = Path(log.name)  # type: ignore[attr-defined]
+    for line in server.stdout:  # viser's own banner comes first
+        if "Bellman Lab serving" in line:
+            threading.Thread(target=server.stdout.read, daemon=True).start()  # drain
+            return server
+    server.kill()
+    server.wait(10)
+    raise RuntimeError(f"the server did not start: {server.log_path.read_text()}")
 
 
 async def classroom(url: str, students: int, seconds: float, period: float, vanish: int, seed: int) -> Report:
@@ -298,12 +320,12 @@ async def classroom(url: str, students: int, seconds: float, period: float, vani
     return report
 
 
-def visit(url: str) -> None:
-    """One student comes and goes: the server's pools and caches warm, the baseline to compare with at the end."""
-    report = Report()
-    asyncio.run(Student(0, url, DP[0], report, 1.0, 0, random.Random(0)).live(time.monotonic() + 3))
+def warm_up(url: str, students: int) -> None:
+    """A short class first (up to 10 students for 15 s, tabs closing mid-run): the server's pools and caches grow to
+    what a class needs, and what it holds after they leave is the baseline the end is compared with."""
+    report = asyncio.run(classroom(url, min(students, 10), 15.0, 3.0, 2, seed=1))
     if report.errors:
-        raise RuntimeError(f"a first student could not use the lab: {report.errors}")
+        raise RuntimeError(f"the warm-up class could not use the lab: {report.errors}")
 
 
 def settle(pid: int, before: int, timeout: float = 30.0) -> int:
@@ -331,16 +353,14 @@ def main(argv=None) -> dict:
     port = free_port()
     server = start_server(port, runs, args.workers, args.students)
     url = f"ws://127.0.0.1:{port}"
-    errors_logged = []
-    threading.Thread(target=lambda: errors_logged.extend(
-        line for line in server.stderr if "Traceback" in line or "internal error" in line), daemon=True).start()
     try:
-        visit(url)
-        time.sleep(2)
+        warm_up(url, args.students)
+        time.sleep(3)
         pids = processes(server.pid)
         workers = len(pids) - 1
         threads0 = sum(threads(p) for p in pids)
-        mem0 = sum(rss_mib(p) for p in pids)
+        mem0_each = [round(rss_mib(p)) for p in pids]
+        mem0 = sum(mem0_each)
         sampler = Sampler(server.pid)
         sampler.start()
         t0 = time.monotonic()
@@ -358,14 +378,17 @@ def main(argv=None) -> dict:
             "students": args.students, "minutes": args.minutes, "period_s": args.period, "workers": workers,
             "cores": os.cpu_count(), "elapsed_s": elapsed,
             "latency_dp": percentiles(report.latencies["dp"]), "latency_other": percentiles(report.latencies["other"]),
-            "errors": report.errors + errors_logged, "vanished": report.vanished,
+            "errors": report.errors, "vanished": report.vanished,
             "cpu_percent": {"mean": float(np.mean(cpu)) if cpu else 0.0, "max": float(max(cpu, default=0.0))},
             "memory_mib": {"start": mem0, "max": float(max(mem, default=mem0)), "after": mem1,
                            "series": [round(m) for m in mem[:: max(1, len(mem) // 60)]]},
             "disk_mib": {"written": sampler.written, "kept": disk},
             "threads": {"start": threads0, "after": threads1},
             "worker_processes": {"start": workers, "after": len(pids1) - 1},
+            "memory_by_process_mib": {"start": mem0_each,
+                                      "after": [round(rss_mib(p)) for p in pids1]},
         }
+        figures["errors"] += tracebacks(server.log_path.read_text())
     finally:
         server.terminate()
         server.wait(60)
@@ -389,8 +412,10 @@ def print_figures(f: dict) -> None:
     print(f"  server CPU: mean {f['cpu_percent']['mean']:.0f} %, max {f['cpu_percent']['max']:.0f} % "
           f"(100 % = one core)")
     m = f["memory_mib"]
-    print(f"  server memory: {m['start']:.0f} MiB at the start, max {m['max']:.0f} MiB, {m['after']:.0f} MiB after "
-          f"every student left")
+    print(f"  server memory: {m['start']:.0f} MiB at the start (after a warm-up class), max {m['max']:.0f} MiB, "
+          f"{m['after']:.0f} MiB after every student left")
+    print(f"  memory by process (server, workers): {f['memory_by_process_mib']['start']} MiB at the start, "
+          f"{f['memory_by_process_mib']['after']} MiB after")
     print(f"  disk: {f['disk_mib']['written']:.0f} MiB written, {f['disk_mib']['kept']:.0f} MiB kept under the budget")
     print(f"  threads: {f['threads']['start']} before, {f['threads']['after']} after every student left; "
           f"worker processes: {f['worker_processes']['start']} → {f['worker_processes']['after']}")

@@ -16,18 +16,6 @@ import sys
 from lab import signals
 
 
-def parse_sets(pairs: list[str]) -> dict:
-    from lab.config import ConfigError, parse_value
-
-    out = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--set takes key=value, got {pair!r}")
-        out[key.strip()] = parse_value(value.strip())
-    return out
-
-
 class Parser(argparse.ArgumentParser):
     def error(self, message):
         self.exit(2, f"lab: {message} (see lab --help)\n")
@@ -64,6 +52,7 @@ def cmd_run(args) -> int:
     import numpy as np
 
     from lab.algorithms.errors import AlgorithmError
+    from lab.config import parse_sets
     from lab.files import OutputError, prepare_output, remove_if_empty
     from lab.lessons import resolve
     from lab.runner import Interrupted, default_out_dir, run_lesson

@@ -244,6 +244,17 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def parse_sets(pairs: list[str]) -> dict:
+    """`key=value` pairs (the CLI's --set, the teacher's preset) → {dotted key: parsed value}."""
+    out = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--set takes key=value, got {pair!r}")
+        out[key.strip()] = parse_value(value.strip())
+    return out
+
+
 def apply_overrides(data: dict, overrides: dict[str, Any]) -> dict:
     """Return a copy of the config dict with dotted keys set; unknown keys raise ConfigError."""
     keys = field_paths()

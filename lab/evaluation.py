@@ -89,13 +89,19 @@ def final_states_inside(system, policy, x0: np.ndarray, duration_s: float, goal:
         return inside & np.all(np.isfinite(x), axis=1)
 
 
-def batched_returns(system, policy, reward, x0: np.ndarray, duration_s: float, gamma: float) -> np.ndarray:
-    """Discounted return Σ γᵗ r_t of the policy from each row of x0 (all starts stepped at once)."""
+def batched_rewards(system, policy, reward, x0: np.ndarray, duration_s: float) -> np.ndarray:
+    """The rewards r_t of the policy from each row of x0 (all starts stepped at once), shape (starts, T)."""
     x = np.array(x0, float)
-    total = np.zeros(len(x))
-    for t in range(int(round(duration_s / system.dt))):
+    out = np.empty((len(x), int(round(duration_s / system.dt))))
+    for t in range(out.shape[1]):
         u = np.atleast_2d(policy(x))
         x_next = system.step(x, u)
-        total += gamma**t * reward(x, u, x_next)
+        out[:, t] = reward(x, u, x_next)
         x = x_next
-    return total
+    return out
+
+
+def batched_returns(system, policy, reward, x0: np.ndarray, duration_s: float, gamma: float) -> np.ndarray:
+    """Discounted return Σ γᵗ r_t of the policy from each row of x0 (all starts stepped at once)."""
+    r = batched_rewards(system, policy, reward, x0, duration_s)
+    return r @ gamma ** np.arange(r.shape[1])

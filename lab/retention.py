@@ -37,13 +37,17 @@ class Usage:
 
 @dataclass
 class RunStore:
-    """The server's runs folder, shared by every session (thread-safe)."""
+    """The server's runs folder, shared by every session (thread-safe).
+
+    The folder is scanned once; after that the store knows each run from `end()` (its files written), so that
+    applying the budget costs no disk scan however many runs there are."""
 
     root: Path
     session_bytes: int = 200 * MB
     total_bytes: int = 2000 * MB
     active: set[Path] = field(default_factory=set)
     lock: threading.Lock = field(default_factory=threading.Lock)
+    known: dict[Path, tuple[float, int]] | None = None  # run folder → (last written, bytes)
 
     def session_dir(self, session: str) -> Path:
         return self.root / session
@@ -53,8 +57,30 @@ class RunStore:
             self.active.add(Path(run_dir))
 
     def end(self, run_dir: Path) -> None:
+        """The run's files are written (or it left none): it joins the budget."""
+        run_dir = Path(run_dir)
+        measured = self._measure(run_dir)
         with self.lock:
-            self.active.discard(Path(run_dir))
+            self.active.discard(run_dir)
+            if self.known is not None and measured is not None:
+                self.known[run_dir] = measured
+
+    @staticmethod
+    def _measure(run: Path) -> tuple[float, int] | None:
+        files = [run / "run.rrd", run / "summary.json"]
+        try:
+            return max(f.stat().st_mtime for f in files if f.exists()), folder_bytes(run)
+        except (ValueError, OSError):  # not a run folder (neither file), or deleted meanwhile
+            return None
+
+    def _scan(self) -> dict[Path, tuple[float, int]]:
+        out = {}
+        for session in self.root.iterdir() if self.root.exists() else ():
+            if session.is_dir():
+                for run in session.iterdir():
+                    if (measured := self._measure(run)) is not None:
+                        out[run] = measured
+        return out
 
     def keep(self, run_dir: Path, kept: bool) -> None:
         """Exempt a run from deletion (a marker file in its folder), or give it back to the budget."""
@@ -68,24 +94,17 @@ class RunStore:
     def is_kept(run_dir: Path) -> bool:
         return (Path(run_dir) / KEPT).exists()
 
-    def runs(self) -> list[tuple[float, int, Path]]:
+    def runs(self, rescan: bool = False) -> list[tuple[float, int, Path]]:
         """(last written, bytes, folder) of every run under the root, oldest first (by its recording's time: keeping
-        a run does not make it newer)."""
-        out = []
-        for session in self.root.iterdir() if self.root.exists() else ():
-            if not session.is_dir():
-                continue
-            for run in session.iterdir():
-                files = [run / "run.rrd", run / "summary.json"]
-                try:
-                    written = max(f.stat().st_mtime for f in files if f.exists())
-                    out.append((written, folder_bytes(run), run))
-                except (ValueError, OSError):  # not a run folder (neither file), or deleted meanwhile
-                    pass
-        return sorted(out, key=lambda r: (r[0], str(r[2])))
+        a run does not make it newer). The caller holds the lock, unless rescan (a fresh look at the disk)."""
+        if rescan:
+            return sorted(((w, b, p) for p, (w, b) in self._scan().items()), key=lambda r: (r[0], str(r[2])))
+        if self.known is None:
+            self.known = self._scan()
+        return sorted(((w, b, p) for p, (w, b) in self.known.items()), key=lambda r: (r[0], str(r[2])))
 
     def usage(self) -> Usage:
-        runs = self.runs()
+        runs = self.runs(rescan=True)
         return Usage(sum(b for _, b, _ in runs), len(runs), sum(self.is_kept(p) for _, _, p in runs))
 
     def enforce(self) -> list[Path]:
@@ -102,7 +121,7 @@ class RunStore:
                 per_session[path.parent] = per_session.get(path.parent, 0) + size
             for _, size, path in runs:
                 if per_session[path.parent] > self.session_bytes and deletable(path):
-                    shutil.rmtree(path, ignore_errors=True)
+                    self._delete(path)
                     per_session[path.parent] -= size
                     deleted.append(path)
             total = sum(per_session.values())
@@ -110,7 +129,12 @@ class RunStore:
                 if total <= self.total_bytes:
                     break
                 if path not in deleted and deletable(path):
-                    shutil.rmtree(path, ignore_errors=True)
+                    self._delete(path)
                     total -= size
                     deleted.append(path)
             return deleted
+
+    def _delete(self, path: Path) -> None:
+        shutil.rmtree(path, ignore_errors=True)
+        if self.known is not None:
+            self.known.pop(path, None)

@@ -6,6 +6,7 @@ browser session (paced, paused, stepped) drive the same code. `run_lesson` is th
 
 import platform
 import time
+from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -35,14 +36,20 @@ STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 PACKAGES = ("numpy", "scipy", "control", "pydantic", "mujoco", "rerun-sdk", "viser")
 
 
-def versions() -> dict[str, str]:
+@lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
     out = {"python": platform.python_version(), "bellman-lab": __version__}
     for name in PACKAGES:
         try:
             out[name] = version(name)
         except PackageNotFoundError:
             out[name] = "not installed"
-    return out
+    return tuple(out.items())
+
+
+def versions() -> dict[str, str]:
+    """The versions a run records (looked up once per process: importlib.metadata takes ~25 ms)."""
+    return dict(_versions())
 
 
 def snapshot_schedule(k: int) -> bool:

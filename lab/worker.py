@@ -4,7 +4,9 @@ Scheduling, between slices:
 1. every message from the executor is applied (new runs, credit, acks, cancellations: a cancelled run stops
    before the next slice of any run);
 2. a run waiting for its first iterate goes first: a learner who just moved a slider waits for at most one slice
-   of each run started before theirs, never for a whole run;
+   of the run computing, never for a whole run. Among several waiting starts, the one expected to be quickest
+   goes first (its lesson's last start times, measured here), less the time it has waited: a cheap start (a DP
+   sweep) is not queued behind an expensive one (LSPI's first policy evaluation), and none waits for ever;
 3. then round-robin over the runs that may compute (credit left, fewer than WINDOW batches unacknowledged): each
    computes for one slice of SLICE_S seconds (at least one iterate), then the next run's turn.
 So with R runs on a worker, a run gets about 1/R of it, whatever the others' sizes. A single iterate is never
@@ -43,6 +45,11 @@ class Slot:
     sent: int = 0  # history entries already sent
     rollout: Rollout | None = None  # the last rollout sent
     compute_s: float = 0.0
+    submitted: float = 0.0  # when the start message came (perf_counter)
+
+    @property
+    def kind(self) -> tuple[str, str]:
+        return self.request.lesson_id, self.request.config.algorithm.name
 
     def may_compute(self) -> bool:
         return self.run is None or (self.credit >= 1 and self.in_flight < WINDOW and not self.run.stopped)
@@ -63,6 +70,7 @@ class Scheduler:
         self.conn = conn
         self.slots: dict[int, Slot] = {}
         self.turns: deque[int] = deque()
+        self.start_s: dict[tuple[str, str], float] = {}  # (lesson, algorithm) → recent seconds to a first iterate
 
     # -- messages ---------------------------------------------------------------------------
     def apply(self, message: tuple) -> bool:
@@ -72,7 +80,7 @@ class Scheduler:
             return False
         if kind == "start":
             run_id, request = args
-            self.slots[run_id] = Slot(run_id, request, request.credit)
+            self.slots[run_id] = Slot(run_id, request, request.credit, submitted=time.perf_counter())
             self.turns.append(run_id)
             return True
         slot = self.slots.get(args[0])
@@ -93,9 +101,10 @@ class Scheduler:
 
     # -- computing ----------------------------------------------------------------------------
     def next_slot(self) -> Slot | None:
-        for slot in self.slots.values():  # in the order they came
-            if slot.run is None:
-                return slot
+        now = time.perf_counter()
+        waiting = [slot for slot in self.slots.values() if slot.run is None]
+        if waiting:
+            return min(waiting, key=lambda s: self.start_s.get(s.kind, 0.0) - (now - s.submitted))
         for _ in range(len(self.turns)):
             run_id = self.turns[0]
             self.turns.rotate(-1)
@@ -116,6 +125,8 @@ class Scheduler:
             return
         slot.compute_s = time.perf_counter() - t0
         self.compute(slot, first=True)
+        took = time.perf_counter() - t0
+        self.start_s[slot.kind] = 0.5 * (self.start_s.get(slot.kind, took) + took)
 
     def compute(self, slot: Slot, first: bool = False) -> None:
         """One slice: iterates until SLICE_S has passed, the credit is spent or the run ends."""
@@ -146,8 +157,9 @@ class Scheduler:
         rollout = run.rollout if run.rollout is not slot.rollout else None
         slot.rollout = run.rollout
         slot.in_flight += 1
+        extras = {name: getattr(run.exp, name)() for name in r.extras} if first else None
         self.send(Batch(slot.id, first, len(history), iterates, history, rollout, run.stopped or over_time,
-                        run.converged, slot.compute_s))
+                        run.converged, slot.compute_s, extras))
         if over_time:
             run.stopped = True
             self.send(Failure(slot.id, "over_time", f"{slot.compute_s:.1f} s of computing", compute_s=slot.compute_s))

@@ -18,3 +18,18 @@ def _failing(self):
 
 
 base.Experiment.iterates = _failing
+
+
+_real_run = base.Experiment.iterates  # with the failure above
+
+
+def _slow(self):
+    """γ = 0.902: the first iterate takes 3 s (a worker busy with one long step)."""
+    if self.config.gamma == 0.902 and self.config.system == "pendulum":
+        import time
+
+        time.sleep(3.0)
+    yield from _real_run(self)
+
+
+base.Experiment.iterates = _slow

@@ -171,3 +171,41 @@ def test_a_worker_that_dies_is_replaced_and_its_run_says_why(tmp_path):
         assert executor.workers[0].process.pid != pid
     finally:
         executor.close()
+
+
+def test_a_tab_waiting_for_its_worker_says_so(tmp_path):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from browser import free_port, wait_until
+    from student import Student
+
+    from lab.ui.app import LabApp
+
+    # one worker; tests/faults.py makes γ = 0.902's first iterate take 3 s, so that the worker is busy
+    app = LabApp(port=free_port(), runs_dir=tmp_path, animate=False, executor=LocalExecutor(1, imports=("faults",)))
+    students = []
+    try:
+        sessions = []
+        for _ in range(2):
+            before = set(app.sessions)
+            students.append(Student(app.url))
+            s = wait_until(lambda: next((s for c, s in app.sessions.items() if c not in before), None))
+            wait_until(lambda s=s: s.run is not None and s.run.stopped, what="the default run")
+            sessions.append(s)
+        a, b = sessions
+        students[0].send_value(a.controls["gamma"].handles[0], 0.902)
+        wait_until(lambda: a.starting is not None, what="A's slow start submitted")
+        time.sleep(0.5)
+        students[1].send_value(b.controls["gamma"].handles[0], 0.95)
+        notice = wait_until(lambda: b.waiting.content, timeout=10, what="B's page saying it waits")
+        assert 'id="waiting-notice"' in notice and "waiting for a worker: 1 other run shares it" in notice
+        wait_until(lambda: b.run.config.gamma == 0.95 and b.waiting.content == "", timeout=30,
+                   what="B's run started, the notice gone")
+        wait_until(lambda: a.run.config.gamma == 0.902, timeout=30, what="A's slow run started too")
+        assert "worker 1 of 1" in b._where(b.run) or b.run.summary is not None
+    finally:
+        for st in students:
+            st.close()
+        app.stop()

@@ -32,7 +32,7 @@ def test_the_oldest_unkept_runs_of_a_tab_over_its_budget_are_deleted(tmp_path):
     store.end(shown)
     assert store.enforce() == []  # b and c: 2 kB (and the marker), within the tab's budget
     store.keep(kept, False)
-    make_run(tmp_path, "tab1", "f", 1000, 0)
+    store.end(make_run(tmp_path, "tab1", "f", 1000, 0))  # a new run joins the budget when its files are written
     assert store.enforce() == [kept]  # 3 kB: the oldest is b, no longer kept
 
 

@@ -8,7 +8,7 @@ the learner's distance to the Riccati solution, which the learner itself never s
 
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -21,6 +21,13 @@ from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold
 
 ROA_SHAPE = (61, 41)
+
+
+@lru_cache(maxsize=16)
+def _gain_curve(n: int, m: int, A: bytes, B: bytes, Q: bytes, R: bytes, gammas: bytes) -> np.ndarray:
+    a, b = np.frombuffer(A).reshape(n, n), np.frombuffer(B).reshape(n, m)
+    q, r = np.frombuffer(Q).reshape(n, n), np.frombuffer(R).reshape(m, m)
+    return np.array([lqr.discounted_dlqr(a, b, q, r, g)[0][0, 0] for g in np.frombuffer(gammas)])
 
 
 @dataclass(eq=False)
@@ -196,8 +203,11 @@ class LQRExperiment(Experiment):
         return self.system.cost_of_gain(k, self.config.gamma, x0, q=self.config.reward.q[0], r=self.config.reward.r)
 
     def optimal_gain_vs_gamma(self, gammas: np.ndarray) -> np.ndarray:
+        """k*(γ) of the scalar plant (the same for every run of a model: cached)."""
         A, B = self.model
-        return np.array([lqr.discounted_dlqr(A, B, self.Q, self.R, g)[0][0, 0] for g in gammas])
+        A, B, Q, R = (np.ascontiguousarray(M, float) for M in (A, B, self.Q, self.R))
+        return _gain_curve(self.n, self.m, A.tobytes(), B.tobytes(), Q.tobytes(), R.tobytes(),
+                           np.asarray(gammas, float).tobytes())
 
     def closed_loop_trajectory(self, k: float, steps: int) -> np.ndarray:
         """x_t under u = −k x from the initial state (scalar plant), t = 0 … steps."""

@@ -4,6 +4,8 @@ Their declared inputs (what the registry's `run` reads): `problem` (plant, rewar
 `basis`, `transitions(rng)` (batch), `environment` (online).
 """
 
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -18,6 +20,9 @@ from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 from lab.problem import Problem, Transitions
 from lab.systems.held import Held
 from lab.systems.rewards import quadratic_reward_one
+
+_PLOT_FEATURES: OrderedDict = OrderedDict()  # (plant, basis, plot grid, slice) → φ of the drawn points
+_PLOT_FEATURES_LOCK = threading.Lock()  # the page's tabs share it
 
 
 @dataclass(eq=False)
@@ -80,6 +85,12 @@ class QExperiment(Experiment):
         """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
         return self.evaluate_iterate(Iterate(k=0, delta=0.0, theta=theta), x0)
 
+    def reference_return(self) -> float:
+        """The online lessons' yardstick: fuzzy Q-iteration's near-optimal return over the episode starts."""
+        from lab.experiments.reference import reference_return
+
+        return reference_return(self)
+
     def critic_and_actor(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """V̂ and ĥ of actor-critic on the plot grid, as (plot_grid.shape) arrays."""
         c = self.plot_grid.centers
@@ -97,9 +108,25 @@ class QExperiment(Experiment):
     def q_on_plot_grid(self, theta: np.ndarray, cut: Slice | None = None) -> np.ndarray:
         """Q̂(x, u_j) on the plot grid (2-D plants) or on a slice (default: `default_slice`), shape (n0, n1, m)."""
         if len(self.system.x_low) == 2:
-            return self.q_function(theta)(self.plot_grid.centers).reshape(*self.plot_grid.shape, -1)
-        grid, points = slice_grid(self.system, cut or self.default_slice)
-        return self.q_function(theta)(points).reshape(*grid.shape, -1)
+            shape, phi = self.plot_grid.shape, self._plot_features(None, lambda: self.plot_grid.centers)
+        else:
+            cut = cut or self.default_slice
+            grid, points = slice_grid(self.system, cut)
+            shape, phi = grid.shape, self._plot_features(cut, lambda: points)
+        return np.asarray(phi @ theta).reshape(*shape, -1)
+
+    def _plot_features(self, cut: Slice | None, points):
+        """φ of the points the page draws Q on: the same for every run of a basis, so computed once (LRU)."""
+        key = (self.config.system, self.config.approximator.model_dump_json(), self.plot_grid.shape, cut)
+        with _PLOT_FEATURES_LOCK:
+            phi = _PLOT_FEATURES.pop(key, None)
+        if phi is None:
+            phi = self.basis.features(points())
+        with _PLOT_FEATURES_LOCK:
+            _PLOT_FEATURES[key] = phi
+            while len(_PLOT_FEATURES) > 8:
+                _PLOT_FEATURES.popitem(last=False)
+        return phi
 
     def surfaces(self, theta: np.ndarray, cut: Slice | None = None) -> tuple[np.ndarray, np.ndarray]:
         """V = max_u Q and the greedy action index on the plot grid or slice, as 2-D arrays."""

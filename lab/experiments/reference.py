@@ -6,7 +6,7 @@ from functools import lru_cache
 import numpy as np
 
 from lab.config import make_config
-from lab.evaluation import batched_returns
+from lab.evaluation import batched_rewards
 from lab.experiments.lqr import LQRExperiment
 from lab.experiments.q import QExperiment
 
@@ -46,12 +46,30 @@ def fuzzy_swing_up(system_name: str, evaluation_json: str) -> dict[str, np.ndarr
 
 
 def reference_return(exp: QExperiment, starts: int = 200) -> float:
-    """Mean discounted return, over an online lesson's episode starts, of fuzzy Q-iteration's near-optimal policy."""
-    ref, theta = fuzzy_reference(exp.config.system)
-    cfg, s = exp.config, exp.system
-    if cfg.online.start == "uniform":
-        x0 = np.random.default_rng(12345).uniform(s.x_low, s.x_high, (starts, len(s.x_low)))
-    else:
-        x0 = np.array([cfg.evaluation.initial_state], float)
-    return float(batched_returns(s, ref.q_function(theta).policy, exp.reward, x0, cfg.online.episode_s,
-                                 cfg.gamma).mean())
+    """Mean discounted return, over an online lesson's episode starts, of fuzzy Q-iteration's near-optimal policy.
+
+    The rollouts do not depend on γ: their rewards are computed once per plant, start rule and reward (cached), and
+    each γ only weighs them."""
+    cfg = exp.config
+    starts_of = "uniform" if cfg.online.start == "uniform" else tuple(cfg.evaluation.initial_state)
+    r = _reference_rewards(cfg.system, cfg.online.decision_steps, starts_of, starts, cfg.online.episode_s,
+                           cfg.reward.model_dump_json(), exp)
+    return float((r @ cfg.gamma ** np.arange(r.shape[1])).mean())
+
+
+_REWARDS: dict = {}
+
+
+def _reference_rewards(system_name, hold, starts_of, starts, episode_s, reward_json, exp) -> np.ndarray:
+    key = (system_name, hold, starts_of, starts, episode_s, reward_json)
+    if key not in _REWARDS:
+        ref, theta = fuzzy_reference(system_name)
+        s = exp.system
+        if starts_of == "uniform":
+            x0 = np.random.default_rng(12345).uniform(s.x_low, s.x_high, (starts, len(s.x_low)))
+        else:
+            x0 = np.array([starts_of], float)
+        if len(_REWARDS) >= 16:
+            _REWARDS.pop(next(iter(_REWARDS)))
+        _REWARDS[key] = batched_rewards(s, ref.q_function(theta).policy, exp.reward, x0, episode_s)
+    return _REWARDS[key]

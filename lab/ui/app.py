@@ -5,6 +5,7 @@ requested one is busy; the lab refuses instead, so that the printed URL is the s
 """
 
 import errno
+import secrets
 import socket
 import threading
 from pathlib import Path
@@ -15,6 +16,8 @@ from lab.config import ConfigError
 from lab.executor import Executor, LocalExecutor
 from lab.lessons import DEFAULT_LESSON, all_lessons
 from lab.retention import MB, RunStore
+from lab.ui.classroom import Classroom
+from lab.ui.console import TeacherConsole
 from lab.ui.limits import Limits
 from lab.ui.session import Session
 from lab.ui.views import VIEWS, view_name
@@ -56,7 +59,8 @@ def check_address(host: str, port: int) -> None:
 class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
                  runs_dir: Path = Path("runs"), animate: bool = True, limits: Limits = Limits(),
-                 executor: Executor | None = None):
+                 executor: Executor | None = None, teacher_port: int | None = None):
+        """teacher_port: also serve the teacher's console there (lab/ui/console.py), behind a token."""
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
             name = view_name(item, item.experiment_config())
@@ -70,6 +74,9 @@ class LabApp:
         self.limits = limits
         self.store = RunStore(self.runs_dir, int(limits.session_disk_mb * MB), int(limits.disk_mb * MB))
         self.turned_away = 0  # tabs refused because the class was full (--max-sessions)
+        self.classroom = Classroom()
+        if teacher_port is not None:
+            check_address(host, teacher_port)
         self.executor = executor or LocalExecutor(limits.workers)
         self.server = viser.ViserServer(host=host, port=port, label="Bellman Lab", verbose=False)
         if self.server.get_port() != port:
@@ -84,6 +91,15 @@ class LabApp:
         self.server.gui.main_panel.dock_right()  # the panel beside the scene, not over it: the camera frames what is visible
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
+        self.console: TeacherConsole | None = None
+        self.token: str | None = None
+        if teacher_port is not None:
+            self.token = secrets.token_urlsafe(12)
+            try:
+                self.console = TeacherConsole(self, host, teacher_port, self.token)
+            except OSError:
+                self.stop()
+                raise
 
     @property
     def url(self) -> str:
@@ -101,7 +117,7 @@ class LabApp:
                                     "then reload this page.")
             return
         session = Session(client, self.lessons, self.default_lesson, self.store, self.executor, self.animate,
-                          self.limits)
+                          self.limits, self.classroom)
         with self._lock:
             self.sessions[client.client_id] = session
 
@@ -111,7 +127,13 @@ class LabApp:
         if session is not None:
             session.close()
 
+    def live_sessions(self) -> list[Session]:
+        with self._lock:
+            return list(self.sessions.values())
+
     def stop(self) -> None:
+        if getattr(self, "console", None) is not None:
+            self.console.stop()
         with self._lock:
             sessions, self.sessions = list(self.sessions.values()), {}
         for s in sessions:

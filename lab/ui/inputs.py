@@ -41,6 +41,8 @@ def parse_number(text: str, integer: bool = False) -> float | int:
 
 def refusal(handle, value) -> str | None:
     """Why a value could not have come from this widget, or None if it could."""
+    if getattr(handle, "disabled", False):  # the page shows it greyed out: a crafted message
+        return "is locked by the teacher"
     if isinstance(handle, viser.GuiButtonHandle):
         return None
     if isinstance(handle, viser.GuiCheckboxHandle):

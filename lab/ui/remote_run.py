@@ -28,6 +28,7 @@ class RemoteRun:
         self.rollout: Rollout | None = None
         self.stopped = self.converged = self.interrupted = False
         self.summary: dict | None = None
+        self.extras: dict = {}  # what the view asked the worker to evaluate once (View.extras)
         self.compute_s = 0.0
         self.received = self.granted = 0  # iterates computed, iterates asked for (paced speeds)
         self.t0 = time.perf_counter()
@@ -37,6 +38,8 @@ class RemoteRun:
     def apply(self, batch: Batch) -> list:
         """Take in one batch; returns its iterates (what the view draws)."""
         self.history.extend(batch.history)
+        if batch.extras:
+            self.extras = batch.extras
         self.received += batch.steps
         if batch.iterates:
             self.last = batch.iterates[-1]

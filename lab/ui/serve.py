@@ -21,20 +21,25 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--lesson", default=DEFAULT_LESSON, help=f"lesson a new tab opens (default {DEFAULT_LESSON})")
     parser.add_argument("--runs-dir", type=Path, default=Path("runs"), help="where each run's recording goes")
     parser.add_argument("--no-animation", action="store_true", help="start tabs with the plant animation off")
+    parser.add_argument("--teacher", action="store_true", help="also serve the teacher's console (on --teacher-port, "
+                        "behind a token printed at start)")
+    parser.add_argument("--teacher-port", type=int, help="port of the teacher's console (default: --port + 1)")
     add_flags(parser)
     return parser
 
 
 def serve(args) -> int:
     from lab.config import ConfigError
-    from lab.files import OutputError, prepare_runs_dir
+    from lab.files import prepare_runs_dir
     from lab.ui.app import LabApp, PortInUse
 
     try:
         runs_dir = prepare_runs_dir(args.runs_dir)
         limits = from_args(args)
-        app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation, limits=limits)
-    except (PortInUse, ValueError, ConfigError, OutputError) as err:
+        teacher_port = (args.teacher_port or args.port + 1) if args.teacher else None
+        app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation, limits=limits,
+                     teacher_port=teacher_port)
+    except (PortInUse, ValueError, ConfigError, OSError) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
     code = 0
@@ -42,6 +47,9 @@ def serve(args) -> int:
         print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; runs computed by {app.executor.size} worker "
               f"processes; recordings in {runs_dir}/<tab>/, at most {limits.session_disk_mb:g} MB a tab and "
               f"{limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
+        if app.console is not None:
+            print(f"teacher's console: {app.console.url}  token: {app.token}  (for the teacher only: it pushes "
+                  "presets and locks controls; the students' address is the one above)", flush=True)
         while True:
             time.sleep(1.0)
     except KeyboardInterrupt as stop:

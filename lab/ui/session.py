@@ -31,6 +31,7 @@ from lab.retention import RunStore
 from lab.runner import default_out_dir
 from lab.systems import PLANTS
 from lab.ui import scene as sc
+from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
 from lab.ui.panels.controls import ControlView, labelled
@@ -40,6 +41,7 @@ from lab.ui.views import ORDER, View, view_for
 
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
+MAX_NAME = 40
 WAITING_NOTICE_S = 0.25  # a run not started after this long: the page says it waits for a worker
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
@@ -56,13 +58,14 @@ def check_page_cap(lesson, config, limits: Limits = Limits()) -> None:
                           f"{cap} (run larger grids with `lab run`)")
 
 
-def merge_changes(lesson, overrides: dict, staged: dict, limits: Limits = Limits()):
+def merge_changes(lesson, overrides: dict, staged: dict, limits: Limits = Limits(),
+                  locked: frozenset[str] = frozenset()):
     """Apply staged control values one by one on top of the accepted overrides.
 
     Each value must be one the lesson's control offers (its min/max, its options: checked here, at
-    the server, whatever the widget sent) and give a valid config. Returns (accepted overrides,
-    config of the last good change or None, {key: error}); a bad value is skipped, so that it
-    cannot swallow a good one staged in the same debounce window.
+    the server, whatever the widget sent), not of a control the teacher locked, and give a valid
+    config. Returns (accepted overrides, config of the last good change or None, {key: error}); a
+    bad value is skipped, so that it cannot swallow a good one staged in the same debounce window.
     """
     controls = {c.key: c for c in lesson.controls}
     accepted, config, errors = dict(overrides), None, {}
@@ -70,6 +73,8 @@ def merge_changes(lesson, overrides: dict, staged: dict, limits: Limits = Limits
         try:
             if key not in controls:
                 raise ConfigError(f"{key}: this lesson's page has no such control")
+            if key in locked:
+                raise ConfigError(f"{key}: locked by the teacher (the class works with the value the teacher set)")
             try:
                 controls[key].check(value)
             except ValueError as err:
@@ -95,9 +100,13 @@ class Starting:
 
 class Session:
     def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, executor: Executor,
-                 animate: bool = True, limits: Limits = Limits()):
+                 animate: bool = True, limits: Limits = Limits(), classroom: Classroom | None = None):
         self.client = client
         self.executor = executor
+        self.classroom = classroom or Classroom()
+        self.student_name = ""  # what the student typed for the teacher's console
+        self.result: dict = {}  # the latest run in brief, for the teacher's console (replaced whole: read anywhere)
+        self._setting_picker = False
         self.limits = limits
         self.compute_s = 0.0  # seconds the current run has computed (its steps), against limits.max_run_s
         self.started_by: list[str] = []  # the controls whose change started the current run
@@ -127,7 +136,9 @@ class Session:
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
-        self.post(lambda: self._build(lesson_id))
+        preset = self.classroom.preset
+        self.post(lambda: self._build(lesson_id if preset is None else preset.lesson,
+                                      {} if preset is None else preset.overrides))
         self.thread.start()
 
     # -- called from viser's threads --------------------------------------------------
@@ -221,12 +232,14 @@ class Session:
         return self.starting is not None or (self.run is not None and self.playing and not self.run.stopped)
 
     # -- building the page ------------------------------------------------------------------
-    def _build(self, lesson_id: str) -> None:
+    def _build(self, lesson_id: str, overrides: dict) -> None:
         gui = self.client.gui
         self._reframe, self._framed_aspect = False, sc.DEFAULT_ASPECT
         self.client.camera.on_update(lambda _: self.post(self._camera_reported))
         ids = list(self.lessons)
         self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
+        self.name_box = gui.add_text("your name", "", hint="what the teacher's console shows for this tab (else an "
+                                     f"anonymous label); at most {MAX_NAME} letters, digits, spaces or .-_'")
         tabs = gui.add_tab_group()
         self.lab_tab, self.text_tab = tabs.add_tab("Lab"), tabs.add_tab("Lesson")
         with self.text_tab:
@@ -254,19 +267,65 @@ class Session:
             self.changes_plot = Plot(gui, "changes-chart", "greedy actions changed per iteration", "iteration",
                                      "actions changed", [Series("actions changed", "#8e44ad", 2.0)], x_integer=True)
         guard = self.guard
-        guard.on_update(self.picker, lambda e: self.post(lambda: self._load(e.target.value)))
+        guard.on_update(self.picker, lambda e: None if self._setting_picker else self.post(lambda: self._pick(e.target.value)))
+        guard.on_update(self.name_box, lambda e: self.post(lambda: self._set_name(e.target.value)))
         guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
         guard.on_update(self.step_button, lambda _: self.post(self._step_once))
         guard.on_update(self.reset_button, lambda _: self.post(self._restart))
         guard.on_update(self.keep_box, self._keep_changed)
         guard.on_update(self.speed_box, lambda e: self.post(lambda: self._set_speed(e.target.value)))
+        self._load(lesson_id, overrides)
+
+    def _set_name(self, text: str) -> None:
+        name = " ".join(text.split())
+        if len(name) > MAX_NAME or not all(ch.isalnum() or ch in " .-_'" for ch in name):
+            self.name_box.value = self.student_name
+            self.status.content = (f"⚠ your name: at most {MAX_NAME} letters, digits, spaces or .-_' "
+                                   f"(kept {self.student_name or 'none'!r})")
+            return
+        self.student_name = name
+        self.status.content = ""
+
+    def _pick(self, lesson_id: str) -> None:
+        """The learner picked a lesson: loaded, unless the teacher locked the lesson."""
+        if self.classroom.locks(self.lesson.id, LESSON):
+            self._show_picker(self.lesson.id)
+            self.status.content = "⚠ lesson: locked by the teacher (the class works on this lesson)"
+            return
         self._load(lesson_id)
+
+    def _show_picker(self, lesson_id: str) -> None:
+        self._setting_picker = True
+        try:
+            self.picker.value = lesson_id
+        finally:
+            self._setting_picker = False
+
+    def apply_preset(self, preset: Preset) -> None:
+        """The teacher pushed a preset (posted to this tab's thread): its lesson with its parameters, its locks."""
+        self._show_picker(preset.lesson)
+        if self.lesson is None or self.lesson.id != preset.lesson:
+            self._load(preset.lesson, preset.overrides)
+            return
+        self.pending = {}
+        self.config = self.lesson.experiment_config(preset.overrides)
+        for key, control in self.controls.items():
+            control.set(self._value_of(key))
+            control.show_error(None)
+        self._apply_locks()
+        self._start_run(self.config, dict(preset.overrides), [])
+
+    def _apply_locks(self) -> None:
+        lesson_locked = self.classroom.locks(self.lesson.id, LESSON)
+        self.picker.disabled = lesson_locked
+        for key, control in self.controls.items():
+            control.lock(self.classroom.locks(self.lesson.id, key))
 
     def _restart(self) -> None:
         self._start_run(self.config, self.overrides)
 
-    def _load(self, lesson_id: str) -> None:
-        """Show a lesson: its narrative, its controls, its view; start its default run."""
+    def _load(self, lesson_id: str, overrides: dict | None = None) -> None:
+        """Show a lesson: its narrative, its controls, its view; start its run (the default, or with overrides)."""
         lesson = self.lessons[lesson_id]
         for run in (self.run, self.starting.run if self.starting else None):  # another lesson's: not shown any more
             if run is not None:
@@ -277,8 +336,8 @@ class Session:
         for c in self.controls.values():
             for h in c.handles + [c.message]:
                 h.remove()
-        self.lesson, self.overrides, self.pending = lesson, {}, {}
-        self.config = lesson.experiment_config()
+        self.lesson, self.overrides, self.pending = lesson, dict(overrides or {}), {}
+        self.config = lesson.experiment_config(self.overrides)
         self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
         state_names = self._state_names()
         with self.params_folder:
@@ -287,6 +346,7 @@ class Session:
                                                 self.guard,
                                                 options=c.options or (rewards if c.key == "reward.type" else None))
                              for c in lesson.controls}
+        self._apply_locks()
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
         self.delta_plot.visible = "delta" in self.view.session_plots
@@ -297,7 +357,7 @@ class Session:
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.playing = True
-        self._start_run(self.config, {})
+        self._start_run(self.config, dict(self.overrides))
 
     def _frame_camera(self) -> None:
         """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
@@ -349,7 +409,8 @@ class Session:
         staged, self.pending = self.pending, {}
         start = self.starting  # changes made while a run waits to start add to that run's
         base, started_by = (start.accepted, start.started_by) if start else (self.overrides, [])
-        accepted, config, errors = merge_changes(self.lesson, base, staged, self.limits)
+        locked = frozenset(k for k in staged if self.classroom.locks(self.lesson.id, k))
+        accepted, config, errors = merge_changes(self.lesson, base, staged, self.limits, locked)
         for key in staged:
             if key in errors:
                 self._show_error(key, errors[key])
@@ -382,6 +443,7 @@ class Session:
         mode = self._mode()
         request = RunRequest(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag),
                              max_run_s=self.limits.max_run_s, every_iterate=self.view.every_iterate,
+                             extras=self.view.extras,
                              credit=math.inf if mode == "max" else 0)
         run = RemoteRun(request, mode)
         self.store.begin(run.out_dir)
@@ -416,7 +478,7 @@ class Session:
         if run is not self.run:
             return  # a superseded run finishing in its worker
         if isinstance(event, Batch):
-            self._show(run, event)
+            self._show(run, run.apply(event))
         elif isinstance(event, Failure):
             run.stopped = run.interrupted = True
             if event.during == "over_time":
@@ -442,13 +504,15 @@ class Session:
         self.credit = 0.0
         self.status.content = ""
         self.waiting.content = ""
+        iterates = run.apply(first)  # as a view always found it: the first iterate (and the extras) in
         self.view.on_run(run)
-        self._show(run, first)
+        self._show(run, iterates)
         self._plots()
         self._readout()
 
-    def _show(self, run: RemoteRun, batch: Batch) -> None:
-        for it in run.apply(batch):
+    def _show(self, run: RemoteRun, iterates: list) -> None:
+        """Draw a batch's iterates (run.apply has taken it in), then let the worker compute the next one."""
+        for it in iterates:
             self.view.on_iterate(it)
         self.compute_s = run.compute_s
         run.handle.ack()
@@ -587,3 +651,15 @@ class Session:
         if content != self._readout_html:
             self._readout_html = content
             self.readout.content = content
+        self._publish(run, state)
+
+    def _publish(self, run: RemoteRun, state: str) -> None:
+        """The latest run in brief, for the teacher's console."""
+        s, ro = run.summary, run.rollout
+        evaluation = s["evaluation"] if s else {}
+        self.result = {
+            "name": self.student_name or f"anonymous {self.client.client_id}",
+            "lesson": run.lesson_id, "params": dict(self.overrides), "gamma": run.config.gamma, "state": state,
+            "return": evaluation.get("return") if s else (ro.discounted_return if ro else None),
+            "success": evaluation.get("success") if s else (ro.success if ro else None),
+        }

@@ -56,6 +56,7 @@ class ControlView:
         self.on_change = on_change
         self.handles = []
         self.muted = False
+        self.locked = False
         self.label = label = control.label or LABELS.get(self.key, self.key.split(".")[-1])
         lo, hi = control.bounds()
         integer = self.integer = _is_int(info)
@@ -114,6 +115,16 @@ class ControlView:
             self.show_error(f"{self.label}: {err} — the previous run goes on.")
             return
         self.on_change(self.key, value)
+
+    def lock(self, locked: bool) -> None:
+        """Greyed out in the page (and refused at the server: lab/ui/inputs.py) while the teacher locks it."""
+        for h in self.handles:
+            h.disabled = locked
+        self.locked = locked
+        if locked:
+            self.show_error(f"{self.label}: locked by the teacher")
+        elif self.message.content.endswith("locked by the teacher"):
+            self.show_error(None)
 
     def show_error(self, text: str | None) -> None:
         self.message.content = f"⚠ {text}" if text else ""

@@ -6,7 +6,6 @@ import html
 import numpy as np
 
 from lab.colors import to_uint8, viridis
-from lab.experiments.reference import reference_return
 from lab.ui import scene as sc
 from lab.ui.views.base import ORDER
 from lab.ui.views.html import legend_html
@@ -15,6 +14,8 @@ from lab.ui.views.state_space import StateSpaceView
 
 
 class OnlineView(StateSpaceView):
+    extras = ("reference_return",)  # fuzzy Q-iteration's return over the episode starts, from the run's worker
+
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         gui = self.client.gui
@@ -26,7 +27,7 @@ class OnlineView(StateSpaceView):
 
     def on_run(self, run) -> None:
         super().on_run(run)
-        self.reference = reference_return(run.exp)
+        self.reference = run.extras["reference_return"]  # computed in the run's worker, not in the page's thread
         self.replay, self.replay_of = None, None
 
     def frame(self, dt: float) -> None:
