@@ -1,6 +1,7 @@
 """The `lab` command (also `python -m lab`): run lessons headless and list them.
 
     lab run LESSON [--set key=value]... [--seed N] [--out DIR] [--force] [--quiet]
+    lab sweep LESSON --set key=v1,v2,... [--set ...] [--workers N] [--seed N] [--out DIR] [--force] [--quiet]
     lab lessons
     lab serve [--host 127.0.0.1] [--port 8080] [--lesson ID]
 
@@ -33,6 +34,16 @@ def build_parser() -> argparse.ArgumentParser:
                      "already holds a run is refused unless --force")
     run.add_argument("--force", action="store_true", help="overwrite the run already in --out")
     run.add_argument("--quiet", action="store_true", help="no progress line and no summary on stdout")
+    sweep = sub.add_parser("sweep", help="run a lesson for every combination of settings, in parallel")
+    sweep.add_argument("lesson", help="lesson id (see `lab lessons`) or path to a lesson .toml")
+    sweep.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2,...",
+                       help="a setting and its values, e.g. gamma=0.9,0.95,0.99 or approximator.grid=[11,7],[41,21]; "
+                       "the sweep runs the cross product of all --set")
+    sweep.add_argument("--seed", type=int, help="seed of every run")
+    sweep.add_argument("--workers", type=int, help="worker processes (default: one per core, at most one per run)")
+    sweep.add_argument("--out", help="output folder (default runs/<time>-<lesson>-sweep/)")
+    sweep.add_argument("--force", action="store_true", help="write into --out even if it holds files")
+    sweep.add_argument("--quiet", action="store_true", help="no progress line and no table on stdout")
     sub.add_parser("lessons", help="list the lessons")
     from lab.ui.serve import build_parser as serve_parser
 
@@ -92,6 +103,42 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    import time
+    from pathlib import Path
+
+    from lab.config import ConfigError
+    from lab.files import BadOutput
+    from lab.lessons import resolve
+    from lab.sweep import parse_sweep, run_sweep
+
+    signals.check()
+    lesson = resolve(args.lesson)
+    axes = parse_sweep(args.set)
+    base = {} if args.seed is None else {"seed": args.seed}
+    out = Path(args.out) if args.out else Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{lesson.id}-sweep"
+    if out.exists() and not out.is_dir():
+        raise BadOutput(f"--out: {out} is a file, not a folder")
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise ConfigError(f"--out: {out} already holds files; pass --force to write into it")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers: at least 1 (got {args.workers})")
+    try:
+        rows = run_sweep(lesson, axes, base, out, args.workers, show_progress=not args.quiet)
+    except KeyboardInterrupt as stop:
+        print(f"lab: sweep interrupted; the runs so far are in {out}", file=sys.stderr)
+        return signals.exit_code(stop)
+    if not args.quiet:
+        keys = list(axes)
+        for r in rows:
+            settings = ", ".join(f"{k}={r.get(k)}" for k in keys)
+            ret = r.get("return")
+            print(f"{settings:40s} return {ret if ret is None else f'{ret:.4g}':>10}  success {r.get('success')}  "
+                  f"iterations {r.get('iterations')}{'  stopped: ' + r['stopped'] if r.get('stopped') else ''}")
+        print(f"table: {out / 'sweep.csv'}\nplot:  {out / 'sweep.svg'}")
+    return 1 if any(r.get("iterations") is None for r in rows) else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     signals.install()
     try:
@@ -113,6 +160,8 @@ def _main(argv: list[str] | None) -> int:
             from lab.ui.serve import serve
 
             return serve(args)
+        if args.command == "sweep":
+            return cmd_sweep(args)
         return cmd_lessons() if args.command == "lessons" else cmd_run(args)
     except ConfigError as err:
         print(f"lab: {err}", file=sys.stderr)

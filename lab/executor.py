@@ -44,7 +44,7 @@ class RunRequest:
     max_run_s: float = math.inf  # seconds of computing; over it the run stops (its recording closed)
     every_iterate: bool = False  # send every iterate's θ (else the last of each batch: what a page can draw)
     credit: float = math.inf  # iterates it may compute before the consumer asks for more
-    extras: tuple[str, ...] = ()  # experiment methods evaluated once in the worker, sent with the first batch
+    extras: tuple[str, ...] = ()  # names in lab.experiments.EXTRAS, evaluated once in the worker, sent with the first batch
 
 
 @dataclass

@@ -30,6 +30,7 @@ from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
 from lab.executor import WINDOW, Batch, Failure, Finished, RunRequest
+from lab.experiments import EXTRAS
 from lab.runner import STOPS, Run
 
 SLICE_S = 0.03
@@ -157,7 +158,7 @@ class Scheduler:
         rollout = run.rollout if run.rollout is not slot.rollout else None
         slot.rollout = run.rollout
         slot.in_flight += 1
-        extras = {name: getattr(run.exp, name)() for name in r.extras} if first else None
+        extras = {name: EXTRAS[name](run.exp) for name in r.extras} if first else None
         self.send(Batch(slot.id, first, len(history), iterates, history, rollout, run.stopped or over_time,
                         run.converged, slot.compute_s, extras))
         if over_time:

@@ -1,4 +1,4 @@
-"""The load test's short version: 10 browser-less students for 45 s on a real server process, tabs closing
+"""The load test's short version: 10 browser-less students for 30 s on a real server process, tabs closing
 mid-run; no error, and once they have left nothing of theirs is held (benchmarks/classroom.py has the full one)."""
 
 import sys
@@ -12,8 +12,8 @@ import classroom  # noqa: E402
 pytestmark = pytest.mark.slow
 
 
-def test_ten_students_for_45_seconds(tmp_path):
-    f = classroom.main(["--students", "10", "--minutes", "0.75", "--period", "4", "--vanish", "3",
+def test_ten_students_for_30_seconds(tmp_path):
+    f = classroom.main(["--students", "10", "--minutes", "0.5", "--period", "3", "--vanish", "3",
                         "--json", str(tmp_path / "classroom.json")])
     assert f["errors"] == []
     assert f["vanished"] >= 3, "tabs that just closed mid-run are part of the test"

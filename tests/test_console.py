@@ -6,7 +6,7 @@ import urllib.error
 import urllib.request
 
 import pytest
-from browser import choose, free_port, number_box, readout, text_box, type_into, wait_until
+from browser import choose, control_row, free_port, number_box, readout, text_box, type_into, wait_until
 from student import Student
 
 from lab.ui.app import LabApp
@@ -78,8 +78,16 @@ def test_a_preset_reaches_every_student_and_a_locked_control_stays_locked(app, b
             wait_until(lambda p=page: readout(p, "gamma") == "0.95", what="the preset's run in each student's page")
             wait_until(lambda s=session: s.run.config.approximator.grid == [31, 21] and s.run.stopped,
                        what="the preset's run to finish")
-            assert number_box(page, "γ (discount)").is_disabled(), "the locked slider is greyed out"
+            thumb = control_row(page, "γ (discount)").locator(".mantine-Slider-thumb").first
+            assert thumb.get_attribute("aria-disabled") == "true", "the locked slider is greyed out"
             page.get_by_text("γ (discount): locked by the teacher").first.wait_for(timeout=30_000)
+        # viser leaves the number box beside a disabled slider editable: what is typed there is refused at the server
+        _, page, session = tabs[1]
+        run = session.run
+        type_into(number_box(page, "γ (discount)"), "0.9")
+        page.get_by_text("is locked by the teacher").first.wait_for(timeout=30_000)
+        time.sleep(1.0)
+        assert session.run is run and session.config.gamma == 0.95 and readout(page, "gamma") == "0.95"
         wait_until(lambda: "0.95" in table.inner_text() and "approximator.grid=[31, 21]" in table.inner_text(),
                    what="the console's table showing the preset's runs")
         runs_of_ada = tabs[0][2].runs_started

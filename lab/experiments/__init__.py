@@ -29,5 +29,15 @@ def make_experiment(config: ExperimentConfig) -> Experiment:
     return EXPERIMENTS[config.spec.experiment_key](config)
 
 
-__all__ = ["EXPERIMENTS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",
+def _reference_return(exp):
+    from lab.experiments.reference import reference_return
+
+    return reference_return(exp)
+
+
+# What a page may ask a run's worker to evaluate once (View.extras): name → function of the experiment.
+EXTRAS = {"reference_return": _reference_return}
+
+
+__all__ = ["EXPERIMENTS", "EXTRAS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",
            "SwingUpExperiment", "default_slice", "make_experiment", "record_map_axes", "slice_grid"]

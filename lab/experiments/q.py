@@ -85,12 +85,6 @@ class QExperiment(Experiment):
         """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""
         return self.evaluate_iterate(Iterate(k=0, delta=0.0, theta=theta), x0)
 
-    def reference_return(self) -> float:
-        """The online lessons' yardstick: fuzzy Q-iteration's near-optimal return over the episode starts."""
-        from lab.experiments.reference import reference_return
-
-        return reference_return(self)
-
     def critic_and_actor(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """V̂ and ĥ of actor-critic on the plot grid, as (plot_grid.shape) arrays."""
         c = self.plot_grid.centers

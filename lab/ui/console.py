@@ -160,7 +160,7 @@ class TeacherConsole:
             f"<td>{html.escape(r['state'])}</td></tr>" for r in results)
         table = (f'<table id="class-table" style="font-size:12px"><tr><th>student</th><th>lesson</th>'
                  f'<th>parameters</th><th>γ</th><th>return</th><th>success</th><th>state</th></tr>{rows}</table>'
-                 f'<div style="font-size:12px">{len(results)} tabs connected</div>')
+                 f'<div style="font-size:12px">{len(results)} tab{"" if len(results) == 1 else "s"} connected</div>')
         if w["table"].content != table:
             w["table"].content = table
         plot = self.class_plot(results)
@@ -176,7 +176,8 @@ class TeacherConsole:
         chart = Chart(title=f"the class: return against γ ({lesson or 'no lesson yet'})", xlabel="γ",
                       ylabel="return", id="class-chart", empty_text="no student has a result yet",
                       markers=[Marker(r["gamma"], r["return"], "#c0392b" if r["success"] else "#3b6fd4",
-                                      f"{r['name']}: γ = {r['gamma']:g}, return {r['return']:.4g}") for r in points])
+                                      hover=f"{r['name']}: γ = {r['gamma']:g}, return {r['return']:.4g}")
+                               for r in points])
         return chart.svg() + ('<div style="font-size:12px">red: the student\'s policy reached the goal; blue: not '
                               '(hover a point for the student)</div>')
 

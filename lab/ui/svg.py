@@ -103,7 +103,8 @@ class Marker:
     x: float
     y: float
     color: str
-    label: str = ""
+    label: str = ""  # in the legend (and on hover)
+    hover: str = ""  # on hover only (many points: no legend entry each)
 
 
 @dataclass
@@ -186,7 +187,7 @@ class Chart:
         for mk in self.markers:
             if np.isfinite(mk.y) and (mk.y > 0 or not self.log_y):
                 g.append(f'<circle class="marker" cx="{float(self.sx(mk.x)):.1f}" cy="{float(self.sy(mk.y)):.1f}" r="4" '
-                         f'fill="{mk.color}"><title>{e(mk.label)}</title></circle>')
+                         f'fill="{mk.color}"><title>{e(mk.hover or mk.label)}</title></circle>')
         out += g + ["</g>"]
         if not self.has_data:
             out.append(f'<text class="empty" x="{(PAD_L + W - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '

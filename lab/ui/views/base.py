@@ -31,7 +31,7 @@ class View:
     session_plots: tuple[str, ...] = ("delta", "return")  # which of the session's Plots this lesson shows
     finished_word = "converged"  # the state readout of a finished run
     every_iterate = False  # the view draws each iterate's θ (else the worker sends the last of each batch)
-    extras: tuple[str, ...] = ()  # experiment methods the worker evaluates once per run for the view (run.extras)
+    extras: tuple[str, ...] = ()  # what the worker evaluates once per run for the view (lab.experiments.EXTRAS)
     caption_height = sc.CAPTION_HEIGHT
 
     def __init__(self, session, lesson, config):
