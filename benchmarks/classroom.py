@@ -160,10 +160,13 @@ class Student:
                 reader.cancel()
 
     def _new_gamma(self, g: dict) -> float:
+        """A value other than the widget's (viser ignores a message that does not change it, as the page would
+        never send one): the page's state keeps what this student sent last."""
         low, high = float(g.get("min", 0.5)), float(g.get("max", 0.99))
         while True:
             value = round(self.rng.uniform(low + 0.3 * (high - low), high), 3)
             if value != g.get("value"):
+                g["value"] = value
                 return value
 
     async def _change(self, ws) -> None:
