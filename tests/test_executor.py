@@ -126,8 +126,11 @@ def test_credit_paces_the_worker_and_every_iterate_comes_back_when_asked(pool, t
     time.sleep(0.5)
     assert w.iterations == 1, "with no credit, the first iterate only"
     w.handle.grant(3)
+    deadline = time.monotonic() + 30  # iterates 2, 3 and 4 each record a snapshot with its greedy rollout
+    while w.iterations < 4 and time.monotonic() < deadline:
+        time.sleep(0.05)
     time.sleep(0.5)
-    assert w.iterations == 4
+    assert w.iterations == 4, "three granted, three computed, and no more"
     w.handle.limit(np.inf)
     finished = w.wait(60)
     assert finished.summary["converged"] and finished.summary["iterations"] == w.iterations
