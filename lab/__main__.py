@@ -1,7 +1,7 @@
 """The `lab` command (also `python -m lab`): run lessons headless and list them.
 
     lab run LESSON [--set key=value]... [--seed N] [--out DIR] [--force] [--quiet]
-    lab sweep LESSON --set key=v1,v2,... [--set ...] [--workers N] [--seed N] [--out DIR] [--force] [--quiet]
+    lab sweep LESSON --set key=v1,v2,... [--set ...] [--workers N | --executor ADDRESS] [--seed N] [--out DIR] [--force] [--quiet]
     lab lessons
     lab serve [--host 127.0.0.1] [--port 8080] [--lesson ID]
 
@@ -41,6 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "the sweep runs the cross product of all --set")
     sweep.add_argument("--seed", type=int, help="seed of every run")
     sweep.add_argument("--workers", type=int, help="worker processes (default: one per core, at most one per run)")
+    sweep.add_argument("--executor", metavar="ADDRESS", help="compute on the Dask cluster whose scheduler is at "
+                       "ADDRESS (pip install -e '.[cluster]'); its workers must see --out at the same path")
     sweep.add_argument("--out", help="output folder (default runs/<time>-<lesson>-sweep/)")
     sweep.add_argument("--force", action="store_true", help="write into --out even if it holds files")
     sweep.add_argument("--quiet", action="store_true", help="no progress line and no table on stdout")
@@ -124,7 +126,7 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise ConfigError(f"--workers: at least 1 (got {args.workers})")
     try:
-        rows = run_sweep(lesson, axes, base, out, args.workers, show_progress=not args.quiet)
+        rows = run_sweep(lesson, axes, base, out, args.workers, show_progress=not args.quiet, executor=args.executor)
     except KeyboardInterrupt as stop:
         print(f"lab: sweep interrupted; the runs so far are in {out}", file=sys.stderr)
         return signals.exit_code(stop)
@@ -153,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     from lab.config import ConfigError
+    from lab.executor import ExecutorUnavailable
     from lab.files import BadOutput, OutputError
 
     try:
@@ -163,7 +166,7 @@ def _main(argv: list[str] | None) -> int:
         if args.command == "sweep":
             return cmd_sweep(args)
         return cmd_lessons() if args.command == "lessons" else cmd_run(args)
-    except ConfigError as err:
+    except (ConfigError, ExecutorUnavailable) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
     except OutputError as err:  # a bad path is invalid input; a full or unwritable disk is not

@@ -10,7 +10,7 @@ the consumer asked for: `limit`, `grant`), and at most `WINDOW` batches of it wa
 
 `LocalExecutor` runs a fixed pool of worker processes on this machine (default: one per core). Each worker holds
 many runs and shares itself fairly between them (lab/worker.py says how); a new run goes to the worker with the
-fewest runs.
+fewest runs. `DaskExecutor` (lab/cluster.py) runs them on a Dask cluster instead; `lab.cluster.open_executor` picks.
 """
 
 import itertools
@@ -30,6 +30,11 @@ from typing import Protocol
 from lab.algorithms.iterate import Iterate
 from lab.config import ExperimentConfig
 from lab.evaluation import Rollout
+
+
+class ExecutorUnavailable(RuntimeError):
+    """The executor asked for cannot be had (no cluster at the address, its extra not installed)."""
+
 
 WINDOW = 2  # batches of one run in flight before its worker waits for the consumer's ack
 
@@ -88,10 +93,19 @@ class Finished:
 Event = Batch | Failure | Finished
 
 
+class Place(Protocol):
+    """Where a run computes, as its handle sees it: a worker process, or a cluster worker (lab/cluster.py)."""
+
+    index: int
+    handles: dict[int, "RunHandle"]
+
+    def send(self, message: tuple) -> None: ...
+
+
 class RunHandle:
     """The consumer's end of one submitted run."""
 
-    def __init__(self, worker: "Worker", run_id: int, request: RunRequest, on_event: Callable[[Event], None]):
+    def __init__(self, worker: Place, run_id: int, request: RunRequest, on_event: Callable[[Event], None]):
         self.worker, self.id, self.request, self.on_event = worker, run_id, request, on_event
         self.finished = threading.Event()
         self.started = False
@@ -144,6 +158,10 @@ class Executor(Protocol):
 
 
 _ids = itertools.count(1)
+
+
+def next_run_id() -> int:
+    return next(_ids)
 
 
 @dataclass(eq=False)
@@ -199,7 +217,7 @@ class LocalExecutor:
             if self.closing:
                 raise RuntimeError("the executor is closed")
             w = min(self.workers, key=lambda w: (len(w.handles), w.index))
-            handle = RunHandle(w, next(_ids), request, on_event)
+            handle = RunHandle(w, next_run_id(), request, on_event)
             w.handles[handle.id] = handle
         w.send(("start", handle.id, request))
         return handle

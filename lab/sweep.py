@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from lab.cluster import open_executor
 from lab.config import ConfigError, ExperimentConfig, parse_value
-from lab.executor import Batch, Failure, Finished, LocalExecutor, RunHandle, RunRequest
+from lab.executor import Batch, Failure, Finished, RunHandle, RunRequest
 
 MAX_RUNS = 256
 COLUMNS = ("iterations", "converged", "return", "success", "time_to_goal_s", "wall_time_s", "stopped", "folder")
@@ -72,13 +73,14 @@ def folder_name(i: int, combo: dict) -> str:
 
 
 def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int | None = None,
-              show_progress: bool = True) -> list[dict]:
-    """Run every combination in parallel; returns one row per run (the settings, then COLUMNS)."""
+              show_progress: bool = True, executor: str | None = None) -> list[dict]:
+    """Run every combination in parallel (local worker processes, or the Dask cluster at the address `executor`);
+    returns one row per run (the settings, then COLUMNS)."""
     todo = combinations(lesson, axes, base)
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = [{} for _ in todo]
     done = threading.Semaphore(0)
-    executor = LocalExecutor(min(workers or len(todo), len(todo)))
+    pool = open_executor(executor, min(workers or len(todo), len(todo)))
     handles: list[RunHandle] = []
     try:
         for i, (combo, config) in enumerate(todo):
@@ -101,7 +103,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
                         row["stopped"] = event.error
                     done.release()
 
-            handles.append(executor.submit(RunRequest(lesson.id, config, folder), on_event))
+            handles.append(pool.submit(RunRequest(lesson.id, config, folder), on_event))
         t0 = time.perf_counter()
         for n in range(1, len(todo) + 1):
             while not done.acquire(timeout=0.5):
@@ -118,7 +120,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
             h.wait(30)
         raise
     finally:
-        executor.close()
+        pool.close()
     write_table(out / "sweep.csv", list(axes), rows)
     (out / "sweep.svg").write_text(sweep_plot(lesson.id, list(axes), rows))
     return rows

@@ -24,12 +24,17 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--teacher", action="store_true", help="also serve the teacher's console (on --teacher-port, "
                         "behind a token printed at start)")
     parser.add_argument("--teacher-port", type=int, help="port of the teacher's console (default: --port + 1)")
+    parser.add_argument("--executor", metavar="ADDRESS", help="compute runs on the Dask cluster whose scheduler is at "
+                        "ADDRESS (e.g. tcp://10.0.0.5:8786; needs pip install -e '.[cluster]'); default: --workers "
+                        "processes on this machine")
     add_flags(parser)
     return parser
 
 
 def serve(args) -> int:
+    from lab.cluster import open_executor
     from lab.config import ConfigError
+    from lab.executor import ExecutorUnavailable
     from lab.files import prepare_runs_dir
     from lab.ui.app import LabApp, PortInUse
 
@@ -37,15 +42,17 @@ def serve(args) -> int:
         runs_dir = prepare_runs_dir(args.runs_dir)
         limits = from_args(args)
         teacher_port = (args.teacher_port or args.port + 1) if args.teacher else None
+        executor = open_executor(args.executor, limits.workers) if args.executor else None
         app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation, limits=limits,
-                     teacher_port=teacher_port)
-    except (PortInUse, ValueError, ConfigError, OSError) as err:
+                     teacher_port=teacher_port, executor=executor)
+    except (PortInUse, ValueError, ConfigError, OSError, ExecutorUnavailable) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2
     code = 0
+    where = (f"the Dask cluster at {args.executor} ({app.executor.size} workers)" if args.executor
+             else f"{app.executor.size} worker processes")
     try:  # from the banner on, Ctrl-C is a normal stop (a client may send it the moment it reads the banner)
-        print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; runs computed by {app.executor.size} worker "
-              f"processes; recordings in {runs_dir}/<tab>/, at most {limits.session_disk_mb:g} MB a tab and "
+        print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; runs computed by {where}; recordings in {runs_dir}/<tab>/, at most {limits.session_disk_mb:g} MB a tab and "
               f"{limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
         if app.console is not None:
             print(f"teacher's console: {app.console.url}  token: {app.token}  (for the teacher only: it pushes "
