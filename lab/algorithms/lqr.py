@@ -15,6 +15,7 @@ import scipy.linalg
 
 from lab.algorithms.errors import NotStabilizing
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.plugins import pluggable
 
 
 def _check(A, B, Q, R):
@@ -42,6 +43,7 @@ def discounted_gain(A, B, R, P, gamma: float) -> np.ndarray:
     return gamma * np.linalg.solve(R + gamma * B.T @ P @ B, B.T @ P @ A)
 
 
+@pluggable
 def riccati_operator(P, A, B, Q, R, gamma: float) -> np.ndarray:
     """R(P) = Q + γAᵀPA − γ²AᵀPB (R + γBᵀPB)⁻¹ BᵀPA."""
     return Q + gamma * A.T @ P @ A - gamma**2 * A.T @ P @ B @ np.linalg.solve(R + gamma * B.T @ P @ B, B.T @ P @ A)

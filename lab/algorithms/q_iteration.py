@@ -15,6 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.plugins import pluggable
 from lab.problem import Problem
 
 
@@ -33,6 +34,7 @@ def bellman_backup(theta: np.ndarray, phi_next: sp.csr_matrix, R: np.ndarray, ga
     return bellman_backup_t(theta.T, phi_next, R.T, gamma).T
 
 
+@pluggable
 def bellman_backup_t(theta_t: np.ndarray, phi_next: sp.csr_matrix, R_t: np.ndarray, gamma: float) -> np.ndarray:
     """The same on the transposed (m, n) layout the sweep uses: row j of Φ' @ V is action j's block."""
     q = (phi_next @ theta_t.max(axis=0)).reshape(R_t.shape)  # Φ' V, a fresh array: update it in place
