@@ -3,6 +3,8 @@
     lab run LESSON [--set key=value]... [--seed N] [--out DIR] [--force] [--quiet]
     lab sweep LESSON --set key=v1,v2,... [--set ...] [--workers N | --executor ADDRESS] [--seed N] [--out DIR] [--force] [--quiet]
     lab lessons
+    lab grade ASSIGNMENT SUBMISSIONS [--out DIR] [--jobs N] [--executor ADDRESS] [--quiet]
+    lab assignments
     lab serve [--host 127.0.0.1] [--port 8080] [--lesson ID]
 
 Exit codes: 0 done, 1 the algorithm refused its data or the files could not be written,
@@ -12,6 +14,7 @@ signal handlers are installed, so that Ctrl-C at any moment ends with one line.
 
 import argparse
 import json
+import os
 import sys
 
 from lab import signals
@@ -34,6 +37,17 @@ def build_parser() -> argparse.ArgumentParser:
                      "already holds a run is refused unless --force")
     run.add_argument("--force", action="store_true", help="overwrite the run already in --out")
     run.add_argument("--quiet", action="store_true", help="no progress line and no summary on stdout")
+    grade = sub.add_parser("grade", help="grade a class's submissions of an assignment (one folder per student)")
+    grade.add_argument("assignment", help="assignment id (see `lab assignments`) or path to an assignment .toml")
+    grade.add_argument("submissions", help="folder of submissions: one folder per student, named after them")
+    grade.add_argument("--out", help="where grades.csv, grades.json, report.html and the runs go "
+                       "(default runs/grades-<assignment>/); grading into it again skips unchanged submissions")
+    grade.add_argument("--jobs", type=int, default=os.cpu_count() or 1,
+                       help="runs and sandboxes at once (default: one per core)")
+    grade.add_argument("--executor", metavar="ADDRESS", help="compute the settings tasks' runs on the Dask cluster "
+                       "whose scheduler is at ADDRESS (its workers must see --out at the same path)")
+    grade.add_argument("--quiet", action="store_true", help="no progress line and no table on stdout")
+    sub.add_parser("assignments", help="list the assignments")
     sweep = sub.add_parser("sweep", help="run a lesson for every combination of settings, in parallel")
     sweep.add_argument("lesson", help="lesson id (see `lab lessons`) or path to a lesson .toml")
     sweep.add_argument("--set", action="append", default=[], metavar="KEY=V1,V2,...",
@@ -105,6 +119,45 @@ def cmd_run(args) -> int:
     return 0
 
 
+def cmd_grade(args) -> int:
+    from pathlib import Path
+
+    from lab.config import ConfigError
+    from lab.grading.assignment import resolve_assignment
+    from lab.grading.grade import grade
+
+    signals.check()
+    assignment = resolve_assignment(args.assignment)
+    submissions = Path(args.submissions)
+    if not submissions.is_dir():
+        raise ConfigError(f"submissions: {submissions} is not a folder (one folder per student)")
+    if args.jobs < 1:
+        raise ConfigError(f"--jobs: at least 1 (got {args.jobs})")
+    out = Path(args.out) if args.out else Path("runs") / f"grades-{assignment.id}"
+    try:
+        results = grade(assignment, submissions, out, args.jobs, args.executor, show_progress=not args.quiet)
+    except KeyboardInterrupt as stop:
+        print(f"lab: grading interrupted; the students graded so far are in {out}", file=sys.stderr)
+        return signals.exit_code(stop)
+    if not args.quiet:
+        totals: dict[str, float] = {}
+        for r in results:
+            totals[r.student] = totals.get(r.student, 0.0) + r.points
+        for student, total in totals.items():
+            print(f"{student:30s} {total:6g} / {assignment.points:g}")
+        print(f"grades: {out / 'grades.csv'}\nreport: {out / 'report.html'}")
+    return 0
+
+
+def cmd_assignments() -> int:
+    from lab.grading.assignment import all_assignments
+
+    for a in all_assignments():
+        tasks = ", ".join(f"{t.id} ({t.points:g})" for t in a.tasks)
+        print(f"{a.number:02d}  {a.id:32s} {a.title}  [{tasks}]")
+    return 0
+
+
 def cmd_sweep(args) -> int:
     import time
     from pathlib import Path
@@ -165,6 +218,10 @@ def _main(argv: list[str] | None) -> int:
             return serve(args)
         if args.command == "sweep":
             return cmd_sweep(args)
+        if args.command == "grade":
+            return cmd_grade(args)
+        if args.command == "assignments":
+            return cmd_assignments()
         return cmd_lessons() if args.command == "lessons" else cmd_run(args)
     except (ConfigError, ExecutorUnavailable) as err:
         print(f"lab: {err}", file=sys.stderr)

@@ -91,6 +91,12 @@ def actions_at_most(ev: Evidence, count: int) -> str | None:
     return None if n <= count else f"{n} actions"
 
 
+@check("iterations_at_most", "at most {count} iterations (episodes, for an online learner)")
+def iterations_at_most(ev: Evidence, count: int) -> str | None:
+    n = ev.summary["iterations"]
+    return None if n <= count else f"{n} iterations"
+
+
 @check("contracts", "the recorded ‖θ_{{k+1}} − θ_k‖∞ falls at least by γ each sweep (a γ-contraction)")
 def contracts(ev: Evidence) -> str | None:
     delta = ev.series("convergence/delta")

@@ -226,8 +226,8 @@ class Sandbox:
                 pass
         log = self.folder / "sandbox.log"
         if log.exists() and log.stat().st_size > MAX_LOG:
-            with open(log, "r+b") as f:
-                f.truncate(MAX_LOG)
+            with open(log, "r+b") as kept:
+                kept.truncate(MAX_LOG)
 
 
 # -- the sandboxed process --------------------------------------------------------------------------------------

@@ -1,0 +1,155 @@
+"""Assignments: lab/assignments/NN-slug.toml (its lesson and tasks) + NN-slug.md (the students' hand-out), and
+NN-slug/reference/ (a complete submission: what one student's folder holds).
+
+A task is `settings` (the student's file has a `[task-id]` table of `--set` keys, among those the task allows)
+or `code` (the student's `.py` file defines the function the task names, lab/grading/plugins.py). Its rubric
+lists checks (lab/grading/rubric.py) with their points and parameters. Invalid files are rejected with one line
+naming the file, the field and what is allowed, as lessons are.
+"""
+
+import inspect
+import re
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from lab import PACKAGE_DIR
+from lab.config import ConfigError, describe_error, field_paths
+from lab.grading.plugins import PLUGINS
+from lab.grading.rubric import CHECKS
+from lab.lessons import NAME, Lesson, resolve
+
+ASSIGNMENTS_DIR = PACKAGE_DIR / "assignments"
+SLUG = re.compile(r"^[a-z0-9][a-z0-9-]*$")
+
+
+class RubricItem(BaseModel):
+    """One check and its points; any other field is a parameter of the check."""
+
+    model_config = ConfigDict(extra="allow")
+    check: str
+    points: float = Field(gt=0)
+
+    @property
+    def params(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+    @model_validator(mode="after")
+    def _known(self):
+        if self.check not in CHECKS:
+            raise ValueError(f"check {self.check!r} is not a rubric check; allowed: {', '.join(CHECKS)}")
+        wanted = [p for p in inspect.signature(CHECKS[self.check]).parameters if p != "ev"]
+        if sorted(self.params) != sorted(wanted):
+            raise ValueError(f"check {self.check!r} takes the parameters {wanted or 'none'}, got {sorted(self.params)}")
+        return self
+
+
+class Task(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    id: str
+    title: str
+    kind: Literal["settings", "code"]
+    lesson: str | None = Field(None, description="the lesson its runs are of (default: the assignment's)")
+    file: str = Field(description="the file of the student's folder it reads: settings.toml, or NAME.py")
+    allowed: list[str] = Field([], description="settings: the --set keys a student may give")
+    function: str | None = Field(None, description=f"code: the function to write, one of {', '.join(PLUGINS)}")
+    set: dict[str, Any] = Field({}, description="--set keys of the assignment's own, applied to the task's runs")
+    time_limit_s: float = Field(60.0, gt=0, le=3600)
+    memory_mb: int = Field(2048, ge=256, le=65536)
+    tol: float = Field(1e-9, gt=0, description="code: the fixed cases' tolerance (relative to the answer's size)")
+    rubric: list[RubricItem] = Field(min_length=1)
+
+    @property
+    def points(self) -> float:
+        return sum(item.points for item in self.rubric)
+
+    @model_validator(mode="after")
+    def _consistent(self):
+        if not SLUG.match(self.id):
+            raise ValueError(f"task id {self.id!r}: lower-case letters, digits and dashes")
+        for key in [*self.allowed, *self.set]:
+            if key not in field_paths():
+                raise ValueError(f"task {self.id}: {key!r} is not a config key")
+        if self.kind == "code":
+            if self.function not in PLUGINS:
+                raise ValueError(f"task {self.id}: function must be one of {', '.join(PLUGINS)}")
+            if self.file != f"{self.function}.py":
+                raise ValueError(f"task {self.id}: a code task reads {self.function}.py")
+        elif self.function is not None or not self.allowed:
+            raise ValueError(f"task {self.id}: a settings task names the keys it allows and no function")
+        return self
+
+
+class Assignment(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    id: str
+    number: int
+    title: str
+    lesson: str
+    tasks: list[Task] = Field(min_length=1)
+    handout: str = ""
+    path: Path
+
+    @property
+    def points(self) -> float:
+        return sum(t.points for t in self.tasks)
+
+    @property
+    def reference(self) -> Path:
+        return self.path.with_suffix("") / "reference"
+
+    def lesson_of(self, task: Task) -> Lesson:
+        return resolve(task.lesson or self.lesson)
+
+    @model_validator(mode="after")
+    def _unique(self):
+        ids = [t.id for t in self.tasks]
+        if len(set(ids)) != len(ids):
+            raise ValueError("task ids must differ")
+        return self
+
+
+def load(path: Path) -> Assignment:
+    path = Path(path)
+    m = NAME.match(path.stem)
+    if not m:
+        raise ConfigError(f"{path.name}: assignment files are named NN-slug.toml (e.g. 01-fuzzy-q-iteration.toml)")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"{path}: {err}") from None
+    md = path.with_suffix(".md")
+    try:
+        a = Assignment(id=m.group(2), number=int(m.group(1)), path=path,
+                       handout=md.read_text() if md.exists() else "", **data)
+    except ValidationError as err:
+        raise ConfigError(f"{path.name}: {describe_error(err)}") from None
+    except TypeError as err:
+        raise ConfigError(f"{path.name}: {err}") from None
+    for task in a.tasks:
+        try:
+            resolve(task.lesson or a.lesson).experiment_config(task.set)
+        except ConfigError as err:
+            raise ConfigError(f"{path.name}: task {task.id}: set.{err}") from None
+    return a
+
+
+def all_assignments(folder: Path = ASSIGNMENTS_DIR) -> list[Assignment]:
+    return sorted((load(p) for p in folder.glob("*.toml")), key=lambda a: a.number)
+
+
+def resolve_assignment(ref: str, folder: Path = ASSIGNMENTS_DIR) -> Assignment:
+    """An assignment by id, by NN-slug, or by path to a .toml file."""
+    p = Path(ref)
+    if p.suffix == ".toml":
+        if not p.exists():
+            raise ConfigError(f"no assignment file {ref}")
+        return load(p)
+    for path in folder.glob("*.toml"):
+        m = NAME.match(path.stem)
+        if m and ref in (m.group(2), path.stem):
+            return load(path)
+    ids = [NAME.match(p.stem).group(2) for p in sorted(folder.glob("*.toml")) if NAME.match(p.stem)]
+    raise ConfigError(f"unknown assignment {ref!r}; known assignments: {', '.join(ids)}")

@@ -1,0 +1,99 @@
+"""What grading writes for people: a student's feedback.md and the teacher's report.html (one static file: the
+class's distribution per task, then each student's feedback with the convergence plot and the rollout)."""
+
+import html
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from lab.config import make_config
+from lab.grading.evidence import Evidence
+
+
+def feedback(assignment, student: str, results) -> str:
+    total = sum(r.points for r in results)
+    lines = [f"# {assignment.title}: {student}", "", f"**{total:g} of {assignment.points:g} points**", ""]
+    for task, r in zip(assignment.tasks, results):
+        lines += [f"## {task.title} — {r.points:g} / {r.max_points:g}", ""]
+        for item in r.items:
+            mark = "✓" if not item["why"] else "✗"
+            why = f" — {item['why']}" if item["why"] else ""
+            lines.append(f"- {mark} {item['asks']} ({item['points']:g} / {item['max_points']:g}){why}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _histogram(task, results) -> str:
+    from lab.ui.svg import Chart, Line
+
+    counts = Counter(r.points for r in results if r.task == task.id)
+    xs = sorted(set(counts) | {0.0, task.points})
+    lines = [Line(np.array([x, x]), np.array([0, counts.get(x, 0)]), color="#3b6fd4", width=10) for x in xs]
+    return Chart(title=f"{task.title}: students per score", xlabel="points", ylabel="students", lines=lines,
+                 ylim=(0, max(1, max(counts.values(), default=1))), id=f"hist-{task.id}").svg()
+
+
+def _run_pictures(r, out: Path) -> str:
+    from lab.ui.svg import Chart, Line
+
+    if r.folder is None:
+        return ""
+    folder = out / r.folder
+    try:
+        import json
+
+        config = make_config(json.loads((folder / "summary.json").read_text())["config"])
+        ev = Evidence(config, folder)
+        delta = ev.series("convergence/delta")
+        rollout = ev.rollout
+    except (OSError, ValueError, KeyError):
+        return "<p>(the run's files could not be read)</p>"
+    parts = []
+    if len(delta):
+        parts.append(Chart(title="convergence", xlabel="iteration", ylabel="‖Δ‖", log_y=True, x_integer=True,
+                           lines=[Line(np.arange(1, len(delta) + 1), delta)], id=f"delta-{r.student}-{r.task}").svg())
+    if rollout is not None:
+        t, x, _ = rollout
+        colors = ["#3b6fd4", "#d4553b", "#2e9e5b", "#9b59b6", "#e0a100", "#555555"]
+        lines = [Line(t, x[:, i], color=colors[i % len(colors)], label=name)
+                 for i, name in enumerate(ev.system.state_names[:6])]
+        parts.append(Chart(title="greedy rollout", xlabel="t (s)", ylabel="state", lines=lines,
+                           id=f"rollout-{r.student}-{r.task}").svg())
+    return "<div class='pics'>" + "".join(parts) + "</div>"
+
+
+def report(assignment, results, out: Path) -> str:
+    by_student: dict[str, list] = {}
+    for r in results:
+        by_student.setdefault(r.student, []).append(r)
+    totals = [sum(r.points for r in rs) for rs in by_student.values()]
+    head = (f"<h1>{html.escape(assignment.title)}</h1><p>{len(by_student)} submissions; mean "
+            f"{np.mean(totals) if totals else 0:.2f} of {assignment.points:g} points</p>")
+    hist = "".join(_histogram(t, results) for t in assignment.tasks)
+    rows = []
+    for student, rs in by_student.items():
+        cells = "".join(f"<td class='{'full' if r.points == r.max_points else 'part'}'>{r.points:g}/{r.max_points:g}"
+                        f"</td>" for r in rs)
+        rows.append(f"<tr><td><a href='#{html.escape(student)}'>{html.escape(student)}</a></td>{cells}"
+                    f"<td>{sum(r.points for r in rs):g}</td></tr>")
+    table = ("<table id='grades'><tr><th>student</th>" + "".join(f"<th>{html.escape(t.id)}</th>"
+             for t in assignment.tasks) + "<th>total</th></tr>" + "".join(rows) + "</table>")
+    sections = []
+    for student, rs in by_student.items():
+        body = []
+        for r in rs:
+            items = "".join(f"<li class='{'ok' if not i['why'] else 'no'}'>{html.escape(i['asks'])} "
+                            f"({i['points']:g}/{i['max_points']:g}){' — ' + html.escape(i['why']) if i['why'] else ''}"
+                            f"</li>" for i in r.items)
+            body.append(f"<h3>{html.escape(r.task)}: {r.points:g} / {r.max_points:g}</h3><ul>{items}</ul>"
+                        + _run_pictures(r, out))
+        sections.append(f"<section id='{html.escape(student)}'><h2>{html.escape(student)}</h2>{''.join(body)}"
+                        "</section>")
+    style = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;color:#222} table{border-collapse:"
+             "collapse} td,th{border:1px solid #ccc;padding:2px 8px} .full{background:#e3f5e8} .part{background:"
+             "#fbe9e6} li.ok{color:#2e7d32} li.no{color:#b23b2a} .pics,.hists{display:flex;flex-wrap:wrap;gap:1em}"
+             " .pics svg,.hists svg{width:480px;height:auto}")
+    return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(assignment.title)}</title>"
+            f"<style>{style}</style></head><body>{head}<div class='hists'>{hist}</div>{table}{''.join(sections)}"
+            "</body></html>")
