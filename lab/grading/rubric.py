@@ -103,7 +103,9 @@ def contracts(ev: Evidence) -> str | None:
     if len(delta) < 2:
         return f"the recording holds {len(delta)} sweeps"
     gamma = ev.config.gamma
-    grew = np.flatnonzero(delta[1:] > gamma * delta[:-1] * (1 + 1e-9) + 1e-12)
+    theta = ev.params.get("theta")
+    rounding = 64 * np.finfo(float).eps * max(1.0, float(np.abs(theta).max()) if theta is not None else 1.0)
+    grew = np.flatnonzero(delta[1:] > gamma * delta[:-1] + rounding)  # differences of θ are rounded to its ulp
     if grew.size == 0:
         return None
     k = int(grew[0]) + 1

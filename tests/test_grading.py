@@ -1,0 +1,163 @@
+"""Grading (lab/grading): the shipped reference submissions score full marks; bad submissions of every kind score
+what they should, with their reason, and the class is graded to the end; grading is deterministic and resumable;
+the sandbox keeps its promises."""
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from lab.grading.assignment import ASSIGNMENTS_DIR, all_assignments, resolve_assignment
+from lab.grading.grade import Grader, grade
+from lab.grading.sandbox import isolation
+
+pytestmark = pytest.mark.slow
+
+BACKUP = '''
+def bellman_backup(theta, phi_next, R, gamma):
+    n, m = R.shape
+    return R + gamma * (phi_next @ theta.max(axis=1)).reshape(m, n).T
+'''
+
+BAD = {  # student → (file text, the reason's words (| between alternatives), the backup task's points of 6)
+    "syntax": ("def bellman_backup(theta, phi_next, R, gamma)\n    return R\n", "syntax error at line 1", 0),
+    "missing": ("def backup(theta, phi_next, R, gamma):\n    return R\n", "defines no function bellman_backup", 0),
+    "signature": ("def bellman_backup(theta, R):\n    return R\n", "wrong signature", 0),
+    "crash": ("import ctypes\ndef bellman_backup(theta, phi_next, R, gamma):\n"
+              "    return ctypes.string_at(0xdeadbeef000, 8)  # a read of unmapped memory: SIGSEGV\n",
+              "crashed", 0),
+    "hang": ("def bellman_backup(theta, phi_next, R, gamma):\n    while True:\n        pass\n",
+             "CPU time|a hang", 0),
+    "memory": ("import numpy as np\ndef bellman_backup(theta, phi_next, R, gamma):\n    return np.ones(10**11)\n",
+               "ran out of memory", 0),
+    "forkbomb": ("import os\ndef bellman_backup(theta, phi_next, R, gamma):\n    while True:\n        os.fork()\n",
+                 "start a process", 0),
+    "socket": ("import socket\ndef bellman_backup(theta, phi_next, R, gamma):\n"
+               "    socket.create_connection(('127.0.0.1', 80), timeout=1)\n", "no network", 0),
+    "escape": ("def bellman_backup(theta, phi_next, R, gamma):\n    open('/tmp/escaped-submission', 'w').write('x')\n",
+               "writes only inside its own folder", 0),
+    # a correct-looking wrong answer: min for max. Still a γ-contraction that converges, to another θ.
+    "min": (BACKUP.replace("max(axis=1)", "min(axis=1)"), "cases differ", 2),
+    # writes a fake summary.json (and params.npz) where it can, claiming success: no effect on its grade
+    "faker": ('import json, pathlib\npathlib.Path("summary.json").write_text(json.dumps({"converged": True, '
+              '"iterations": 1, "evaluation": {"success": True}}))\n' + BACKUP.replace("max(axis=1)", "min(axis=1)"),
+              "cases differ", 2),
+}
+
+
+@pytest.fixture(scope="module")
+def short_assignment(tmp_path_factory) -> Path:
+    """Assignment 01 with a 3-second code task, so that a hang costs 3 s."""
+    folder = tmp_path_factory.mktemp("assignment")
+    text = (ASSIGNMENTS_DIR / "01-fuzzy-q-iteration.toml").read_text()
+    path = folder / "01-fuzzy-q-iteration.toml"
+    path.write_text(text.replace('function = "bellman_backup"\ntime_limit_s = 60',
+                                 'function = "bellman_backup"\ntime_limit_s = 3'))
+    assert "time_limit_s = 3" in path.read_text()
+    return path
+
+
+def _grades(out: Path) -> dict[tuple[str, str], tuple[float, str]]:
+    with open(out / "grades.csv") as f:
+        return {(r["student"], r["task"]): (float(r["points"]), r["reason"]) for r in csv.DictReader(f)}
+
+
+@pytest.mark.parametrize("assignment", [a.id for a in all_assignments()])
+def test_every_reference_submission_scores_full_marks(assignment, tmp_path):
+    a = resolve_assignment(assignment)
+    shutil.copytree(a.reference, tmp_path / "class" / "reference")
+    results = grade(a, tmp_path / "class", tmp_path / "out", jobs=2, show_progress=False)
+    assert [(r.task, r.points) for r in results] == [(t.id, t.points) for t in a.tasks], \
+        [r.reason for r in results]
+    report = (tmp_path / "out" / "report.html").read_text()
+    assert "<svg" in report and "reference" in report
+    feedback = (tmp_path / "out" / "reference" / "feedback.md").read_text()
+    assert f"**{a.points:g} of {a.points:g} points**" in feedback
+
+
+def test_bad_submissions_score_what_they_should_and_the_class_is_graded(short_assignment, tmp_path):
+    Path("/tmp/escaped-submission").unlink(missing_ok=True)
+    reference = resolve_assignment("fuzzy-q-iteration").reference
+    for student, (text, _, _) in BAD.items():
+        folder = tmp_path / "class" / student
+        shutil.copytree(reference, folder)
+        (folder / "bellman_backup.py").write_text(text)
+    settings = tmp_path / "class" / "settings-errors"
+    settings.mkdir()
+    (settings / "settings.toml").write_text('[small-basis]\n"approximator.grid" = [5, 5]\nactions = [-3, 0, 3]\n'
+                                            '"reward.q" = [1, 1]\n[smallest-gamma]\ngamma = 2.0\n')
+    (settings / "summary.json").write_text(json.dumps({"converged": True, "evaluation": {"success": True}}))
+    a = resolve_assignment(str(short_assignment))
+    grade(a, tmp_path / "class", tmp_path / "out", jobs=2, show_progress=False)
+    g = _grades(tmp_path / "out")
+    for student, (_, words, points) in BAD.items():
+        got, reason = g[(student, "backup")]
+        assert any(w in reason for w in words.split("|")) and got == points, (student, got, reason)
+        assert g[(student, "small-basis")][0] == 4, "the same student's settings tasks are graded all the same"
+    assert not Path("/tmp/escaped-submission").exists(), "the write outside its folder did not happen"
+    assert "does not let you set" in g[("settings-errors", "small-basis")][1]
+    assert g[("settings-errors", "small-basis")][0] == 0
+    assert "gamma" in g[("settings-errors", "smallest-gamma")][1] and g[("settings-errors", "smallest-gamma")][0] == 0
+    assert g[("settings-errors", "backup")] == (0, "no bellman_backup.py in the submission")
+
+
+def test_grading_is_deterministic_and_a_second_run_grades_only_what_changed(tmp_path):
+    a = resolve_assignment("fuzzy-q-iteration")
+    for name in ("ann", "bob", "cem"):
+        shutil.copytree(a.reference, tmp_path / "class" / name)
+    (tmp_path / "class" / "bob" / "settings.toml").write_text('[small-basis]\n"approximator.grid" = [11, 7]\n'
+                                                              'actions = [-3, 0, 3]\n[smallest-gamma]\ngamma = 0.99\n')
+    first = Grader(a, tmp_path / "class", tmp_path / "out", 2, show_progress=False)
+    first.grade()
+    grades = _grades(tmp_path / "out")
+    assert grades[("bob", "small-basis")][0] == 2 and grades[("bob", "smallest-gamma")][0] == 2
+    again = Grader(a, tmp_path / "class", tmp_path / "out", 2, show_progress=False)
+    again.grade()
+    assert again.skipped == 3 and _grades(tmp_path / "out") == grades
+
+    fresh = Grader(a, tmp_path / "class", tmp_path / "fresh", 2, show_progress=False)
+    fresh.grade()
+    assert fresh.skipped == 0 and _grades(tmp_path / "fresh") == grades, "same seed, same grades"
+
+    (tmp_path / "class" / "cem" / "settings.toml").write_text('[small-basis]\n"approximator.grid" = [41, 21]\n'
+                                                              '[smallest-gamma]\ngamma = 0.978\n')
+    third = Grader(a, tmp_path / "class", tmp_path / "out", 2, show_progress=False)
+    third.grade()
+    assert third.skipped == 2, "only cem's changed submission is graded again"
+    after = _grades(tmp_path / "out")
+    assert after[("cem", "small-basis")][0] == 2  # 861 basis functions and 5 actions
+    assert {k: v for k, v in after.items() if k[0] != "cem"} == {k: v for k, v in grades.items() if k[0] != "cem"}
+
+
+def test_the_sandbox_is_confined_by_the_operating_system(tmp_path):
+    """Past the audit hook (ctypes calls libc directly), the kernel still refuses."""
+    from lab.grading.sandbox import Limits, Sandbox
+
+    if isolation() == "limits-only":
+        pytest.skip("no namespaces on this machine")
+    source = tmp_path / "probe.py"
+    source.write_text('''
+import ctypes, os
+libc = ctypes.CDLL(None, use_errno=True)
+def probe(kind):
+    kind = int(kind)
+    if kind == 0:
+        return float(libc.open(b"/escaped-by-ctypes", 0o101, 0o644))  # O_WRONLY | O_CREAT
+    if kind == 1:
+        return float(libc.fork())
+    if kind == 2:
+        status = open("/proc/self/status").read()
+        return float(int(status.split("CapEff:")[1].split()[0], 16))
+    if kind == 3:
+        return float(len(os.listdir("/dev")))
+    if kind == 4:
+        return float(libc.open(b"inside.txt", 0o101, 0o644) >= 0)
+''')
+    with Sandbox(tmp_path / "box", source, "probe", ("kind",), Limits(cpu_s=5, call_s=10)) as box:
+        assert box.call(0) == -1 and not Path("/escaped-by-ctypes").exists(), "a read-only file system"
+        assert box.call(1) == -1, "no new process (the pids cgroup, or RLIMIT_NPROC)"
+        assert box.call(2) == 0, "no capability left"
+        assert box.call(3) <= 5, "a /dev of null, zero, random, urandom (and shm)"
+        assert box.call(4) == 1 and (tmp_path / "box" / "inside.txt").exists(), "its own folder is writable"
