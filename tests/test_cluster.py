@@ -140,6 +140,25 @@ def test_lab_sweep_on_the_cluster(cluster, tmp_path):
     assert [r["gamma"] for r in rows] == ["0.5", "0.9"] and all(r["converged"] == "True" for r in rows)
 
 
+def test_grading_on_the_cluster_gives_the_local_pool_s_grades(cluster, tmp_path):
+    import shutil
+
+    from lab.grading.assignment import resolve_assignment
+    from lab.grading.grade import grade
+
+    a = resolve_assignment("fuzzy-q-iteration")
+    shutil.copytree(a.reference, tmp_path / "class" / "ref")
+    (tmp_path / "class" / "low").mkdir()
+    (tmp_path / "class" / "low" / "settings.toml").write_text(
+        '[small-basis]\n"approximator.grid" = [11, 7]\nactions = [-3, 0, 3]\n[smallest-gamma]\ngamma = 0.99\n')
+    here = grade(a, tmp_path / "class", tmp_path / "here", jobs=2, show_progress=False)
+    there = grade(a, tmp_path / "class", tmp_path / "there", jobs=2, executor=cluster[0], show_progress=False)
+    assert [(r.student, r.task, r.points, r.reason) for r in there] == \
+        [(r.student, r.task, r.points, r.reason) for r in here]
+    assert sum(r.points for r in here if r.student == "ref") == a.points
+    assert [r.points for r in here if r.student == "low"] == [2.0, 2.0, 0.0]
+
+
 def test_no_cluster_at_the_address_is_a_clear_error():
     with pytest.raises(ExecutorUnavailable, match="no Dask scheduler answers at tcp://127.0.0.1:"):
         DaskExecutor(f"tcp://127.0.0.1:{free_port()}", timeout=1)
