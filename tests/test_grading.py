@@ -72,7 +72,7 @@ def test_every_reference_submission_scores_full_marks(assignment, tmp_path):
     assert [(r.task, r.points) for r in results] == [(t.id, t.points) for t in a.tasks], \
         [r.reason for r in results]
     report = (tmp_path / "out" / "report.html").read_text()
-    assert "<svg" in report and "reference" in report
+    assert report.count("class='bar'") == 2 * len(a.tasks) and "<svg" in report and "reference" in report
     feedback = (tmp_path / "out" / "reference" / "feedback.md").read_text()
     assert f"**{a.points:g} of {a.points:g} points**" in feedback
 

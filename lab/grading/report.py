@@ -25,13 +25,24 @@ def feedback(assignment, student: str, results) -> str:
 
 
 def _histogram(task, results) -> str:
-    from lab.ui.svg import Chart, Line
-
+    """Students per score of one task, as bars (one per score from 0 to the task's points)."""
     counts = Counter(r.points for r in results if r.task == task.id)
-    xs = sorted(set(counts) | {0.0, task.points})
-    lines = [Line(np.array([x, x]), np.array([0, counts.get(x, 0)]), color="#3b6fd4", width=10) for x in xs]
-    return Chart(title=f"{task.title}: students per score", xlabel="points", ylabel="students", lines=lines,
-                 ylim=(0, max(1, max(counts.values(), default=1))), id=f"hist-{task.id}").svg()
+    scores = sorted(set(counts) | {0.0, float(task.points)})
+    top = max(counts.values(), default=1)
+    w, h, pad, bar = 320, 150, 28, 240 / max(len(scores), 1)
+    parts = [f"<svg id='hist-{html.escape(task.id)}' class='hist' viewBox='0 0 {w} {h + 40}' "
+             f"xmlns='http://www.w3.org/2000/svg' font-family='sans-serif' font-size='11'>",
+             f"<text x='{w / 2}' y='12' text-anchor='middle' font-weight='bold'>{html.escape(task.id)}: students "
+             f"per score (of {task.points:g})</text>"]
+    for i, score in enumerate(scores):
+        n = counts.get(score, 0)
+        x, height = pad + i * bar, (h - 30) * n / top
+        parts.append(f"<rect class='bar' x='{x + 2:.1f}' y='{h - height:.1f}' width='{bar - 4:.1f}' "
+                     f"height='{height:.1f}' fill='#3b6fd4'><title>{n} students: {score:g} points</title></rect>")
+        parts.append(f"<text x='{x + bar / 2:.1f}' y='{h - height - 3:.1f}' text-anchor='middle'>{n}</text>")
+        parts.append(f"<text x='{x + bar / 2:.1f}' y='{h + 14}' text-anchor='middle'>{score:g}</text>")
+    parts.append(f"<text x='{w / 2}' y='{h + 32}' text-anchor='middle'>points</text></svg>")
+    return "".join(parts)
 
 
 def _run_pictures(r, out: Path) -> str:
