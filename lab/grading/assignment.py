@@ -19,7 +19,7 @@ from lab import PACKAGE_DIR
 from lab.config import ConfigError, describe_error, field_paths
 from lab.grading.plugins import PLUGINS
 from lab.grading.rubric import CHECKS
-from lab.lessons import NAME, Lesson, resolve
+from lab.lessons import NAME, Lesson, find, resolve
 
 ASSIGNMENTS_DIR = PACKAGE_DIR / "assignments"
 SLUG = re.compile(r"^[a-z0-9][a-z0-9-]*$")
@@ -142,14 +142,4 @@ def all_assignments(folder: Path = ASSIGNMENTS_DIR) -> list[Assignment]:
 
 def resolve_assignment(ref: str, folder: Path = ASSIGNMENTS_DIR) -> Assignment:
     """An assignment by id, by NN-slug, or by path to a .toml file."""
-    p = Path(ref)
-    if p.suffix == ".toml":
-        if not p.exists():
-            raise ConfigError(f"no assignment file {ref}")
-        return load(p)
-    for path in folder.glob("*.toml"):
-        m = NAME.match(path.stem)
-        if m and ref in (m.group(2), path.stem):
-            return load(path)
-    ids = [NAME.match(p.stem).group(2) for p in sorted(folder.glob("*.toml")) if NAME.match(p.stem)]
-    raise ConfigError(f"unknown assignment {ref!r}; known assignments: {', '.join(ids)}")
+    return find(ref, folder, load, "assignment")

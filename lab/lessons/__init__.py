@@ -142,14 +142,19 @@ def all_lessons(folder: Path = LESSONS_DIR) -> list[Lesson]:
 
 def resolve(ref: str, folder: Path = LESSONS_DIR) -> Lesson:
     """A lesson by id, by NN-slug, or by path to a .toml file."""
+    return find(ref, folder, load, "lesson")
+
+
+def find(ref: str, folder: Path, load_file, what: str):
+    """The NN-slug.toml of `folder` whose slug or stem is `ref` (or the file `ref` itself), loaded."""
     p = Path(ref)
     if p.suffix == ".toml":
         if not p.exists():
-            raise ConfigError(f"no lesson file {ref}")
-        return load(p)
+            raise ConfigError(f"no {what} file {ref}")
+        return load_file(p)
     for path in folder.glob("*.toml"):
         m = NAME.match(path.stem)
         if m and ref in (m.group(2), path.stem):
-            return load(path)
+            return load_file(path)
     ids = [NAME.match(p.stem).group(2) for p in sorted(folder.glob("*.toml")) if NAME.match(p.stem)]
-    raise ConfigError(f"unknown lesson {ref!r}; known lessons: {', '.join(ids)}")
+    raise ConfigError(f"unknown {what} {ref!r}; known {what}s: {', '.join(ids)}")
