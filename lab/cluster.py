@@ -128,7 +128,8 @@ class _Pump:
             self.wake.notify()
 
     def _may_pull(self) -> bool:
-        return self.cancelled or (self.credit >= 1 and self.in_flight < WINDOW)
+        window = self.in_flight < WINDOW or not self.handle.request.acks
+        return self.cancelled or (self.credit >= 1 and window)
 
     def serve(self) -> None:
         h, client = self.handle, self.executor.client

@@ -6,7 +6,8 @@ could not start or stopped early. Callbacks run on the executor's reader threads
 to the consumer's own thread.
 
 Flow control keeps a fast algorithm from outrunning the page: a run computes only while it has credit (iterates
-the consumer asked for: `limit`, `grant`), and at most `WINDOW` batches of it wait unacknowledged (`ack`).
+the consumer asked for: `limit`, `grant`), and at most `WINDOW` batches of it wait unacknowledged (`ack`), unless
+the request says the consumer only collects them (`acks=False`: a sweep, grading).
 
 `LocalExecutor` runs a fixed pool of worker processes on this machine (default: one per core). Each worker holds
 many runs and shares itself fairly between them (lab/worker.py says how); a new run goes to the worker with the
@@ -49,6 +50,7 @@ class RunRequest:
     max_run_s: float = math.inf  # seconds of computing; over it the run stops (its recording closed)
     every_iterate: bool = False  # send every iterate's θ (else the last of each batch: what a page can draw)
     credit: float = math.inf  # iterates it may compute before the consumer asks for more
+    acks: bool = True  # the consumer acknowledges each batch (a page that draws); False: it only collects them
     extras: tuple[str, ...] = ()  # names in lab.experiments.EXTRAS, evaluated once in the worker, sent with the first batch
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from lab.cluster import open_executor
 from lab.config import ConfigError, ExperimentConfig, parse_value
-from lab.executor import Batch, Failure, Finished, RunHandle, RunRequest
+from lab.executor import Failure, Finished, RunHandle, RunRequest
 
 MAX_RUNS = 256
 COLUMNS = ("iterations", "converged", "return", "success", "time_to_goal_s", "wall_time_s", "stopped", "folder")
@@ -88,9 +88,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
             rows[i] = {**combo, "folder": folder.name, "stopped": ""}
 
             def on_event(event, row=rows[i], i=i) -> None:
-                if isinstance(event, Batch):
-                    handles[i].ack()  # nothing to draw: the worker goes on at once
-                elif isinstance(event, Failure):
+                if isinstance(event, Failure):
                     row["stopped"] = event.reason
                 elif isinstance(event, Finished):
                     s = event.summary
@@ -103,7 +101,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
                         row["stopped"] = event.error
                     done.release()
 
-            handles.append(pool.submit(RunRequest(lesson.id, config, folder), on_event))
+            handles.append(pool.submit(RunRequest(lesson.id, config, folder, acks=False), on_event))
         t0 = time.perf_counter()
         for n in range(1, len(todo) + 1):
             while not done.acquire(timeout=0.5):

@@ -53,7 +53,8 @@ class Slot:
         return self.request.lesson_id, self.request.config.algorithm.name
 
     def may_compute(self) -> bool:
-        return self.run is None or (self.credit >= 1 and self.in_flight < WINDOW and not self.run.stopped)
+        window = self.in_flight < WINDOW or not self.request.acks
+        return self.run is None or (self.credit >= 1 and window and not self.run.stopped)
 
 
 def _reason(err: BaseException, config) -> tuple[str, str | None, bool]:

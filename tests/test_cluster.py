@@ -44,7 +44,8 @@ def cluster(tmp_path_factory):
     port = address.rsplit(":", 1)[1]
     procs = [_start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", port, "--no-dashboard"],
                     logs / "scheduler.log")]
-    workers = [_start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+    workers = [_start(["distributed.cli.dask_worker", address, "--host", "127.0.0.1", "--nthreads", "1",
+                       "--no-nanny", "--no-dashboard",
                        "--name", f"w{i}", "--local-directory", str(logs / f"w{i}")], logs / f"w{i}.log")
                for i in range(2)]
     procs += workers

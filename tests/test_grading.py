@@ -103,7 +103,21 @@ def test_bad_submissions_score_what_they_should_and_the_class_is_graded(short_as
     assert g[("settings-errors", "backup")] == (0, "no bellman_backup.py in the submission")
 
 
+def _held() -> tuple[int, int, int, list[str]]:
+    """Threads, open files, child processes of this process, and the sandboxes' cgroups left on the machine."""
+    import os
+    import threading
+
+    import psutil
+
+    me = psutil.Process()
+    groups = [p.name for root in (Path("/sys/fs/cgroup/pids"), Path("/sys/fs/cgroup")) if root.is_dir()
+              for p in root.glob(f"bellman-lab-{os.getpid()}-*")]
+    return threading.active_count(), len(me.open_files()), len(me.children(recursive=True)), groups
+
+
 def test_grading_is_deterministic_and_a_second_run_grades_only_what_changed(tmp_path):
+    before = _held()
     a = resolve_assignment("fuzzy-q-iteration")
     for name in ("ann", "bob", "cem"):
         shutil.copytree(a.reference, tmp_path / "class" / name)
@@ -129,6 +143,7 @@ def test_grading_is_deterministic_and_a_second_run_grades_only_what_changed(tmp_
     after = _grades(tmp_path / "out")
     assert after[("cem", "small-basis")][0] == 2  # 861 basis functions and 5 actions
     assert {k: v for k, v in after.items() if k[0] != "cem"} == {k: v for k, v in grades.items() if k[0] != "cem"}
+    assert _held() == before, "grading gave back its threads, files, worker and sandbox processes and cgroups"
 
 
 def test_the_sandbox_is_confined_by_the_operating_system(tmp_path):

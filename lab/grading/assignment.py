@@ -9,17 +9,16 @@ naming the file, the field and what is allowed, as lessons are.
 
 import inspect
 import re
-import tomllib
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from lab import PACKAGE_DIR
-from lab.config import ConfigError, describe_error, field_paths
+from lab.config import ConfigError, field_paths
 from lab.grading.plugins import PLUGINS
 from lab.grading.rubric import CHECKS
-from lab.lessons import NAME, Lesson, find, resolve
+from lab.lessons import Lesson, find, read_named, resolve
 
 ASSIGNMENTS_DIR = PACKAGE_DIR / "assignments"
 SLUG = re.compile(r"^[a-z0-9][a-z0-9-]*$")
@@ -113,21 +112,7 @@ class Assignment(BaseModel):
 
 def load(path: Path) -> Assignment:
     path = Path(path)
-    m = NAME.match(path.stem)
-    if not m:
-        raise ConfigError(f"{path.name}: assignment files are named NN-slug.toml (e.g. 01-fuzzy-q-iteration.toml)")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ConfigError(f"{path}: {err}") from None
-    md = path.with_suffix(".md")
-    try:
-        a = Assignment(id=m.group(2), number=int(m.group(1)), path=path,
-                       handout=md.read_text() if md.exists() else "", **data)
-    except ValidationError as err:
-        raise ConfigError(f"{path.name}: {describe_error(err)}") from None
-    except TypeError as err:
-        raise ConfigError(f"{path.name}: {err}") from None
+    a = read_named(path, Assignment, "handout", "01-fuzzy-q-iteration.toml")
     for task in a.tasks:
         try:
             resolve(task.lesson or a.lesson).experiment_config(task.set)

@@ -19,6 +19,7 @@ import sys
 import threading
 import time
 import tomllib
+import traceback
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -28,7 +29,7 @@ import numpy as np
 from lab import budget
 from lab.algorithms.plugins import replaced
 from lab.config import ConfigError
-from lab.executor import Batch, Failure, Finished, RunRequest
+from lab.executor import Failure, Finished, RunRequest
 from lab.grading.assignment import Assignment, Task
 from lab.grading.evidence import Evidence
 from lab.grading.plugins import PLUGINS, WrongAnswer
@@ -233,9 +234,7 @@ class Grader:
         left = [len(configs)]
 
         def on_event(event, which: str) -> None:
-            if isinstance(event, Batch):
-                handles[which].ack()
-            elif isinstance(event, Failure):
+            if isinstance(event, Failure):
                 stopped[which] = ("took longer than the task's time limit" if event.during == "over_time"
                                   else event.reason)
             elif isinstance(event, Finished):
@@ -245,13 +244,19 @@ class Grader:
                     left[0] -= 1
                     last = left[0] == 0
                 if last:
-                    pending[name][task.id] = self._judge(name, task, configs, stopped)
+                    try:
+                        pending[name][task.id] = self._judge(name, task, configs, stopped)
+                    except Exception as err:  # a bug of the lab: the class is graded all the same
+                        traceback.print_exc(file=sys.stderr)
+                        points, reason, items = score(task, None, f"could not be graded ({type(err).__name__}: "
+                                                                  f"{err}); the grader's log has the details")
+                        pending[name][task.id] = Result(name, task.id, points, task.points, reason, None, items)
                     finished.release()
 
-        handles = {}
         for which, config in configs.items():
-            request = RunRequest(self.a.lesson_of(task).id, config, folder / which, max_run_s=task.time_limit_s)
-            handles[which] = pool.submit(request, lambda e, w=which: on_event(e, w))
+            request = RunRequest(self.a.lesson_of(task).id, config, folder / which, max_run_s=task.time_limit_s,
+                                 acks=False)
+            pool.submit(request, lambda e, w=which: on_event(e, w))
 
     def _judge(self, name: str, task: Task, configs: dict, stopped: dict[str, str]) -> Result:
         folder = self.out / name / task.id
@@ -294,11 +299,13 @@ class Grader:
                     run_lesson(lesson.id, config, base / "run", show_progress=False)
         except (SandboxFault, WrongAnswer) as err:
             stopped = str(err)
-            if not (base / "run" / "summary.json").exists():
-                points, reason, items = score(task, None, stopped)
-                return Result(name, task.id, points, task.points, reason, None, items)
+        except Exception as err:  # the lab's algorithm refused what the student's function computed
+            stopped = f"the run stopped: {type(err).__name__}: {err}"  # (e.g. a singular matrix from a wrong P)
         else:
             stopped = ""
+        if stopped and not (base / "run" / "summary.json").exists():
+            points, reason, items = score(task, None, stopped)
+            return Result(name, task.id, points, task.points, reason, None, items)
         ev = Evidence(config, base / "run", cases=cases, reference=reference)
         points, reason, items = score(task, ev, stopped)
         return Result(name, task.id, points, task.points, reason, str((base / "run").relative_to(self.out)), items)

@@ -112,23 +112,30 @@ class Lesson(BaseModel):
         return make_config(self.config, overrides)
 
 
-def load(path: Path) -> Lesson:
+def read_named(path: Path, model: type[BaseModel], text_field: str, example: str):
+    """NN-slug.toml (+ NN-slug.md as `text_field`) validated as `model`, with its id, number and path; ConfigError
+    naming the file and the field."""
     path = Path(path)
     m = NAME.match(path.stem)
     if not m:
-        raise ConfigError(f"{path.name}: lesson files are named NN-slug.toml (e.g. 03-pendulum-fuzzy-q-iteration.toml)")
+        raise ConfigError(f"{path.name}: files are named NN-slug.toml (e.g. {example})")
     try:
         data = tomllib.loads(path.read_text())
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise ConfigError(f"{path}: {err}") from None
     md = path.with_suffix(".md")
     try:
-        lesson = Lesson(id=m.group(2), number=int(m.group(1)), path=path,
-                        narrative=md.read_text() if md.exists() else "", **data)
+        return model(id=m.group(2), number=int(m.group(1)), path=path,
+                     **{text_field: md.read_text() if md.exists() else ""}, **data)
     except ValidationError as err:
         raise ConfigError(f"{path.name}: {describe_error(err)}") from None
     except TypeError as err:
         raise ConfigError(f"{path.name}: {err}") from None
+
+
+def load(path: Path) -> Lesson:
+    path = Path(path)
+    lesson = read_named(path, Lesson, "narrative", "03-pendulum-fuzzy-q-iteration.toml")
     try:
         lesson.experiment_config()
     except ConfigError as err:
