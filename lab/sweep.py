@@ -82,12 +82,14 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
     done = threading.Semaphore(0)
     pool = open_executor(executor, min(workers or len(todo), len(todo)))
     handles: list[RunHandle] = []
-    try:
+    gate = threading.Semaphore(2 * pool.size)  # runs in flight: the rest wait here, not as open recordings
+
+    def submit_all() -> None:
         for i, (combo, config) in enumerate(todo):
             folder = out / folder_name(i + 1, combo)
             rows[i] = {**combo, "folder": folder.name, "stopped": ""}
 
-            def on_event(event, row=rows[i], i=i) -> None:
+            def on_event(event, row=rows[i]) -> None:
                 if isinstance(event, Failure):
                     row["stopped"] = event.reason
                 elif isinstance(event, Finished):
@@ -99,9 +101,22 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
                                       "time_to_goal_s": ev.get("time_to_goal_s")})
                     if event.error:
                         row["stopped"] = event.error
+                    gate.release()
                     done.release()
 
-            handles.append(pool.submit(RunRequest(lesson.id, config, folder, acks=False), on_event))
+            gate.acquire()
+            if stopping.is_set():
+                return
+            try:
+                handles.append(pool.submit(RunRequest(lesson.id, config, folder, acks=False), on_event))
+            except Exception as err:  # the executor went away: the run is reported, the sweep ends
+                rows[i]["stopped"] = f"could not be submitted: {err}"
+                done.release()
+
+    stopping = threading.Event()
+    submitter = threading.Thread(target=submit_all, name="lab-sweep-submit", daemon=True)
+    try:
+        submitter.start()
         t0 = time.perf_counter()
         for n in range(1, len(todo) + 1):
             while not done.acquire(timeout=0.5):
@@ -112,6 +127,9 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
         if show_progress:
             print(file=sys.stderr)
     except KeyboardInterrupt:
+        stopping.set()
+        gate.release()
+        submitter.join(10)
         for h in handles:
             h.cancel()
         for h in handles:

@@ -11,6 +11,7 @@ into OUT is not graded again (OUT/<student>/grade.json holds the fingerprint).
 """
 
 import csv
+import functools
 import hashlib
 import json
 import re
@@ -20,6 +21,7 @@ import threading
 import time
 import tomllib
 import traceback
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -120,6 +122,87 @@ def score(task: Task, ev: Evidence | None, stopped: str = "") -> tuple[float, st
     return points, reason, items
 
 
+def refused(student: str, task: Task, reason: str) -> Result:
+    """The task could not run (bad settings, no file): every item 0, with the reason."""
+    points, reason, items = score(task, None, reason)
+    return Result(student, task.id, points, task.points, reason, None, items)
+
+
+def task_config(assignment: Assignment, task: Task, values: dict):
+    """The config a settings task runs for the student's values; ConfigError if it cannot run within the task's
+    limits (estimated before it starts, lab/budget.py)."""
+    config = assignment.lesson_of(task).experiment_config({**task.set, **values})
+    e = estimate(config)
+    if e.seconds > 10 * task.time_limit_s or e.bytes > task.memory_mb * 2**20:
+        raise ConfigError(f"these settings would need about {budget._duration(e.seconds)} and "
+                          f"{budget._bytes(e.bytes)}, beyond the task's {task.time_limit_s:g} s and "
+                          f"{task.memory_mb} MB ({e.time_driver})")
+    return config
+
+
+def check_settings(pool, assignment: Assignment, task: Task, values: dict, folder: Path,
+                   done: Callable[[Result], None], student: str = "", base: Path | None = None,
+                   prefix: str = "", gate: threading.Semaphore | None = None) -> dict[str, Path]:
+    """Grade a settings task for `values`: its run (and the probe run of a "smallest value" check) computed by
+    `pool` (an executor) into `folder`/`prefix`run (and …probe), then `done(result)` on the executor's thread.
+    The grader and the page's *Check my work* both call it, so the page's points are the grader's. Returns the
+    run folders it started (none when the settings are refused: then `done` has been called already). `gate`
+    bounds the runs in flight (acquired before each submit, released as each run finishes): a class's hundreds of
+    runs wait here, not as open recordings in the workers."""
+    try:
+        configs = {"run": task_config(assignment, task, values)}
+        probe = next((i for i in task.rubric if i.check == "fails_below"), None)
+        if probe is not None:
+            key, step = probe.params["key"], probe.params["step"]
+            value = values.get(key, _get(configs["run"], key))
+            configs["probe"] = task_config(assignment, task, {**values, key: round(value - step, 12)})
+    except ConfigError as err:
+        done(refused(student, task, str(err)))
+        return {}
+    dirs = {which: folder / f"{prefix}{which}" for which in configs}
+    stopped: dict[str, str] = {}
+    left = [len(configs)]
+    lock = threading.Lock()
+
+    def judge() -> Result:
+        if "run" in stopped and not (dirs["run"] / "summary.json").exists():
+            return refused(student, task, stopped["run"])
+        ev = Evidence(configs["run"], dirs["run"])
+        if "probe" in configs:
+            ev.probe = Evidence(configs["probe"], dirs["probe"])
+        points, reason, items = score(task, ev, stopped.get("run", ""))
+        shown = str(dirs["run"].relative_to(base)) if base is not None else str(dirs["run"])
+        return Result(student, task.id, points, task.points, reason, shown, items)
+
+    def on_event(event, which: str) -> None:
+        if isinstance(event, Failure):
+            stopped[which] = "took longer than the task's time limit" if event.during == "over_time" else event.reason
+        elif isinstance(event, Finished):
+            if gate is not None:
+                gate.release()
+            if event.summary is None and which not in stopped:
+                stopped[which] = event.error or "the run could not start"
+            with lock:
+                left[0] -= 1
+                last = left[0] == 0
+            if last:
+                try:
+                    result = judge()
+                except Exception as err:  # a bug of the lab: the class is graded all the same
+                    traceback.print_exc(file=sys.stderr)
+                    result = refused(student, task, f"could not be graded ({type(err).__name__}: {err}); the "
+                                                    "grader's log has the details")
+                done(result)
+
+    for which, config in configs.items():
+        request = RunRequest(assignment.lesson_of(task).id, config, dirs[which], max_run_s=task.time_limit_s,
+                             acks=False)
+        if gate is not None:
+            gate.acquire()
+        pool.submit(request, lambda e, w=which: on_event(e, w))
+    return dirs
+
+
 class Grader:
     def __init__(self, assignment: Assignment, submissions: Path, out: Path, jobs: int = 2,
                  executor: str | None = None, show_progress: bool = True):
@@ -148,25 +231,33 @@ class Grader:
         code_tasks = [t for t in self.a.tasks if t.kind == "code"]
         references = {t.id: self._reference(t) for t in code_tasks}
         pool = open_executor(self.executor_address, self.jobs) if todo else None
+        pending: dict[str, dict[str, Result | None]] = {n: {t.id: None for t in self.a.tasks} for n in todo}
+        each_done = threading.Semaphore(0)
+
+        def task_done(name: str, task_id: str, result: Result) -> None:  # any thread
+            with self.lock:
+                pending[name][task_id] = result
+                complete = all(r is not None for r in pending[name].values())
+            if complete:  # the student's feedback is written as soon as their last task is graded
+                results[name] = [r for r in pending[name].values() if r is not None]
+                self._save(name, results[name])
+            each_done.release()
+
         try:
-            pending: dict[str, dict[str, Result | None]] = {n: {t.id: None for t in self.a.tasks} for n in todo}
-            finished = threading.Semaphore(0)
             for name in todo:
                 shutil.rmtree(self.out / name, ignore_errors=True)
-                for task in self.a.tasks:
-                    if task.kind == "settings":
-                        self._submit_settings(pool, name, task, pending, finished)
             with ThreadPoolExecutor(max(1, self.jobs)) as threads:
-                futures = [(name, task, threads.submit(self._code_task, name, task, references[task.id]))
-                           for name in todo for task in code_tasks]
-                for name, task, future in futures:
-                    pending[name][task.id] = future.result()
-                n_settings = sum(t.kind == "settings" for t in self.a.tasks) * len(todo)
-                for _ in range(n_settings):
-                    finished.acquire()
-            for name in todo:
-                results[name] = [pending[name][t.id] for t in self.a.tasks]
-                self._save(name, results[name])
+                for name in todo:
+                    for task in code_tasks:
+                        future = threads.submit(self._code_task, name, task, references[task.id])
+                        future.add_done_callback(functools.partial(self._code_done, task_done, name, task))
+                gate = threading.Semaphore(2 * pool.size) if pool is not None else None  # runs in flight
+                for name in todo:
+                    for task in self.a.tasks:
+                        if task.kind == "settings":
+                            self._submit_settings(pool, name, task, task_done, gate)
+                for _ in range(len(todo) * len(self.a.tasks)):
+                    each_done.acquire()
         finally:
             if pool is not None:
                 pool.close()
@@ -206,68 +297,22 @@ class Grader:
         self._progress(student=True)
 
     # -- settings tasks: validated values, computed in the executor -------------------------------------------------
-    def _config(self, task: Task, values: dict):
-        config = self.a.lesson_of(task).experiment_config({**task.set, **values})
-        e = estimate(config)
-        if e.seconds > 10 * task.time_limit_s or e.bytes > task.memory_mb * 2**20:
-            raise ConfigError(f"these settings would need about {budget._duration(e.seconds)} and "
-                              f"{budget._bytes(e.bytes)}, beyond the task's {task.time_limit_s:g} s and "
-                              f"{task.memory_mb} MB ({e.time_driver})")
-        return config
+    def _code_done(self, task_done: Callable, name: str, task: Task, future) -> None:
+        try:
+            result = future.result()
+        except Exception as err:  # a bug of the lab: the class is graded all the same
+            traceback.print_exception(err, file=sys.stderr)
+            result = refused(name, task, f"could not be graded ({type(err).__name__}: {err})")
+        task_done(name, task.id, result)
 
-    def _submit_settings(self, pool, name: str, task: Task, pending: dict, finished: threading.Semaphore) -> None:
-        folder = self.out / name / task.id
+    def _submit_settings(self, pool, name: str, task: Task, task_done: Callable, gate: threading.Semaphore) -> None:
         try:
             values = settings_of(task, self.submissions / name)
-            configs = {"run": self._config(task, values)}
-            probe = next((i for i in task.rubric if i.check == "fails_below"), None)
-            if probe is not None:
-                key, step = probe.params["key"], probe.params["step"]
-                value = values.get(key, _get(configs["run"], key))
-                configs["probe"] = self._config(task, {**values, key: round(value - step, 12)})
         except ConfigError as err:
-            points, reason, items = score(task, None, str(err))
-            pending[name][task.id] = Result(name, task.id, points, task.points, reason, None, items)
-            finished.release()
+            task_done(name, task.id, refused(name, task, str(err)))
             return
-        stopped: dict[str, str] = {}
-        left = [len(configs)]
-
-        def on_event(event, which: str) -> None:
-            if isinstance(event, Failure):
-                stopped[which] = ("took longer than the task's time limit" if event.during == "over_time"
-                                  else event.reason)
-            elif isinstance(event, Finished):
-                if event.summary is None and which not in stopped:
-                    stopped[which] = event.error or "the run could not start"
-                with self.lock:
-                    left[0] -= 1
-                    last = left[0] == 0
-                if last:
-                    try:
-                        pending[name][task.id] = self._judge(name, task, configs, stopped)
-                    except Exception as err:  # a bug of the lab: the class is graded all the same
-                        traceback.print_exc(file=sys.stderr)
-                        points, reason, items = score(task, None, f"could not be graded ({type(err).__name__}: "
-                                                                  f"{err}); the grader's log has the details")
-                        pending[name][task.id] = Result(name, task.id, points, task.points, reason, None, items)
-                    finished.release()
-
-        for which, config in configs.items():
-            request = RunRequest(self.a.lesson_of(task).id, config, folder / which, max_run_s=task.time_limit_s,
-                                 acks=False)
-            pool.submit(request, lambda e, w=which: on_event(e, w))
-
-    def _judge(self, name: str, task: Task, configs: dict, stopped: dict[str, str]) -> Result:
-        folder = self.out / name / task.id
-        if "run" in stopped and not (folder / "run" / "summary.json").exists():
-            points, reason, items = score(task, None, stopped["run"])
-            return Result(name, task.id, points, task.points, reason, None, items)
-        ev = Evidence(configs["run"], folder / "run")
-        if "probe" in configs:
-            ev.probe = Evidence(configs["probe"], folder / "probe")
-        points, reason, items = score(task, ev, stopped.get("run", ""))
-        return Result(name, task.id, points, task.points, reason, str((folder / "run").relative_to(self.out)), items)
+        check_settings(pool, self.a, task, values, self.out / name / task.id,
+                       lambda result: task_done(name, task.id, result), name, self.out, gate=gate)
 
     # -- code tasks: the lab's algorithm with the student's function in its sandbox ------------------------------------
     def _reference(self, task: Task) -> Evidence:
@@ -286,8 +331,7 @@ class Grader:
         config = lesson.experiment_config(task.set)
         source = self.submissions / name / task.file
         if not source.is_file():
-            points, reason, items = score(task, None, f"no {task.file} in the submission")
-            return Result(name, task.id, points, task.points, reason, None, items)
+            return refused(name, task, f"no {task.file} in the submission")
         limits = Limits(cpu_s=task.time_limit_s, memory_mb=task.memory_mb, wall_s=2 * task.time_limit_s + 10,
                         call_s=min(30.0, task.time_limit_s))
         cases: list[tuple[str, bool, str]] = []
@@ -304,8 +348,7 @@ class Grader:
         else:
             stopped = ""
         if stopped and not (base / "run" / "summary.json").exists():
-            points, reason, items = score(task, None, stopped)
-            return Result(name, task.id, points, task.points, reason, None, items)
+            return refused(name, task, stopped)
         ev = Evidence(config, base / "run", cases=cases, reference=reference)
         points, reason, items = score(task, ev, stopped)
         return Result(name, task.id, points, task.points, reason, str((base / "run").relative_to(self.out)), items)
