@@ -59,7 +59,7 @@ def check_address(host: str, port: int) -> None:
 class LabApp:
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, lesson: str = DEFAULT_LESSON,
                  runs_dir: Path = Path("runs"), animate: bool = True, limits: Limits = Limits(),
-                 executor: Executor | None = None, teacher_port: int | None = None):
+                 executor: Executor | None = None, teacher_port: int | None = None, submissions: Path | None = None):
         """teacher_port: also serve the teacher's console there (lab/ui/console.py), behind a token."""
         self.lessons = {lesson.id: lesson for lesson in all_lessons()}
         for item in self.lessons.values():  # a lesson naming a view the page lacks is refused before any tab opens
@@ -72,6 +72,9 @@ class LabApp:
         check_address(host, port)
         self.default_lesson, self.runs_dir, self.animate = lesson, Path(runs_dir), animate
         self.limits = limits
+        self.submissions = Path(submissions) if submissions is not None else None
+        if self.submissions is not None:
+            self.submissions.mkdir(parents=True, exist_ok=True)
         self.store = RunStore(self.runs_dir, int(limits.session_disk_mb * MB), int(limits.disk_mb * MB))
         self.turned_away = 0  # tabs refused because the class was full (--max-sessions)
         self.classroom = Classroom()
@@ -117,7 +120,7 @@ class LabApp:
                                     "then reload this page.")
             return
         session = Session(client, self.lessons, self.default_lesson, self.store, self.executor, self.animate,
-                          self.limits, self.classroom)
+                          self.limits, self.classroom, self.submissions)
         with self._lock:
             self.sessions[client.client_id] = session
 

@@ -24,6 +24,8 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--teacher", action="store_true", help="also serve the teacher's console (on --teacher-port, "
                         "behind a token printed at start)")
     parser.add_argument("--teacher-port", type=int, help="port of the teacher's console (default: --port + 1)")
+    parser.add_argument("--submissions", type=Path, metavar="DIR", help="where an assignment's Submit button writes "
+                        "(DIR/<student>/settings.toml and the check's recording: what `lab grade` reads)")
     parser.add_argument("--executor", metavar="ADDRESS", help="compute runs on the Dask cluster whose scheduler is at "
                         "ADDRESS (e.g. tcp://10.0.0.5:8786; needs pip install -e '.[cluster]'); default: --workers "
                         "processes on this machine")
@@ -44,7 +46,7 @@ def serve(args) -> int:
         teacher_port = (args.teacher_port or args.port + 1) if args.teacher else None
         executor = open_executor(args.executor, limits.workers) if args.executor else None
         app = LabApp(args.host, args.port, args.lesson, runs_dir, animate=not args.no_animation, limits=limits,
-                     teacher_port=teacher_port, executor=executor)
+                     teacher_port=teacher_port, executor=executor, submissions=args.submissions)
     except (PortInUse, ValueError, ConfigError, OSError, ExecutorUnavailable) as err:
         print(f"lab: {err}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -34,6 +35,7 @@ from lab.ui import scene as sc
 from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
+from lab.ui.panels.assignment import AssignmentPanel, folder_name, result_html, tasks_of, write_submission
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import Plot, Redraw, Series
 from lab.ui.remote_run import RemoteRun
@@ -100,8 +102,13 @@ class Starting:
 
 class Session:
     def __init__(self, client, lessons: dict, lesson_id: str, store: RunStore, executor: Executor,
-                 animate: bool = True, limits: Limits = Limits(), classroom: Classroom | None = None):
+                 animate: bool = True, limits: Limits = Limits(), classroom: Classroom | None = None,
+                 submissions: Path | None = None):
+        """submissions: where *Submit* writes an assignment's settings (server.py --submissions); None: no Submit."""
         self.client = client
+        self.submissions = submissions
+        self.assignment: AssignmentPanel | None = None
+        self.checked: tuple | None = None  # (assignment id, task id, values, run folder) of the last check
         self.executor = executor
         self.classroom = classroom or Classroom()
         self.student_name = ""  # what the student typed for the teacher's console
@@ -347,6 +354,15 @@ class Session:
                                                 options=c.options or (rewards if c.key == "reward.type" else None))
                              for c in lesson.controls}
         self._apply_locks()
+        if self.assignment is not None:
+            self.assignment.remove()
+            self.assignment, self.checked = None, None
+        tasks = tasks_of(lesson.id)
+        if tasks:
+            with self.lab_tab:
+                self.assignment = AssignmentPanel(self.client.gui, tasks, self.submissions is not None, self.guard,
+                                                  lambda a, t: self.post(lambda: self._check(a, t)),
+                                                  lambda a, t: self.post(lambda: self._submit(a, t)))
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
         self.delta_plot.visible = "delta" in self.view.session_plots
@@ -428,6 +444,61 @@ class Session:
             control.show_error(message + " — kept the previous value; the previous run goes on.")
             control.set(self.overrides.get(key, self._value_of(key)))
         self.status.content = f"⚠ {html.escape(message)}"
+
+    # -- assignments -------------------------------------------------------------------------
+    def _task_values(self, task) -> tuple[dict, list[str]]:
+        """The current values of the task's keys, and the keys changed from the lesson that it does not allow."""
+        values = {key: self._value_of(key) for key in task.allowed}
+        default = self.lesson.experiment_config()
+        other = [key for key in self.overrides if key not in task.allowed and key not in task.set
+                 and self._value_of(key) != _value(default, key)]
+        return values, other
+
+    def _check(self, a, task) -> None:
+        """Check my work: the task's runs for the current settings, computed in the workers, then its rubric."""
+        from lab.grading.grade import check_settings, refused
+
+        values, other = self._task_values(task)
+        if other:
+            self.assignment.show(result_html(refused("you", task, f"you changed {', '.join(other)}, which this task "
+                                                     f"does not let you set (allowed: {', '.join(task.allowed)})")))
+            return
+        self.assignment.show('<div id="assignment-result" style="font-size:12px">checking: the task\'s runs '
+                             "compute in the workers…</div>")
+        tag = f"tab{self.client.client_id}-{next(_run_numbers)}-check-"
+        dirs: dict[str, Path] = {}
+
+        def done(result) -> None:  # the executor's thread
+            self.post(lambda: self._checked(a, task, values, dirs, result))
+
+        dirs.update(check_settings(self.executor, a, task, values, self.runs_dir, done, "you", prefix=tag))
+        for d in dirs.values():
+            self.store.begin(d)
+
+    def _checked(self, a, task, values: dict, dirs: dict[str, Path], result) -> None:
+        for d in dirs.values():
+            self.store.end(d)
+        self._enforce_budget()
+        if self.assignment is None or self.assignment.current != (a, task):
+            return  # another task or lesson meanwhile
+        self.checked = (a.id, task.id, values, dirs.get("run"))
+        self.assignment.show(result_html(result))
+
+    def _submit(self, a, task) -> None:
+        """Submit: the checked settings and the check's recording, into the submissions folder under the name."""
+        if self.submissions is None:
+            return
+        name = folder_name(self.student_name)
+        if name is None:
+            self.status.content = "⚠ Submit: type your name first (under the lesson picker): your folder's name"
+            return
+        values, _ = self._task_values(task)
+        if self.checked is None or self.checked[:3] != (a.id, task.id, values):
+            self.status.content = "⚠ Submit: check your work first (the check records the run you submit)"
+            return
+        run_dir = self.checked[3]
+        path = write_submission(self.submissions / name, task, values, run_dir / "run.rrd" if run_dir else None)
+        self.status.content = f"submitted {task.id} for {html.escape(name)}: {html.escape(str(path))}"
 
     # -- runs ------------------------------------------------------------------------------
     def _mode(self) -> str:
@@ -663,3 +734,10 @@ class Session:
             "return": evaluation.get("return") if s else (ro.discounted_return if ro else None),
             "success": evaluation.get("success") if s else (ro.success if ro else None),
         }
+
+
+def _value(config, key: str):
+    node = config
+    for part in key.split("."):
+        node = getattr(node, part)
+    return node
