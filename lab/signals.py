@@ -8,6 +8,7 @@ signals are only noted, and raised as soon as the files are complete.
 
 import contextlib
 import signal
+import sys
 import threading
 
 STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM}
@@ -34,9 +35,24 @@ def check() -> None:
 
 
 def install() -> None:
-    """Ctrl-C and SIGTERM raise in the main thread, whatever a library imported before set them to."""
+    """Ctrl-C and SIGTERM raise in the main thread, whatever a library imported before set them to.
+
+    A signal that lands in a callback Python cannot raise from (a weakref callback of the import system, a
+    __del__) is "ignored" by Python, with a traceback on stderr: it is kept in `requested` and raised by the next
+    `check()`, so the traceback is left out."""
     for s in STOP_SIGNALS:
         signal.signal(s, _raise)
+    previous = sys.unraisablehook
+    if getattr(previous, "lab_quiet", False):
+        return
+
+    def quiet(unraisable) -> None:
+        if requested is not None and isinstance(unraisable.exc_value, KeyboardInterrupt):
+            return
+        previous(unraisable)
+
+    quiet.lab_quiet = True  # type: ignore[attr-defined]
+    sys.unraisablehook = quiet
 
 
 def exit_code(err: KeyboardInterrupt) -> int:

@@ -20,6 +20,7 @@ import numpy as np
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment, ReplayBuffer, Schedule, epsilon_greedy
+from lab.algorithms.plugins import pluggable
 
 
 def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Schedule, epsilon: Schedule,
@@ -54,11 +55,12 @@ def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Sched
             q_next = w_next @ theta[cols_next]  # Q̂_k(x_{k+1}, ·)
             if on_policy:
                 u_next = epsilon_greedy(q_next, eps, rng)  # SARSA's u_{k+1} is in its target: chosen from θ_k
-                target = q_next[u_next]
+                delta = r + gamma * q_next[u_next] - q[u]
+                step = a_k * delta
             else:
-                target = q_next.max()
-            delta = r + gamma * target - q[u]
-            theta[cols, u] += a_k * delta * w
+                delta = r + gamma * q_next.max() - q[u]
+                step = q_learning_step(q, u, r, q_next, gamma, a_k)
+            theta[cols, u] += step * w
             if buffer is not None:
                 buffer.add(cols, w, u, r, cols_next, w_next)
                 _replay(theta, buffer, buffer.sample(replay_batch, rng), gamma, a_k)
@@ -74,6 +76,12 @@ def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Sched
                       diagnostics={"episode_return": ret, "length": env.steps, "epsilon": eps, "alpha": a_k,
                                    "td_abs_mean": td_abs / env.steps, "td_abs_max": td_max, "samples": samples},
                       trajectory=np.array(states))
+
+
+@pluggable
+def q_learning_step(q: np.ndarray, u: int, r: float, q_next: np.ndarray, gamma: float, alpha: float) -> float:
+    """α δ, the Q-learning step along φ(x_k) of action u_k: δ = r_{k+1} + γ max_u' Q̂(x_{k+1}, u') − Q̂(x_k, u_k)."""
+    return alpha * (r + gamma * q_next.max() - q[u])
 
 
 def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alpha: float) -> None:

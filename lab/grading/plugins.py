@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from lab.algorithms import lqr, q_iteration
+from lab.algorithms import lqr, q_iteration, td_control
 
 
 class WrongAnswer(Exception):
@@ -78,9 +78,26 @@ def _riccati_cases() -> list[tuple[str, tuple]]:
     return out
 
 
+def _td_adapt(student: Callable) -> Callable:
+    def q_learning_step(q, u, r, q_next, gamma, alpha):
+        return float(_checked("q_learning_step", np.asarray(student(q, u, r, q_next, gamma, alpha)), ()))
+    return q_learning_step
+
+
+def _td_cases() -> list[tuple[str, tuple]]:
+    rng = np.random.default_rng(2)
+    out = [("a zero TD error", (np.array([1.0, 2.0, 3.0]), 2, 0.5, np.array([2.5, 0.0, 1.0]), 1.0, 0.1))]
+    for m, what in [(3, "3 actions"), (5, "5 actions, a negative reward"), (1, "one action")]:
+        q, q_next = rng.normal(size=m), rng.normal(size=m)
+        out.append((what, (q, int(rng.integers(m)), float(rng.normal()), q_next, 0.95, 0.3)))
+    return out
+
+
 PLUGINS = {p.name: p for p in [
     Plugin("bellman_backup", ("theta", "phi_next", "R", "gamma"), q_iteration.bellman_backup_t, _backup_reference,
            _backup_adapt, _backup_cases),
     Plugin("riccati_step", ("P", "A", "B", "Q", "R", "gamma"), lqr.riccati_operator,
            lqr.riccati_operator.reference, _riccati_adapt, _riccati_cases),  # type: ignore[attr-defined]
+    Plugin("q_learning_step", ("q", "u", "r", "q_next", "gamma", "alpha"), td_control.q_learning_step,
+           td_control.q_learning_step.reference, _td_adapt, _td_cases),  # type: ignore[attr-defined]
 ]}

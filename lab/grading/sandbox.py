@@ -13,16 +13,15 @@ that process, before it reads the student's file:
    else RLIMIT_NPROC, which does not bind root);
 5. starts with an empty environment, in its folder.
 Then it loads the student's file from its folder, checks the function's signature and answers calls: the
-grader sends arguments (pickle: the grader trusts itself), the sandbox answers with a `.npy` array read with
-`allow_pickle=False` (the grader trusts nothing the student's process sends: no pickle, a bounded size, the
-shape it expects). A wall-clock deadline per call ends a hang; the grader kills the namespace when done.
+grader sends arguments (pickle: the grader trusts itself), the sandbox answers with an array as its shape and
+float64 values (the grader trusts nothing the student's process sends: no pickle, no text parsed, a bounded
+size, the shape it expects). A wall-clock deadline per call ends a hang; the grader kills the namespace when done.
 
 Where `unshare` cannot make namespaces (a container without the rights), the sandbox runs with the limits of 4
 and 5 only and `Sandbox.isolation` says so; the grades record it.
 """
 
 import ctypes
-import io
 import os
 import pickle
 import resource
@@ -156,10 +155,7 @@ class Sandbox:
             raise SandboxFault(payload.decode(errors="replace"))
         if kind != b"A":
             raise SandboxFault("the sandbox answered something that is not an array")
-        try:
-            return np.load(io.BytesIO(payload), allow_pickle=False)
-        except (ValueError, OSError, EOFError) as err:
-            raise SandboxFault(f"{self.function} returned something that is not a numeric array ({err})") from None
+        return _decode(payload, self.function)
 
     def _read(self, timeout: float) -> tuple[bytes, bytes]:
         deadline = min(time.monotonic() + timeout, self.deadline)
@@ -323,6 +319,24 @@ def _audit(folder: str):
     return hook
 
 
+def _encode(a: np.ndarray) -> bytes:
+    """An answer: its number of dimensions, its shape, then its float64 values (little-endian)."""
+    return struct.pack(f"!B{a.ndim}Q", a.ndim, *a.shape) + np.ascontiguousarray(a, dtype="<f8").tobytes()
+
+
+def _decode(payload: bytes, function: str) -> np.ndarray:
+    """The grader's reading of an answer: nothing but numbers, of the size the header says (no pickle, no
+    parsing of text the student's process wrote)."""
+    ndim = payload[0] if payload else 0
+    if not payload or ndim > 8 or len(payload) < 1 + 8 * ndim:
+        raise SandboxFault(f"{function}'s answer is malformed")
+    shape = struct.unpack(f"!{ndim}Q", payload[1:1 + 8 * ndim])
+    start = 1 + 8 * ndim
+    if len(payload) - start != 8 * int(np.prod(shape, dtype=np.int64)):
+        raise SandboxFault(f"{function}'s answer is malformed")
+    return np.frombuffer(payload, dtype="<f8", offset=start).reshape(shape).copy()
+
+
 def _send(w, kind: bytes, payload: bytes) -> None:
     w.write(kind + struct.pack("!Q", len(payload)) + payload)
 
@@ -399,9 +413,7 @@ def _main(argv: list[str]) -> None:
         except BaseException as err:
             lines = [f.lineno for f in traceback.extract_tb(err.__traceback__) if f.filename.endswith(file)]
             fail(f"{function} raised {type(err).__name__}: {err}" + (f" ({file}, line {lines[-1]})" if lines else ""))
-        out = io.BytesIO()
-        np.save(out, result, allow_pickle=False)
-        _send(writer, b"A", out.getvalue())
+        _send(writer, b"A", _encode(result))
 
 
 if __name__ == "__main__":

@@ -42,8 +42,9 @@ class PlantScene:
         self.restart_button = gui.add_button("restart animation")
         guard.on_update(self.animate_box, lambda e: post(lambda: setattr(self, "animate", bool(e.target.value))))
         guard.on_update(self.speed_box, lambda e: post(lambda: setattr(self, "speed", float(e.target.value[:-1]))))
-        for slider in self.start_sliders:
-            guard.on_update(slider, lambda _: post(self.restart_from_sliders))
+        self.post = post
+        for i, slider in enumerate(self.start_sliders):
+            guard.on_update(slider, lambda e, i=i: self._start_changed(i, e))
         guard.on_update(self.restart_button, lambda _: post(self.restart))
         self.sim = None if system.mujoco is None else MujocoPlant(system)
         if self.sim is not None:
@@ -54,8 +55,16 @@ class PlantScene:
         self.restart()
 
     # -- the animation ------------------------------------------------------------------
-    def restart_from_sliders(self) -> None:
-        self.start = np.array([slider.value for slider in self.start_sliders], float)
+    def _start_changed(self, i: int, event) -> None:  # viser thread: the value the guard accepted, read now
+        value = float(event.target.value)
+        self.post(lambda: self.restart_with(i, value))
+
+    def restart_with(self, i: int, value: float) -> None:
+        """Start component i changed (a value its slider's guard accepted): the animation starts again from it.
+        The other components are this view's own, not read back from sliders a crafted message may be changing."""
+        start = self.start.copy()
+        start[i] = value
+        self.start = start
         self.restart()
 
     def restart(self) -> None:
