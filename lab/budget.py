@@ -23,6 +23,9 @@ COMPILED_STEPS_PER_S = 2e5
 COMPILED_REPLAYED_PER_S = 2e6
 EPISODE_S = 2e-3
 HISTORY_BYTES = 600    # one iterate's entry in summary.json's history, in memory
+NET_FLOPS = 3e9        # flops per second of a small network's batched passes (numpy matmul; ~5e9 measured)
+STEP_S = 2e-4          # one Python-stepped plant step with a network's action (0.1 ms measured)
+BVP_S = 0.5            # one optimal trajectory of the wheeled pendulum, solve_bvp (0.22 s measured)
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,42 @@ def study_cost(config, system) -> Estimate:
     biggest = s.max_points * 3 * 16
     return Estimate(40.0 * biggest, weights * 20 / FLOPS, f"study.max_points ({s.max_points})",
                     f"study.points_per_axis ({s.points_per_axis}) grids on 3 plants")
+
+
+def _network_weights(sizes) -> int:
+    return sum(o * i + o for i, o in zip(sizes[:-1], sizes[1:]))
+
+
+def network_cost(config, system) -> Estimate:
+    """DQN: per step one mini-batch forward and backward pass and the target's forward pass (6 flops a weight
+    and row), the replay memory. NFQ: the whole batch (every transition so far) refitted after each episode."""
+    n, m, net, o = len(system.x_low), len(config.actions), config.network, config.online
+    episodes, steps = config.algorithm.max_iter, math.ceil(o.episode_s / system.dt)
+    if config.algorithm.name == "nfq":
+        w = _network_weights([n + 1, *net.hidden, 1])
+        rows = episodes * (episodes + 1) / 2 * steps  # Σ_k (transitions after episode k)
+        seconds = rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + episodes * steps * STEP_S
+        return Estimate(HISTORY_BYTES * episodes + 8.0 * episodes * steps * (2 * n + 3 + 2 * w),
+                        seconds, f"algorithm.max_iter ({episodes}) episodes × {steps} steps",
+                        f"algorithm.max_iter ({episodes}) refits of up to {episodes * steps} transitions × "
+                        f"network.epochs ({net.epochs})")
+    w = _network_weights([n, *net.hidden, m])
+    total = episodes * steps
+    return Estimate(HISTORY_BYTES * episodes + 8.0 * net.memory * (2 * n + 3) + 8.0 * 4 * w * net.batch,
+                    total * (w * net.batch * 8 / NET_FLOPS + STEP_S),
+                    f"network.memory ({net.memory}) transitions",
+                    f"algorithm.max_iter ({episodes}) episodes × {steps} steps × network.batch ({net.batch})")
+
+
+def comparison_cost(config, system) -> Estimate:
+    """The wheeled study: the optimal trajectories (≈ 0.2 s a BVP), the optSF fit and NFQ's episodes."""
+    c = config.comparison
+    nfq = network_cost(config.model_copy(update={"algorithm": config.algorithm.model_copy(
+        update={"name": "nfq", "max_iter": c.nfq_episodes})}), system)
+    return Estimate(nfq.bytes + 8.0 * c.trajectories * (c.trajectory_s / 0.01 + 1) * 6, nfq.seconds
+                    + c.trajectories * BVP_S, nfq.memory_driver,
+                    f"comparison.trajectories ({c.trajectories}) optimal trajectories and comparison.nfq_episodes "
+                    f"({c.nfq_episodes}) NFQ episodes")
 
 
 def check(e: Estimate) -> None:

@@ -180,6 +180,37 @@ class StudyConfig(Strict):
                             "not built (only computed)")
 
 
+class NetworkConfig(Strict):
+    """The neural Q-learners: NFQ (lab/algorithms/nfq.py) and DQN (lab/algorithms/dqn.py)."""
+
+    hidden: list[Annotated[int, Field(ge=1, le=256)]] = Field([64, 64], min_length=1, max_length=4,
+                                                              description="units of each hidden layer")
+    lr: float = Field(1e-3, gt=0, le=1, description="Adam's step size α (DQN)")
+    batch: int = Field(64, ge=1, le=4096, description="transitions per mini-batch (DQN)")
+    memory: int = Field(50_000, ge=100, le=1_000_000, description="replay memory, transitions (DQN)")
+    learning_starts: int = Field(1000, ge=0, le=1_000_000, description="steps of acting before the first update "
+                                 "(DQN)")
+    target_every: int = Field(500, ge=1, le=1_000_000, description="steps between copies of the target network "
+                              "(DQN)")
+    epsilon_steps: int = Field(10_000, ge=1, le=10_000_000, description="ε falls linearly from online.epsilon to "
+                               "online.epsilon_min over these steps (DQN)")
+    epochs: int = Field(30, ge=1, le=10_000, description="Rprop steps of each refit on the whole batch (NFQ)")
+    hints: int = Field(1000, ge=0, le=100_000, description="hint-to-goal patterns in X⁺ with the target 0 (NFQ)")
+
+
+class ComparisonConfig(Strict):
+    """The wheeled pendulum's study: LQR, optSF and NFQ on one cost table (lab/experiments/wheeled.py)."""
+
+    t_f: float = Field(2.0, gt=0, le=20, description="horizon of the cost table's J = x(t_f)ᵀSx(t_f) + ∫ xᵀQx + "
+                       "Ru² dt, s")
+    terminal: list[Weight] = Field([8.7, 8.7, 4.0, 3.0], min_length=4, max_length=4,
+                                   description="diagonal of the terminal weight S")
+    trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
+    trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
+    hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
+    nfq_episodes: int = Field(200, ge=1, le=5000, description="NFQ's episodes")
+
+
 class ExperimentConfig(Strict):
     system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
@@ -194,6 +225,8 @@ class ExperimentConfig(Strict):
     online: OnlineConfig = OnlineConfig()
     swing_up: SwingUpConfig = SwingUpConfig()
     study: StudyConfig = StudyConfig()
+    network: NetworkConfig = NetworkConfig()
+    comparison: ComparisonConfig = ComparisonConfig()
 
     @field_validator("system")
     @classmethod

@@ -20,12 +20,14 @@ from lab import budget
 from lab.algorithms import (
     actor_critic,
     adp_lqr,
+    dqn,
     energy_swing_up,
     fitted_q_iteration,
     function_approximation,
     fuzzy_q_iteration,
     lqr,
     lspi,
+    nfq,
     q_iteration,
     reinforce,
     td_control,
@@ -172,6 +174,10 @@ def _check_grid_actions_reward(config, plant) -> None:
     n = len(plant.state_names)
     if config.approximator.type in GRID_BASES and len(config.approximator.grid) != n:
         raise ValueError(f"approximator.grid needs {n} sizes for {config.system}, got {config.approximator.grid}")
+    _check_actions_reward(config, plant)
+
+
+def _check_actions_reward(config, plant) -> None:
     if plant.u_low is not None:
         lo, hi = float(plant.u_low[0]), float(plant.u_high[0])
         bad = [a for a in config.actions if not lo <= a <= hi]
@@ -222,6 +228,7 @@ def _check_study(config, plant) -> None:
 
 
 STUDY = Family("study", "study", True, _check_study, budget.study_cost, controls=False)
+NETWORK = Family("network", "network", True, _check_actions_reward, budget.network_cost, timeline="episode")
 
 
 def _no_replay(config, plant) -> None:
@@ -311,6 +318,10 @@ register(Algorithm("reinforce", LQR, _reinforce, view="lqr", needs=(LINEAR_MODEL
                    doc="REINFORCE on a Gaussian linear policy"))
 register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", needs=(LINEAR_MODEL,),
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
+register(Algorithm("dqn", NETWORK, lambda e, rng: dqn.run(e.system, e.task, e.settings, rng), view="network",
+                   plants=("cartpole",), doc="deep Q-network: replay memory, target network, ε-greedy (Mnih 2015)"))
+register(Algorithm("nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng), view="network",
+                   plants=("wheeled_pendulum",), doc="neural fitted Q-iteration (Riedmiller 2005)"))
 register(Algorithm("energy_swing_up", BASELINE, _swing_up, view="acrobot_design", plants=("acrobot",),
                    doc="the acrobot's energy-based swing-up with an LQR catch (Spong)"))
 

@@ -14,6 +14,7 @@ from lab.experiments.base import (
     slice_grid,
 )
 from lab.experiments.lqr import LQRExperiment
+from lab.experiments.network import NetworkExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.study import StudyExperiment
 from lab.experiments.swing_up import SwingUpExperiment
@@ -24,6 +25,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "lqr": LQRExperiment,
     "swing_up": SwingUpExperiment,
     "study": StudyExperiment,
+    "network": NetworkExperiment,
 }
 
 

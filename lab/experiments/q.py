@@ -165,6 +165,10 @@ class QExperiment(Experiment):
             shape, phi = grid.shape, self._plot_features(cut, lambda: points)
         return np.asarray(phi @ theta).reshape(*shape, -1)
 
+    def q_at(self, theta: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Q̂(x, u_j) at any states, (N, actions)."""
+        return np.asarray(self.basis.features(points) @ theta)
+
     def _plot_features(self, cut: Slice | None, points):
         """φ of the points the page draws Q on: the same for every run of a basis, so computed once (LRU)."""
         key = (self.config.system, self.config.approximator.model_dump_json(), self.plot_grid.shape, cut)

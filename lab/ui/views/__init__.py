@@ -12,7 +12,7 @@ from lab.ui.views.base import ORDER, AnimatedPlantView, View
 from lab.ui.views.cleaning_robot import CleaningRobotView
 from lab.ui.views.curse import CurseView
 from lab.ui.views.lqr import LQRView, ScalarLQRView
-from lab.ui.views.online import ActorCriticView, OnlineView
+from lab.ui.views.online import ActorCriticView, NetworkView, OnlineView
 from lab.ui.views.state_space import StateSpaceView
 
 VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
@@ -27,6 +27,7 @@ VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "balance": BalanceView,
     "quadrotor": QuadrotorView,
     "curse": CurseView,
+    "network": NetworkView,
 }
 
 

@@ -15,20 +15,23 @@ from lab.ui.views.timeline import Timeline
 
 
 class OnlineView(StateSpaceView):
-    extras = ("reference_return", "exact_reference")  # fuzzy QI's return over the episode starts; the exact Q*
+    extras: tuple[str, ...] = ("reference_return", "exact_reference")  # fuzzy QI's return; the exact Q*
 
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         gui = self.client.gui
         with gui.add_folder("Learning curve", order=ORDER["lesson"] + 850) as folder:
             self.gui.append(folder)
-            self.curve = LearningCurve(gui, config.gamma, "fuzzy Q-iteration")
+            self.curve = self.learning_curve(gui, config)
         self.reference = None
         self.replay, self.replay_at, self.replay_of = None, 0, None
 
+    def learning_curve(self, gui, config) -> LearningCurve:
+        return LearningCurve(gui, config.gamma, "fuzzy Q-iteration")
+
     def on_run(self, run) -> None:
         super().on_run(run)
-        self.reference = run.extras["reference_return"]  # computed in the run's worker, not in the page's thread
+        self.reference = run.extras.get("reference_return")  # computed in the run's worker, not the page's thread
         self.replay, self.replay_of = None, None
 
     def frame(self, dt: float) -> None:
@@ -58,6 +61,36 @@ class OnlineView(StateSpaceView):
         return [("samples", "readout-samples", f"{d['samples']:,}"), rates,
                 ("animated episode", "readout-episode", str(self.replay_of or "–")),
                 ("fuzzy-QI return", "readout-reference", "–" if self.reference is None else f"{self.reference:.1f}")]
+
+
+class NetworkView(OnlineView):
+    """DQN and NFQ: the learning curve (steps balanced per episode, or NFQ's cost), the network's greedy map and
+    max_u Q on a slice, the latest episode replayed."""
+
+    extras = ()
+
+    def learning_curve(self, gui, config) -> LearningCurve:
+        steps = int(round(config.online.episode_s / self.system.dt))
+        if config.algorithm.name == "nfq":
+            return LearningCurve(gui, config.gamma, "never reaching X⁺", "cost per episode (NFQ's: 0 in X⁺, 0.01 a "
+                                 "step elsewhere, 1 for a fall)", value="episode_cost", y_label="cost")
+        return LearningCurve(gui, config.gamma, f"the whole episode ({steps})", "steps balanced per episode",
+                             value="length", y_label="steps")
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        steps = int(round(run.config.online.episode_s / run.exp.system.dt))
+        self.reference = steps * (0.01 if run.config.algorithm.name == "nfq" else 1.0)
+
+    def readout_rows(self) -> list[tuple[str, str, str]]:
+        run = self.run
+        if run is None or run.last is None:
+            return []
+        d = run.last.diagnostics
+        seen = d.get("steps", d.get("transitions", 0))
+        return [("steps taken" if "steps" in d else "transitions refitted", "readout-samples", f"{seen:,}"),
+                ("ε", "readout-epsilon", f"{d['epsilon']:.3f}"), ("loss", "readout-loss", f"{d['loss']:.3g}"),
+                ("animated episode", "readout-episode", str(self.replay_of or "–"))]
 
 
 class ActorCriticView(OnlineView):

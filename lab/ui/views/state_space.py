@@ -174,7 +174,7 @@ class StateSpaceView(AnimatedPlantView):
 
                 grid, points = slice_grid(exp.system, self.cut or exp.default_slice)
                 shape = grid.shape
-            q = np.asarray(pinned.exp.basis.features(points) @ pinned.last.theta).reshape(*shape, -1)
+            q = pinned.exp.q_at(pinned.last.theta, points).reshape(*shape, -1)
             self._pinned_maps = (key, q.max(axis=2), q.argmax(axis=2))
         return self._pinned_maps[1], self._pinned_maps[2]
 
@@ -214,7 +214,7 @@ class StateSpaceView(AnimatedPlantView):
         # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
         self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
         self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
-        if self.show_centers.value and exp.basis.centers is not None and self.cut is None:
+        if self.show_centers.value and getattr(exp.basis, "centers", None) is not None and self.cut is None:
             pts = np.column_stack([sc.normalize(exp.basis.centers, self.plant_scene.low, self.plant_scene.high), np.full(len(exp.basis.centers), 0.004)])
             self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
                                                 point_shape="circle", position=sc.POLICY_ORIGIN))
