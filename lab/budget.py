@@ -151,36 +151,39 @@ def _network_weights(sizes) -> int:
     return sum(o * i + o for i, o in zip(sizes[:-1], sizes[1:]))
 
 
-def network_cost(config, system) -> Estimate:
-    """DQN: per step one mini-batch forward and backward pass and the target's forward pass (6 flops a weight
-    and row), the replay memory. NFQ: the whole batch (every transition so far) refitted after each episode."""
+def dqn_cost(config, system) -> Estimate:
+    """DQN: per step one mini-batch forward and backward pass and the target's forward pass (8 flops a weight and
+    row), and the replay memory."""
     n, m, net, o = len(system.x_low), len(config.actions), config.network, config.online
     episodes, steps = config.algorithm.max_iter, math.ceil(o.episode_s / system.dt)
-    if config.algorithm.name == "nfq":
-        w = _network_weights([n + 1, *net.hidden, 1])
-        rows = episodes * (episodes + 1) / 2 * steps  # Σ_k (transitions after episode k)
-        seconds = rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + episodes * steps * STEP_S
-        return Estimate(HISTORY_BYTES * episodes + 8.0 * episodes * steps * (2 * n + 3 + 2 * w),
-                        seconds, f"algorithm.max_iter ({episodes}) episodes × {steps} steps",
-                        f"algorithm.max_iter ({episodes}) refits of up to {episodes * steps} transitions × "
-                        f"network.epochs ({net.epochs})")
     w = _network_weights([n, *net.hidden, m])
-    total = episodes * steps
     return Estimate(HISTORY_BYTES * episodes + 8.0 * net.memory * (2 * n + 3) + 8.0 * 4 * w * net.batch,
-                    total * (w * net.batch * 8 / NET_FLOPS + STEP_S),
+                    episodes * steps * (w * net.batch * 8 / NET_FLOPS + STEP_S),
                     f"network.memory ({net.memory}) transitions",
                     f"algorithm.max_iter ({episodes}) episodes × {steps} steps × network.batch ({net.batch})")
 
 
+def nfq_cost(config, system) -> Estimate:
+    """NFQ: after each episode, every transition so far refitted (network.epochs passes forward and back) and its
+    targets computed for every action."""
+    n, m, net, o = len(system.x_low), len(config.actions), config.network, config.online
+    episodes, steps = config.algorithm.max_iter, math.ceil(o.episode_s / system.dt)
+    w = _network_weights([n + 1, *net.hidden, 1])
+    rows = episodes * (episodes + 1) / 2 * steps + episodes * net.hints  # Σ_k (transitions after episode k)
+    return Estimate(HISTORY_BYTES * episodes + 8.0 * episodes * steps * (2 * n + 3) + 8.0 * 4 * w * episodes * steps,
+                    rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + episodes * steps * STEP_S,
+                    f"algorithm.max_iter ({episodes}) episodes × {steps} steps",
+                    f"algorithm.max_iter ({episodes}) refits of up to {episodes * steps} transitions × "
+                    f"network.epochs ({net.epochs})")
+
+
 def comparison_cost(config, system) -> Estimate:
-    """The wheeled study: the optimal trajectories (≈ 0.2 s a BVP), the optSF fit and NFQ's episodes."""
+    """The wheeled study: NFQ's, and the optimal trajectories of optSF (≈ 0.2 s a BVP) with its fit."""
     c = config.comparison
-    nfq = network_cost(config.model_copy(update={"algorithm": config.algorithm.model_copy(
-        update={"name": "nfq", "max_iter": c.nfq_episodes})}), system)
-    return Estimate(nfq.bytes + 8.0 * c.trajectories * (c.trajectory_s / 0.01 + 1) * 6, nfq.seconds
-                    + c.trajectories * BVP_S, nfq.memory_driver,
-                    f"comparison.trajectories ({c.trajectories}) optimal trajectories and comparison.nfq_episodes "
-                    f"({c.nfq_episodes}) NFQ episodes")
+    nfq = nfq_cost(config, system)
+    return Estimate(nfq.bytes + 8.0 * c.trajectories * (c.trajectory_s / 0.01 + 1) * 6,
+                    nfq.seconds + c.trajectories * BVP_S, nfq.memory_driver,
+                    f"{nfq.time_driver}, and comparison.trajectories ({c.trajectories}) optimal trajectories")
 
 
 def check(e: Estimate) -> None:

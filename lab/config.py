@@ -208,7 +208,6 @@ class ComparisonConfig(Strict):
     trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
     trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
     hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
-    nfq_episodes: int = Field(200, ge=1, le=5000, description="NFQ's episodes")
 
 
 class ExperimentConfig(Strict):

@@ -3,7 +3,7 @@ approximate solutions measure against it.
 
 Fuzzy Q-iteration on 401 × 201 centers, iterated until ‖θ_{ℓ+1} − θ_ℓ‖∞ ≤ 1e-6, stands in for Q* of the lesson's
 problem: the same plant (and action hold), reward, γ and actions. It is computed once per problem and kept on disk
-(`cache_dir()`, one .npz with its settings), so that every run, tab and worker of a server shares it.
+(lab/cache.py: one .npz with its settings), so that every run, tab and worker of a server shares it.
 
 The bounds of the theory (Buşoniu, Ernst, De Schutter, Babuška, "Approximate dynamic programming with a fuzzy
 parameterization", Automatica 46(5), 2010, Thm. 8; the course's Part II): if some θ' represents Q* within ε,
@@ -17,40 +17,27 @@ is vacuous when it is at least the widest gap two returns can have, (ρ_max − 
 over the points of `error_points` (a sub-grid of the reference's centers, where Q* is its own value).
 """
 
-import fcntl
-import hashlib
-import json
-import os
 import threading
 import time
-import zipfile
 from collections import OrderedDict
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import numpy as np
 import scipy.sparse as sp
 
 from lab.algorithms.q_iteration import bellman_backup_t, transition_model
 from lab.approximators import Grid, Interpolation
-from lab.files import npz_bytes, write_atomic
+from lab.cache import cached, key_of
 from lab.problem import Problem
 
 REFERENCE_SHAPE = (401, 201)
 REFERENCE_TOL = 1e-6
 MAX_SWEEPS = 40_000  # γ = 0.999 needs about 20 000
-MAX_CACHED = 64  # references kept on disk (3.2 MB each for the pendulum's 5 actions); the least recently used go
 sweep = bellman_backup_t.reference  # type: ignore[attr-defined]
 FORMAT = 1  # bump when what a cached reference holds (or how it is computed) changes
 _MEMORY: OrderedDict = OrderedDict()  # key → Reference, the last few of this process
 _MEMORY_LOCK = threading.Lock()
-
-
-def cache_dir() -> Path:
-    """Where references are kept: $BELLMAN_LAB_CACHE, else ~/.cache/bellman-lab."""
-    root = os.environ.get("BELLMAN_LAB_CACHE")
-    return Path(root) if root else Path.home() / ".cache" / "bellman-lab"
 
 
 def unavailable(exp) -> str | None:
@@ -115,13 +102,9 @@ def settings_of(exp) -> dict:
             "low": [float(v) for v in system.x_low], "high": [float(v) for v in system.x_high]}
 
 
-def key_of(settings: dict) -> str:
-    return hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:24]
-
-
 def reference(exp) -> Reference:
     """The exact reference of the experiment's problem: from this process's memory, else from the disk cache, else
-    computed (and cached). One process computes a given reference at a time (a lock file beside it)."""
+    computed (and cached; lab/cache.py). One process computes a given reference at a time."""
     reason = unavailable(exp)
     if reason:
         raise ValueError(reason)
@@ -131,43 +114,19 @@ def reference(exp) -> Reference:
         if key in _MEMORY:
             _MEMORY.move_to_end(key)
             return _MEMORY[key]
-    folder = cache_dir() / "reference"
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{key}.npz"
-    with open(folder / f"{key}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        ref = _load(path, settings)
-        if ref is None:
-            ref = solve(exp.problem, settings)
-            write_atomic(path, npz_bytes({"theta": ref.theta, "sweeps": np.array(ref.sweeps),
-                                          "delta": np.array(ref.delta), "seconds": np.array(ref.seconds),
-                                          "settings": np.array(json.dumps(settings, sort_keys=True))}))
-            prune(folder)
-        else:
-            os.utime(path)  # recently used
+
+    def compute() -> dict[str, np.ndarray]:
+        r = solve(exp.problem, settings)
+        return {"theta": r.theta, "sweeps": np.array(r.sweeps), "delta": np.array(r.delta),
+                "seconds": np.array(r.seconds)}
+
+    f = cached("reference", settings, compute)
+    ref = Reference(settings, f["theta"], int(f["sweeps"]), float(f["delta"]), float(f["seconds"]))
     with _MEMORY_LOCK:
         _MEMORY[key] = ref
         while len(_MEMORY) > 4:
             _MEMORY.popitem(last=False)
     return ref
-
-
-def prune(folder: Path, keep: int = MAX_CACHED) -> None:
-    """A server runs for days and a class tries many γ: only the `keep` most recently used references stay."""
-    files = sorted(folder.glob("*.npz"), key=lambda p: p.stat().st_mtime, reverse=True)
-    for old in files[keep:]:
-        old.unlink(missing_ok=True)
-        old.with_suffix(".lock").unlink(missing_ok=True)
-
-
-def _load(path: Path, settings: dict) -> Reference | None:
-    try:
-        with np.load(path) as f:
-            if json.loads(str(f["settings"])) != json.loads(json.dumps(settings, sort_keys=True)):
-                return None  # a hash collision or a hand-edited file: recompute
-            return Reference(settings, f["theta"], int(f["sweeps"]), float(f["delta"]), float(f["seconds"]))
-    except (OSError, KeyError, ValueError, EOFError, zipfile.BadZipFile):  # a damaged file: computed again
-        return None
 
 
 def solve(problem: Problem, settings: dict) -> Reference:

@@ -14,6 +14,7 @@ many runs and shares itself fairly between them (lab/worker.py says how); a new 
 fewest runs. `DaskExecutor` (lab/cluster.py) runs them on a Dask cluster instead; `lab.cluster.open_executor` picks.
 """
 
+import functools
 import itertools
 import math
 import os
@@ -196,6 +197,34 @@ class Executor(Protocol):
         ...
 
     def close(self, timeout: float = 30.0) -> None: ...
+
+
+def map_jobs(executor: "Executor", fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
+    """[fn(*args) for args in arg_tuples], each call a job on the executor's workers (so in parallel), in order;
+    the first job's error is raised (as RuntimeError) once all have come back."""
+    done = threading.Event()
+    results: list = [None] * len(arg_tuples)
+    errors: list = [None] * len(arg_tuples)
+    left = [len(arg_tuples)]
+    lock = threading.Lock()
+
+    def on_done(i: int, event: "JobDone") -> None:
+        results[i], errors[i] = event.result, event.error
+        with lock:
+            left[0] -= 1
+            if not left[0]:
+                done.set()
+
+    if not arg_tuples:
+        return []
+    for i, args in enumerate(arg_tuples):
+        executor.call(fn, args, functools.partial(on_done, i))
+    if not done.wait(timeout):
+        raise TimeoutError(f"{left[0]} of {len(arg_tuples)} jobs did not finish within {timeout} s")
+    failed = next((e for e in errors if e), None)
+    if failed:
+        raise RuntimeError(failed)
+    return results
 
 
 _ids = itertools.count(1)

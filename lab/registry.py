@@ -228,7 +228,7 @@ def _check_study(config, plant) -> None:
 
 
 STUDY = Family("study", "study", True, _check_study, budget.study_cost, controls=False)
-NETWORK = Family("network", "network", True, _check_actions_reward, budget.network_cost, timeline="episode")
+NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode")
 
 
 def _no_replay(config, plant) -> None:
@@ -321,7 +321,10 @@ register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", ne
 register(Algorithm("dqn", NETWORK, lambda e, rng: dqn.run(e.system, e.task, e.settings, rng), view="network",
                    plants=("cartpole",), doc="deep Q-network: replay memory, target network, ε-greedy (Mnih 2015)"))
 register(Algorithm("nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng), view="network",
-                   plants=("wheeled_pendulum",), doc="neural fitted Q-iteration (Riedmiller 2005)"))
+                   plants=("wheeled_pendulum",), cost=budget.nfq_cost, doc="neural fitted Q-iteration (Riedmiller 2005)"))
+register(Algorithm("lqr_optsf_nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng),
+                   view="wheeled", plants=("wheeled_pendulum",), experiment="wheeled", cost=budget.comparison_cost,
+                   doc="the wheeled pendulum's study: LQR, optSF and NFQ on one cost table"))
 register(Algorithm("energy_swing_up", BASELINE, _swing_up, view="acrobot_design", plants=("acrobot",),
                    doc="the acrobot's energy-based swing-up with an LQR catch (Spong)"))
 

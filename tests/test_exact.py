@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_recording import scalar_column
 
-from lab import exact
+from lab import cache, exact
 from lab.experiments import QExperiment
 from lab.lessons import resolve
 from lab.recording import read_recording
@@ -31,14 +31,14 @@ def test_the_reference_converges_and_is_kept_on_disk(monkeypatch):
     ref = exact.reference(fuzzy())
     assert ref.delta <= exact.REFERENCE_TOL and ref.grid.shape == exact.REFERENCE_SHAPE
     assert ref.theta.shape == (401 * 201, 5)
-    files = list((exact.cache_dir() / "reference").glob("*.npz"))
+    files = list((cache.cache_dir() / "reference").glob("*.npz"))
     assert files
     exact._MEMORY.clear()  # a fresh process: the reference comes from the disk, never computed again
     monkeypatch.setattr(exact, "solve", lambda *a, **k: pytest.fail("computed again"))
     again = exact.reference(fuzzy(grid=(11, 7)))  # another grid of the lesson: the same problem, the same Q*
     assert np.array_equal(again.theta, ref.theta) and again.settings == ref.settings
     other = exact.settings_of(fuzzy(gamma=0.95))
-    assert exact.key_of(other) != exact.key_of(ref.settings)  # γ is part of the problem
+    assert cache.key_of(other) != cache.key_of(ref.settings)  # γ is part of the problem
 
 
 def test_refining_the_reference_further_moves_v_star_less_each_time(monkeypatch):
@@ -171,7 +171,7 @@ def test_avi_vs_api_lesson_the_two_on_the_same_samples_as_its_narrative_says(tmp
 def test_a_damaged_cached_reference_is_computed_again(monkeypatch):
     exp = fuzzy()
     ref = exact.reference(exp)
-    path = exact.cache_dir() / "reference" / f"{exact.key_of(ref.settings)}.npz"
+    path = cache.cache_dir() / "reference" / f"{cache.key_of(ref.settings)}.npz"
     path.write_bytes(b"not a zip file")
     exact._MEMORY.clear()
     again = exact.reference(exp)
@@ -185,5 +185,5 @@ def test_the_disk_cache_keeps_only_the_most_recently_used_references(tmp_path):
         (tmp_path / f"r{i}.npz").write_bytes(b"x")
         (tmp_path / f"r{i}.lock").write_bytes(b"")
         os.utime(tmp_path / f"r{i}.npz", (1000 + i, 1000 + i))
-    exact.prune(tmp_path, keep=2)
+    cache.prune(tmp_path, keep=2)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r3.lock", "r3.npz", "r4.lock", "r4.npz"]

@@ -54,9 +54,13 @@ class NFQSettings:
     start_high: tuple[float, ...] = (0.5, 0.3, 0.0, 0.0)
     hidden: tuple[int, ...] = (20, 20)  # tanh units
     epochs: int = 30  # Rprop steps per refit
+    iterations: int = 1  # Q-iterations per episode: targets recomputed, then `epochs` Rprop steps, this many times
     hints: int = 1000  # hint-to-goal patterns: states in X⁺ (at rest, ± hint_speed) with the target 0
     hint_speed: float = 0.1
     step0: float = 0.01  # Rprop's first step size
+    step_max: float = 50.0  # and its largest
+    check_every: int = 10  # episodes between trials of the greedy network from `check_starts` starts
+    check_starts: int = 10
 
 
 class QNetwork:
@@ -98,15 +102,36 @@ def hint_to_goal(task: CostTask, settings: NFQSettings, actions: np.ndarray, n: 
     return x, rng.choice(actions, settings.hints)
 
 
+def trial(plant, task: CostTask, q: QNetwork, starts: np.ndarray, steps: int, settle: int = 100) -> tuple[int, float]:
+    """The greedy network from each start for `steps` steps (all at once): how many never fail and spend the last
+    `settle` steps in X⁺, and their total cost (the episodes' own)."""
+    x, alive, settled, cost = starts.copy(), np.ones(len(starts), bool), np.ones(len(starts), bool), 0.0
+    for k in range(steps):
+        x = plant.step(x, q.actions[q.greedy(x)][:, None])
+        c, failed = task.cost(x)
+        cost += float(c[alive].sum())  # a fall costs 1, once
+        alive &= ~failed
+        if k >= steps - settle:
+            settled &= task.classify(x)[0]
+    return int((alive & settled).sum()), cost
+
+
 def run(plant, task: CostTask, settings: NFQSettings, rng: np.random.Generator) -> Iterator[Iterate]:
-    """One Iterate per episode: θ = the network's weights after the refit, the episode's states as trajectory."""
+    """One Iterate per episode: θ = the network's weights after the refit, the episode's states as trajectory.
+
+    Every `check_every` episodes the greedy network is tried from fixed starts in the episodes' box (`trial`);
+    the last episode's iterate carries the best network of those trials (most starts brought into X⁺ and kept
+    there, then the lowest cost), not necessarily the last refit's: a refit can undo what earlier ones had
+    learned. Its diagnostics say which episode's network it is (`selected`)."""
     q = q_network(plant, settings, rng)
-    trainer = Rprop(q.net, step0=settings.step0)  # its step sizes carry over from one refit to the next
+    trainer = Rprop(q.net, step0=settings.step0, step_max=settings.step_max)  # step sizes carry over refits
     n = len(plant.x_low)
     cap = settings.episodes * settings.episode_steps
     X, U, C, Xn, F = np.empty((cap, n)), np.empty(cap), np.empty(cap), np.empty((cap, n)), np.empty(cap, bool)
     size = 0
     low, high = np.array(settings.start_low), np.array(settings.start_high)
+    check_starts = np.random.default_rng(12345).uniform(low, high, (settings.check_starts, n))
+    best = (-1, np.inf, 0, q.net.w.copy())  # stabilized, cost, episode, weights
     for k in range(settings.episodes):
         eps = settings.epsilon * settings.epsilon_decay**k
         x = rng.uniform(low, high)[None]
@@ -124,10 +149,20 @@ def run(plant, task: CostTask, settings: NFQSettings, rng: np.random.Generator) 
                 break
         w_before = q.net.w.copy()
         xh, uh = hint_to_goal(task, settings, q.actions, n, rng)
-        y = np.concatenate([targets(q, C[:size], F[:size], Xn[:size], settings.gamma), np.zeros(len(uh))])
         z = q.inputs(np.concatenate([X[:size], xh]), np.concatenate([U[:size], uh]))
-        losses = fit(q.net, trainer, z, y[:, None], settings.epochs)
-        yield Iterate(k=k + 1, delta=float(np.abs(q.net.w - w_before).max()), theta=q.net.w.copy(),
-                      diagnostics={"episode_cost": cost, "length": len(states) - 1, "failed": bool(failed[0]),
-                                   "epsilon": eps, "loss": losses[-1], "transitions": size},
+        for _ in range(settings.iterations):
+            y = np.concatenate([targets(q, C[:size], F[:size], Xn[:size], settings.gamma), np.zeros(len(uh))])
+            losses = fit(q.net, trainer, z, y[:, None], settings.epochs)
+        diagnostics = {"episode_cost": cost, "length": len(states) - 1, "failed": bool(failed[0]), "epsilon": eps,
+                       "loss": losses[-1], "transitions": size}
+        theta = q.net.w.copy()
+        if (k + 1) % settings.check_every == 0 or k + 1 == settings.episodes:
+            stabilized, trial_cost = trial(plant, task, q, check_starts, settings.episode_steps)
+            diagnostics["trial_stabilized"] = stabilized
+            if (stabilized, -trial_cost) > (best[0], -best[1]):
+                best = (stabilized, trial_cost, k + 1, theta)
+        if k + 1 == settings.episodes:
+            theta = best[3]
+            diagnostics["selected"] = best[2]
+        yield Iterate(k=k + 1, delta=float(np.abs(q.net.w - w_before).max()), theta=theta, diagnostics=diagnostics,
                       trajectory=np.array(states))

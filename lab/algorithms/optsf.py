@@ -35,7 +35,17 @@ def optimal_dataset(problem: pontryagin.OptimalProblem, starts: np.ndarray, lqr_
             continue
         xs.append(traj.x)
         us.append(traj.u)
+    if not xs:
+        return Dataset(np.empty((0, len(lqr_gain.ravel()))), np.empty(0), 0, failed)
     return Dataset(np.concatenate(xs), np.concatenate(us), len(xs), failed)
+
+
+def merge(parts: list[Dataset]) -> Dataset:
+    """The datasets of several groups of starts as one (in their order)."""
+    kept = [d for d in parts if d.solved]
+    x = np.concatenate([d.x for d in kept]) if kept else np.empty((0, 0))
+    u = np.concatenate([d.u for d in kept]) if kept else np.empty(0)
+    return Dataset(x, u, sum(d.solved for d in parts), sum(d.failed for d in parts))
 
 
 def fit_state_feedback(data: Dataset, low, high, seed: int = 0, hidden: int = 20, target_mse: float = 1e-3,

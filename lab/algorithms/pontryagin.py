@@ -143,25 +143,39 @@ def optimality_residuals(problem: OptimalProblem, traj: OptimalTrajectory) -> di
             "terminal": float(np.abs(traj.lam[-1] - 2 * problem.S @ traj.x[-1]).max())}
 
 
-def closed_loop_cost(problem: OptimalProblem, policy, x0, dt: float = 1e-3) -> tuple[float, np.ndarray, np.ndarray,
-                                                                                        np.ndarray]:
-    """A state feedback u = policy(x) applied in continuous time (recomputed every dt, RK4 steps) from x₀ over
-    [0, t_f]: its cost (as the BVP's), the times, states and inputs."""
-    steps = int(round(problem.t_f / dt))
-    x = np.empty((steps + 1, len(x0)))
-    u = np.empty(steps + 1)
-    x[0] = x0
+def closed_loop_cost(problem: OptimalProblem, policy, x0, dt: float = 1e-3, hold: float | None = None,
+                     steps: int | None = None) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+    """A state feedback u = policy(x) in closed loop from x₀ (see `closed_loops`): its cost, times, states, inputs."""
+    J, t, x, u = closed_loops(problem, policy, np.asarray(x0, float)[None], dt, hold, steps)
+    return float(J[0]), t, x[0], u[0]
+
+
+def closed_loops(problem: OptimalProblem, policy, x0: np.ndarray, dt: float = 1e-3, hold: float | None = None,
+                 steps: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A state feedback u = policy(x) (rows → (rows, 1)) in closed loop from each row of x₀ over [0, t_f] (or
+    `steps` steps of dt), all at once, integrated by RK4 steps of dt: recomputed every step (continuous-time
+    control), or every `hold` seconds and held (a sampled controller, zero-order hold); u clipped to ±ū. Returns
+    the costs over [0, t_f] (as the BVP's), the times, the states (S, T, n) and the inputs (S, T)."""
+    steps = int(round(problem.t_f / dt)) if steps is None else steps
+    every = 1 if hold is None else max(1, int(round(hold / dt)))
+    S, n = x0.shape
+    x = np.empty((S, steps + 1, n))
+    u = np.empty((S, steps + 1))
+    x[:, 0] = x0
     f = problem.plant.dynamics
     with np.errstate(all="ignore"):
-        for k in range(steps):
-            xk = x[k][None]
-            u[k] = np.clip(policy(xk)[0, 0], -problem.u_max, problem.u_max)
-            uk = np.array([[u[k]]])
+        for k in range(steps + 1):
+            xk = x[:, k]
+            u[:, k] = np.clip(policy(xk)[:, 0], -problem.u_max, problem.u_max) if k % every == 0 else u[:, k - 1]
+            if k == steps:
+                break
+            uk = u[:, k : k + 1]
             k1 = f(xk, uk)
             k2 = f(xk + dt / 2 * k1, uk)
             k3 = f(xk + dt / 2 * k2, uk)
             k4 = f(xk + dt * k3, uk)
-            x[k + 1] = (xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))[0]
-        u[-1] = np.clip(policy(x[-1][None])[0, 0], -problem.u_max, problem.u_max)
+            x[:, k + 1] = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     t = np.arange(steps + 1) * dt
-    return problem.cost(t, x, u), t, x, u
+    w = t <= problem.t_f + dt / 2
+    costs = np.array([problem.cost(t[w], x[s, w], u[s, w]) for s in range(S)])
+    return costs, t, x, u

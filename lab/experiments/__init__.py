@@ -18,6 +18,7 @@ from lab.experiments.network import NetworkExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.study import StudyExperiment
 from lab.experiments.swing_up import SwingUpExperiment
+from lab.experiments.wheeled import WheeledStudyExperiment
 
 EXPERIMENTS: dict[str, type[Experiment]] = {
     "q": QExperiment,
@@ -26,6 +27,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "swing_up": SwingUpExperiment,
     "study": StudyExperiment,
     "network": NetworkExperiment,
+    "wheeled": WheeledStudyExperiment,
 }
 
 

@@ -39,7 +39,7 @@ class NetworkExperiment(QExperiment):
 
     @property
     def is_nfq(self) -> bool:
-        return self.config.algorithm.name == "nfq"
+        return self.config.algorithm.name != "dqn"  # NFQ, alone or in the wheeled study
 
     @cached_property
     def system(self):

@@ -14,6 +14,7 @@ from lab.ui.views.curse import CurseView
 from lab.ui.views.lqr import LQRView, ScalarLQRView
 from lab.ui.views.online import ActorCriticView, NetworkView, OnlineView
 from lab.ui.views.state_space import StateSpaceView
+from lab.ui.views.wheeled import WheeledView
 
 VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "state_space": StateSpaceView,
@@ -28,6 +29,7 @@ VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "quadrotor": QuadrotorView,
     "curse": CurseView,
     "network": NetworkView,
+    "wheeled": WheeledView,
 }
 
 

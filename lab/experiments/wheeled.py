@@ -1,0 +1,219 @@
+"""The wheeled pendulum's study: LQR, optSF and NFQ from seven initial conditions, on one cost table.
+
+The run's iterates are NFQ's episodes (lab/algorithms/nfq.py); LQR (on the continuous linearization) and optSF
+(optimal trajectories regressed into a state feedback, lab/algorithms/optsf.py) depend only on the plant and the
+weights, so they are computed once per setting and kept on disk (lab/cache.py). Each controller is judged in
+closed loop from each condition: LQR and optSF act in continuous time (recomputed every 1 ms), NFQ every 10 ms
+(its control period, a zero-order hold). The table's J = x(t_f)ᵀ S x(t_f) + ∫₀^{t_f} (xᵀQx + R u²) dt; a
+controller "stabilizes" a condition when its body never falls (|θ| < π/2) and its closed loop, continued SETTLE_S
+past t_f, spends the last second inside X⁺ = {|x| ≤ 0.05 m, |θ| ≤ 0.03 rad}.
+"""
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from lab.algorithms import lqr, optsf, pontryagin
+from lab.algorithms.iterate import Iterate
+from lab.approximators.mlp import MLP
+from lab.cache import cached
+from lab.executor import map_jobs
+from lab.experiments.network import NetworkExperiment
+
+CONDITIONS = ((0.0, np.pi / 9), (0.0, 2 * np.pi / 9), (0.3, 0.0), (0.7, 0.0), (0.5, np.pi / 6), (0.5, np.pi / 4),
+              (0.0, np.pi / 3))  # (x₀ m, θ₀ rad), at rest: the source's seven initial conditions
+CONTROLLERS = ("LQR", "optSF", "NFQ")
+START_BOX = np.array([1.0, np.pi / 4, 1.0, 1.0])  # optSF's trajectories start uniform in ± this
+FINE_DT = 1e-3
+NFQ_HOLD = 0.01
+SETTLE_S = 4.0
+GOAL = (0.05, 0.03)  # X⁺ on (x, θ), NFQ's goal set
+FORMAT = 1  # bump when what a cached optSF holds (or how it is computed) changes
+
+
+@dataclass(frozen=True)
+class Feedback:
+    """optSF's learned state feedback and how it was made."""
+
+    model: MLP
+    mse: float
+    solved: int
+    failed: int
+    samples: int
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    controller: str
+    x0: np.ndarray
+    cost: float
+    stabilized: bool
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+
+
+def optimal_trajectories_on(executor, chunks: int | None = None) -> Callable:
+    """A `solve` for `WheeledStudyExperiment.optsf` that spreads the starts over the executor's workers (one job
+    per chunk of starts, `chunks` default: two per worker)."""
+
+    def solve(problem, starts, K, P) -> optsf.Dataset:
+        parts = np.array_split(starts, min(len(starts), chunks or 2 * executor.size))
+        return optsf.merge(map_jobs(executor, optsf.optimal_dataset, [(problem, part, K, P) for part in parts]))
+
+    return solve
+
+
+@dataclass(eq=False)
+class WheeledStudyExperiment(NetworkExperiment):
+    is_nfq = True
+
+    @cached_property
+    def weights(self) -> tuple[np.ndarray, float, np.ndarray]:
+        """Q, R and S of the cost."""
+        r, c = self.config.reward, self.config.comparison
+        return np.diag(r.q), float(r.r), np.diag(c.terminal)
+
+    @cached_property
+    def lqr_solution(self) -> tuple[np.ndarray, np.ndarray]:
+        """K and P of the continuous-time LQR on the upright linearization, u = −Kx."""
+        Q, R, _ = self.weights
+        A, B = self.system.linearize()
+        K, P, _ = lqr.lqr(A, B, Q, np.array([[R]]))
+        return K, P
+
+    def optimal_problem(self, t_f: float) -> pontryagin.OptimalProblem:
+        Q, R, S = self.weights
+        return pontryagin.OptimalProblem(self.system, Q, R, S, float(self.system.max_torque), t_f)
+
+    @cached_property
+    def optsf_starts(self) -> np.ndarray:
+        n = self.config.comparison.trajectories
+        return np.random.default_rng(self.config.seed).uniform(-1, 1, (n, 4)) * START_BOX
+
+    def optsf_settings(self) -> dict:
+        cfg, p = self.config, self.system
+        return {"format": FORMAT, "plant": [p.m_w, p.m_p, p.g, p.b, p.c, p.r, p.max_torque],
+                "q": list(cfg.reward.q), "r": cfg.reward.r, "comparison": cfg.comparison.model_dump(mode="json"),
+                "seed": cfg.seed}
+
+    def optsf(self, solve: Callable | None = None) -> Feedback:
+        """optSF's feedback from the disk cache, else computed: the optimal trajectories from `optsf_starts` (by
+        `solve(problem, starts, K, P)`, e.g. spread over the executor's workers: `optimal_trajectories_on`; here
+        by default) and the MLP fitted to them."""
+        c = self.config.comparison
+        problem = self.optimal_problem(c.trajectory_s)
+        K, P = self.lqr_solution
+
+        def compute() -> dict[str, np.ndarray]:
+            data = (solve or optsf.optimal_dataset)(problem, self.optsf_starts, K, P)
+            model, mse = optsf.fit_state_feedback(data, self.system.x_low, self.system.x_high, seed=self.config.seed,
+                                                  hidden=c.hidden)
+            return {"w": model.w, "y": np.array([model.y_mean, model.y_std]), "mse": np.array(mse),
+                    "counts": np.array([data.solved, data.failed, len(data.u)])}
+
+        f = cached("optsf", self.optsf_settings(), compute)
+        model = MLP(self.system.x_low, self.system.x_high, hidden=c.hidden, activation="relu")
+        model.w, (model.y_mean, model.y_std) = f["w"], (float(v) for v in f["y"])
+        solved, failed, samples = (int(v) for v in f["counts"])
+        return Feedback(model, float(f["mse"]), solved, failed, samples)
+
+    def controller_policy(self, controller: str, nfq_theta: np.ndarray | None = None,
+                          feedback: Feedback | None = None) -> tuple[Callable, float | None]:
+        """A controller as (x ↦ u (rows, 1), its hold): LQR; optSF (given, else from the cache or computed); NFQ
+        with the network's weights."""
+        if controller == "LQR":
+            K, _ = self.lqr_solution
+            return (lambda x: -x @ K.T), None
+        if controller == "optSF":
+            model = (feedback or self.optsf()).model
+            return (lambda x: model(x)[:, None]), None
+        if controller == "NFQ" and nfq_theta is not None:
+            return self.q_function(nfq_theta).policy, NFQ_HOLD
+        raise ValueError(f"controller: one of {', '.join(CONTROLLERS)} (NFQ with its network), not {controller!r}")
+
+    def policies(self, nfq_theta: np.ndarray | None,
+                 feedback: Feedback | None = None) -> dict[str, tuple[Callable, float | None]]:
+        """Every controller (NFQ only with its weights)."""
+        names = CONTROLLERS if nfq_theta is not None else CONTROLLERS[:2]
+        return {name: self.controller_policy(name, nfq_theta, feedback) for name in names}
+
+    def closed_loops(self, controller: str, policy, hold, starts: np.ndarray) -> list[ClosedLoop]:
+        """The controller from each start for t_f + SETTLE_S: its table cost over [0, t_f] and the verdict."""
+        t_f = self.config.comparison.t_f
+        steps = int(round((t_f + SETTLE_S) / FINE_DT))
+        J, t, x, u = pontryagin.closed_loops(self.optimal_problem(t_f), policy, np.asarray(starts, float), FINE_DT,
+                                             hold, steps)
+        return [ClosedLoop(controller, x[s, 0], float(J[s]), stabilized(t, x[s]), t, x[s], u[s])
+                for s in range(len(x))]
+
+    def cost_table(self, nfq_theta: np.ndarray | None, feedback: Feedback | None = None) -> list[dict]:
+        """One row per condition: {"x0", "theta0", "J_lqr", "J_optsf", "J_nfq"}, None where it is not stabilized."""
+        starts = np.array([(x0, th0, 0.0, 0.0) for x0, th0 in CONDITIONS])
+        rows = [{"x0": x0, "theta0": th0} for x0, th0 in CONDITIONS]
+        for name, (policy, hold) in self.policies(nfq_theta, feedback).items():
+            for row, loop in zip(rows, self.closed_loops(name, policy, hold, starts), strict=True):
+                row[f"J_{name.lower()}"] = loop.cost if loop.stabilized else None
+        for row in rows:
+            row.setdefault("J_nfq", None)
+        return rows
+
+    def record_final(self, rec, it: Iterate, rollout=None) -> dict:
+        extra = super().record_final(rec, it, rollout)
+        feedback = self.optsf()
+        table = self.cost_table(None if it is None else it.theta, feedback)
+        rec.log_document("study/cost_table", 0 if it is None else it.k, table_markdown(table))
+        K, _ = self.lqr_solution
+        extra["cost_table"] = table
+        extra["optsf"] = {"trajectories": feedback.solved, "failed": feedback.failed, "samples": feedback.samples,
+                          "validation_mse": feedback.mse, "weights": int(feedback.model.w.size)}
+        extra["lqr_gain"] = [float(k) for k in K.ravel()]
+        return extra
+
+    def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        out = super().params(it)
+        out["lqr_gain"] = self.lqr_solution[0]
+        out["optsf_weights"] = self.optsf().model.w
+        return out
+
+
+def stabilized(t: np.ndarray, x: np.ndarray) -> bool:
+    """The body never fell (|θ| < π/2) and the last second lies in X⁺ = {|x| ≤ 0.05 m, |θ| ≤ 0.03 rad}."""
+    last = t >= t[-1] - 1.0
+    return bool(np.isfinite(x).all() and (np.abs(x[:, 1]) < np.pi / 2).all()
+                and (np.abs(x[last, 0]) <= GOAL[0]).all() and (np.abs(x[last, 1]) <= GOAL[1]).all())
+
+
+def table_markdown(rows: list[dict]) -> str:
+    """The cost table as Markdown, "not stabilized" where a cost is None."""
+    head = "| x₀ (m) | θ₀ (rad) | " + " | ".join(f"J {c}" for c in CONTROLLERS) + " |"
+    lines = [head, "|" + "---|" * (2 + len(CONTROLLERS))]
+    for r in rows:
+        cells = [f"{r[f'J_{c.lower()}']:.2f}" if r[f"J_{c.lower()}"] is not None else "not stabilized"
+                 for c in CONTROLLERS]
+        lines.append(f"| {r['x0']:g} | {r['theta0']:.3f} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def warm_optsf(config, executor) -> Feedback:
+    """optSF's feedback for the config, computed on the executor's workers when it is not on disk yet: the
+    optimal trajectories as parallel jobs, then the fit as one job (which stores it); the page calls this from a
+    thread of its own, so that neither its session nor the server waits."""
+    exp = WheeledStudyExperiment(config)
+    data = optimal_trajectories_on(executor)(exp.optimal_problem(config.comparison.trajectory_s), exp.optsf_starts,
+                                             *exp.lqr_solution)
+    return map_jobs(executor, fit_optsf, [(config, data)])[0]
+
+
+def fit_optsf(config, data: optsf.Dataset) -> Feedback:
+    """optSF fitted to the trajectories `data` and stored (a worker's job)."""
+    return WheeledStudyExperiment(config).optsf(solve=lambda *_: data)
+
+
+def closed_loop_job(config, controller: str, nfq_theta: np.ndarray | None, start) -> ClosedLoop:
+    """One controller's closed loop from one start (a worker's job: 6 s of 1 ms RK4 steps in Python)."""
+    exp = WheeledStudyExperiment(config)
+    policy, hold = exp.controller_policy(controller, nfq_theta)
+    return exp.closed_loops(controller, policy, hold, np.asarray(start, float)[None])[0]
