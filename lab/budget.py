@@ -164,14 +164,15 @@ def dqn_cost(config, system) -> Estimate:
 
 
 def nfq_cost(config, system) -> Estimate:
-    """NFQ: after each episode, every transition so far refitted (network.epochs passes forward and back) and its
-    targets computed for every action."""
+    """NFQ: after each episode, every transition so far refitted (network.epochs passes forward and back, a Python
+    step per mini-batch) and its targets computed for every action."""
     n, m, net, o = len(system.x_low), len(config.actions), config.network, config.online
     episodes, steps = config.algorithm.max_iter, math.ceil(o.episode_s / system.dt)
     w = _network_weights([n + 1, *net.hidden, 1])
     rows = episodes * (episodes + 1) / 2 * steps + episodes * net.hints  # Σ_k (transitions after episode k)
     return Estimate(HISTORY_BYTES * episodes + 8.0 * episodes * steps * (2 * n + 3) + 8.0 * 4 * w * episodes * steps,
-                    rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + episodes * steps * STEP_S,
+                    rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + rows / net.batch * net.epochs * STEP_S
+                    + episodes * steps * STEP_S,
                     f"algorithm.max_iter ({episodes}) episodes × {steps} steps",
                     f"algorithm.max_iter ({episodes}) refits of up to {episodes * steps} transitions × "
                     f"network.epochs ({net.epochs})")

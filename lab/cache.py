@@ -32,13 +32,18 @@ def key_of(settings: dict) -> str:
 
 
 def cached(kind: str, settings: dict, compute: Callable[[], dict[str, np.ndarray]],
-           keep: int = MAX_CACHED) -> dict[str, np.ndarray]:
+           keep: int = MAX_CACHED, wait: bool = True) -> dict[str, np.ndarray]:
+    """`wait=False`: when another process is computing the entry, compute it here too rather than wait for it
+    (a caller whose wait could hold up that very computation: a worker that its jobs need)."""
     folder = cache_dir() / kind
     folder.mkdir(parents=True, exist_ok=True)
     key = key_of(settings)
     path = folder / f"{key}.npz"
     with open(folder / f"{key}.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX if wait else fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pass  # computed here as well; the rename below keeps either result whole
         arrays = load(path, settings)
         if arrays is None:
             arrays = compute()

@@ -185,8 +185,8 @@ class NetworkConfig(Strict):
 
     hidden: list[Annotated[int, Field(ge=1, le=256)]] = Field([64, 64], min_length=1, max_length=4,
                                                               description="units of each hidden layer")
-    lr: float = Field(1e-3, gt=0, le=1, description="Adam's step size α (DQN)")
-    batch: int = Field(64, ge=1, le=4096, description="transitions per mini-batch (DQN)")
+    lr: float = Field(1e-3, gt=0, le=1, description="Adam's step size α")
+    batch: int = Field(64, ge=1, le=4096, description="transitions per mini-batch")
     memory: int = Field(50_000, ge=100, le=1_000_000, description="replay memory, transitions (DQN)")
     learning_starts: int = Field(1000, ge=0, le=1_000_000, description="steps of acting before the first update "
                                  "(DQN)")
@@ -194,7 +194,7 @@ class NetworkConfig(Strict):
                               "(DQN)")
     epsilon_steps: int = Field(10_000, ge=1, le=10_000_000, description="ε falls linearly from online.epsilon to "
                                "online.epsilon_min over these steps (DQN)")
-    epochs: int = Field(30, ge=1, le=10_000, description="Rprop steps of each refit on the whole batch (NFQ)")
+    epochs: int = Field(5, ge=1, le=1000, description="passes over every transition so far in each refit (NFQ)")
     hints: int = Field(1000, ge=0, le=100_000, description="hint-to-goal patterns in X⁺ with the target 0 (NFQ)")
 
 

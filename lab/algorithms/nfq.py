@@ -6,9 +6,13 @@ After episode k (ε-greedy in Q_k) the batch D holds every transition (x, u, c, 
     target(x, u) = 1                               if x′ fails (the episode ends there),
                    c(x′) + γ min_b Q_k(x′, b)      otherwise,
 
-with c = 0 in the goal set X⁺, c_step elsewhere; Q_{k+1} is the network fitted to the targets over all of D
-by `epochs` full-batch Rprop steps (warm-started from Q_k). The network takes (x, u), scaled, and ends in a
-sigmoid, so that Q ∈ (0, 1). Source: M. Riedmiller, "Neural fitted Q iteration – first experiences with a data
+with c = 0 in the goal set X⁺, c_step elsewhere, plus Riedmiller's hint-to-goal patterns (states in X⁺ with the
+target 0). Q_{k+1} is the network fitted to these targets over all of D, warm-started from Q_k: `epochs` passes
+of Adam in mini-batches (the default), or `epochs` full-batch Rprop steps (Riedmiller's trainer; with the
+source's settings it learned in fewer of the seeds tried, see the lesson). The network takes (x, u), scaled, and
+ends in a sigmoid, so that Q ∈ (0, 1); it computes in float32 (a refit's ~10⁵ rows cost half as much).
+Every `check_every` episodes the greedy network is tried from fixed starts; the last iterate carries the best
+of those networks (`run`). Source: M. Riedmiller, "Neural fitted Q iteration – first experiences with a data
 efficient neural reinforcement learning method", ECML 2005; the course's wheeled-pendulum study (its settings
 are the defaults of `NFQSettings`).
 """
@@ -19,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
-from lab.approximators.network import Network, Rprop, fit
+from lab.approximators.network import Adam, Network, Rprop, fit, fit_minibatches
 
 
 @dataclass(frozen=True)
@@ -53,10 +57,13 @@ class NFQSettings:
     start_low: tuple[float, ...] = (-0.5, -0.3, 0.0, 0.0)
     start_high: tuple[float, ...] = (0.5, 0.3, 0.0, 0.0)
     hidden: tuple[int, ...] = (20, 20)  # tanh units
-    epochs: int = 30  # Rprop steps per refit
+    epochs: int = 5  # passes over the batch (Adam) or full-batch steps (Rprop) per refit
     iterations: int = 1  # Q-iterations per episode: targets recomputed, then `epochs` Rprop steps, this many times
     hints: int = 1000  # hint-to-goal patterns: states in X⁺ (at rest, ± hint_speed) with the target 0
     hint_speed: float = 0.1
+    trainer: str = "adam"  # "adam": `epochs` passes in mini-batches; "rprop": `epochs` full-batch Rprop steps
+    batch: int = 256  # Adam's mini-batch
+    lr: float = 1e-3  # Adam's step size
     step0: float = 0.01  # Rprop's first step size
     step_max: float = 50.0  # and its largest
     check_every: int = 10  # episodes between trials of the greedy network from `check_starts` starts
@@ -84,7 +91,7 @@ class QNetwork:
 
 def q_network(plant, settings: NFQSettings, rng: np.random.Generator) -> QNetwork:
     scale = np.append(np.maximum(np.abs(plant.x_low), np.abs(plant.x_high)), max(np.abs(settings.actions)))
-    net = Network((len(scale), *settings.hidden, 1), rng, hidden="tanh", output="sigmoid")
+    net = Network((len(scale), *settings.hidden, 1), rng, hidden="tanh", output="sigmoid", dtype=np.float32)
     return QNetwork(net, scale, np.array(settings.actions))
 
 
@@ -124,7 +131,8 @@ def run(plant, task: CostTask, settings: NFQSettings, rng: np.random.Generator) 
     there, then the lowest cost), not necessarily the last refit's: a refit can undo what earlier ones had
     learned. Its diagnostics say which episode's network it is (`selected`)."""
     q = q_network(plant, settings, rng)
-    trainer = Rprop(q.net, step0=settings.step0, step_max=settings.step_max)  # step sizes carry over refits
+    trainer = (Adam(q.net, settings.lr) if settings.trainer == "adam"  # either one's state carries over refits
+               else Rprop(q.net, step0=settings.step0, step_max=settings.step_max))
     n = len(plant.x_low)
     cap = settings.episodes * settings.episode_steps
     X, U, C, Xn, F = np.empty((cap, n)), np.empty(cap), np.empty(cap), np.empty((cap, n)), np.empty(cap, bool)
@@ -152,7 +160,10 @@ def run(plant, task: CostTask, settings: NFQSettings, rng: np.random.Generator) 
         z = q.inputs(np.concatenate([X[:size], xh]), np.concatenate([U[:size], uh]))
         for _ in range(settings.iterations):
             y = np.concatenate([targets(q, C[:size], F[:size], Xn[:size], settings.gamma), np.zeros(len(uh))])
-            losses = fit(q.net, trainer, z, y[:, None], settings.epochs)
+            if settings.trainer == "adam":
+                losses = fit_minibatches(q.net, trainer, z, y[:, None], settings.epochs, settings.batch, rng)
+            else:
+                losses = fit(q.net, trainer, z, y[:, None], settings.epochs)
         diagnostics = {"episode_cost": cost, "length": len(states) - 1, "failed": bool(failed[0]), "epsilon": eps,
                        "loss": losses[-1], "transitions": size}
         theta = q.net.w.copy()

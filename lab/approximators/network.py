@@ -18,12 +18,14 @@ OUTPUTS = ("linear", "sigmoid")
 class Network:
     """The perceptron with layer sizes `sizes` (inputs first), Glorot-uniform weights and zero biases."""
 
-    def __init__(self, sizes, rng: np.random.Generator, hidden: str = "tanh", output: str = "linear"):
+    def __init__(self, sizes, rng: np.random.Generator, hidden: str = "tanh", output: str = "linear",
+                 dtype=np.float64):
+        """`dtype=np.float32` halves the cost of large batches (NFQ refits ~10⁵ rows; tanh is most of it)."""
         if hidden not in ACTIVATIONS or output not in OUTPUTS:
             raise ValueError(f"hidden: one of {ACTIVATIONS}, output: one of {OUTPUTS} (got {hidden!r}, {output!r})")
         self.sizes, self.hidden, self.output = tuple(int(s) for s in sizes), hidden, output
         shapes = list(zip(self.sizes[1:], self.sizes[:-1], strict=True))
-        self.w = np.zeros(sum(o * i + o for o, i in shapes))
+        self.w = np.zeros(sum(o * i + o for o, i in shapes), dtype)
         self.layers, at = [], 0  # views (W_l, b_l) into w
         for o, i in shapes:
             W, b = self.w[at : at + o * i].reshape(o, i), self.w[at + o * i : at + o * i + o]
@@ -48,13 +50,13 @@ class Network:
 
     def forward(self, x: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
         """f(x) for rows x (N, d_in) → (N, d_out), and the activations back-propagation needs."""
-        acts = [np.asarray(x, float)]
+        acts = [np.asarray(x, self.w.dtype)]
         for l, (W, b) in enumerate(self.layers):
             z = acts[-1] @ W.T + b
             if l < len(self.layers) - 1:
                 acts.append(np.tanh(z) if self.hidden == "tanh" else np.maximum(z, 0.0))
             else:
-                acts.append(z if self.output == "linear" else 1.0 / (1.0 + np.exp(-z)))
+                acts.append(z if self.output == "linear" else 1.0 / (1.0 + np.exp(-np.clip(z, -60, 60))))
         return acts[-1], acts
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -131,9 +133,28 @@ class Adam:
 def fit(net: Network, trainer, x: np.ndarray, y: np.ndarray, epochs: int, loss=mse_grad) -> list[float]:
     """Full-batch training: `epochs` steps of the trainer on the loss over all of (x, y); the loss per epoch."""
     losses = []
+    x, y = np.asarray(x, net.w.dtype), np.asarray(y, net.w.dtype)
     for _ in range(epochs):
         pred, acts = net.forward(x)
         value, d_out = loss(pred, y)
         trainer.step(net.gradient(acts, d_out))
         losses.append(value)
+    return losses
+
+
+def fit_minibatches(net: Network, trainer, x: np.ndarray, y: np.ndarray, epochs: int, batch: int,
+                    rng: np.random.Generator, loss=mse_grad) -> list[float]:
+    """Mini-batch training: each epoch one pass over (x, y) in a random order, a trainer step per `batch` rows;
+    the mean loss per epoch."""
+    x, y = np.asarray(x, net.w.dtype), np.asarray(y, net.w.dtype)
+    losses = []
+    for _ in range(epochs):
+        order, values = rng.permutation(len(x)), []
+        for at in range(0, len(x), batch):
+            rows = order[at : at + batch]
+            pred, acts = net.forward(x[rows])
+            value, d_out = loss(pred, y[rows])
+            trainer.step(net.gradient(acts, d_out))
+            values.append(value)
+        losses.append(float(np.mean(values)))
     return losses

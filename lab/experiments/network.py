@@ -54,7 +54,8 @@ class NetworkExperiment(QExperiment):
         if self.is_nfq:
             return nfq.NFQSettings(actions=tuple(cfg.actions), episodes=cfg.algorithm.max_iter, episode_steps=steps,
                                    gamma=cfg.gamma, epsilon=o.epsilon, epsilon_decay=o.epsilon_decay,
-                                   hidden=tuple(net.hidden), epochs=net.epochs, hints=net.hints)
+                                   hidden=tuple(net.hidden), epochs=net.epochs, hints=net.hints, batch=net.batch,
+                                   lr=net.lr)
         return dqn.DQNSettings(actions=tuple(cfg.actions), episodes=cfg.algorithm.max_iter, max_steps=steps,
                                gamma=cfg.gamma, lr=net.lr, batch=net.batch, memory=net.memory,
                                learning_starts=net.learning_starts, target_every=net.target_every,

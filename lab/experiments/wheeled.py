@@ -30,6 +30,7 @@ FINE_DT = 1e-3
 NFQ_HOLD = 0.01
 SETTLE_S = 4.0
 GOAL = (0.05, 0.03)  # X⁺ on (x, θ), NFQ's goal set
+JOB_TIMEOUT_S = 900  # a page's optSF jobs that have not come back by then are given up (the thread ends)
 FORMAT = 1  # bump when what a cached optSF holds (or how it is computed) changes
 
 
@@ -61,7 +62,8 @@ def optimal_trajectories_on(executor, chunks: int | None = None) -> Callable:
 
     def solve(problem, starts, K, P) -> optsf.Dataset:
         parts = np.array_split(starts, min(len(starts), chunks or 2 * executor.size))
-        return optsf.merge(map_jobs(executor, optsf.optimal_dataset, [(problem, part, K, P) for part in parts]))
+        return optsf.merge(map_jobs(executor, optsf.optimal_dataset, [(problem, part, K, P) for part in parts],
+                                    JOB_TIMEOUT_S))
 
     return solve
 
@@ -99,22 +101,19 @@ class WheeledStudyExperiment(NetworkExperiment):
                 "q": list(cfg.reward.q), "r": cfg.reward.r, "comparison": cfg.comparison.model_dump(mode="json"),
                 "seed": cfg.seed}
 
-    def optsf(self, solve: Callable | None = None) -> Feedback:
+    def optsf(self, solve: Callable | None = None, fit: Callable | None = None, wait: bool = True) -> Feedback:
         """optSF's feedback from the disk cache, else computed: the optimal trajectories from `optsf_starts` (by
-        `solve(problem, starts, K, P)`, e.g. spread over the executor's workers: `optimal_trajectories_on`; here
-        by default) and the MLP fitted to them."""
+        `solve(problem, starts, K, P)`, default here, or spread over an executor's workers: `warm_optsf`) and the MLP
+        fitted to them (by `fit(data)`, default `fitted_optsf` here). `wait=False` (a run's worker): compute it here
+        rather than wait while the page's jobs compute it (they may need this very worker)."""
         c = self.config.comparison
         problem = self.optimal_problem(c.trajectory_s)
-        K, P = self.lqr_solution
 
         def compute() -> dict[str, np.ndarray]:
-            data = (solve or optsf.optimal_dataset)(problem, self.optsf_starts, K, P)
-            model, mse = optsf.fit_state_feedback(data, self.system.x_low, self.system.x_high, seed=self.config.seed,
-                                                  hidden=c.hidden)
-            return {"w": model.w, "y": np.array([model.y_mean, model.y_std]), "mse": np.array(mse),
-                    "counts": np.array([data.solved, data.failed, len(data.u)])}
+            data = (solve or optsf.optimal_dataset)(problem, self.optsf_starts, *self.lqr_solution)
+            return (fit or (lambda d: fitted_optsf(self.config, d)))(data)
 
-        f = cached("optsf", self.optsf_settings(), compute)
+        f = cached("optsf", self.optsf_settings(), compute, wait=wait)
         model = MLP(self.system.x_low, self.system.x_high, hidden=c.hidden, activation="relu")
         model.w, (model.y_mean, model.y_std) = f["w"], (float(v) for v in f["y"])
         solved, failed, samples = (int(v) for v in f["counts"])
@@ -128,7 +127,7 @@ class WheeledStudyExperiment(NetworkExperiment):
             K, _ = self.lqr_solution
             return (lambda x: -x @ K.T), None
         if controller == "optSF":
-            model = (feedback or self.optsf()).model
+            model = (feedback or self.optsf(wait=False)).model
             return (lambda x: model(x)[:, None]), None
         if controller == "NFQ" and nfq_theta is not None:
             return self.q_function(nfq_theta).policy, NFQ_HOLD
@@ -162,7 +161,7 @@ class WheeledStudyExperiment(NetworkExperiment):
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
         extra = super().record_final(rec, it, rollout)
-        feedback = self.optsf()
+        feedback = self.optsf(wait=False)
         table = self.cost_table(None if it is None else it.theta, feedback)
         rec.log_document("study/cost_table", 0 if it is None else it.k, table_markdown(table))
         K, _ = self.lqr_solution
@@ -175,7 +174,7 @@ class WheeledStudyExperiment(NetworkExperiment):
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         out = super().params(it)
         out["lqr_gain"] = self.lqr_solution[0]
-        out["optsf_weights"] = self.optsf().model.w
+        out["optsf_weights"] = self.optsf(wait=False).model.w
         return out
 
 
@@ -199,17 +198,21 @@ def table_markdown(rows: list[dict]) -> str:
 
 def warm_optsf(config, executor) -> Feedback:
     """optSF's feedback for the config, computed on the executor's workers when it is not on disk yet: the
-    optimal trajectories as parallel jobs, then the fit as one job (which stores it); the page calls this from a
-    thread of its own, so that neither its session nor the server waits."""
+    optimal trajectories as parallel jobs, then the fit as one more job. The page calls this from a thread of its
+    own (it only waits for the jobs), so that neither its session nor the server computes."""
+    fit = lambda data: map_jobs(executor, fitted_optsf, [(config, data)], JOB_TIMEOUT_S)[0]  # noqa: E731
+    return WheeledStudyExperiment(config).optsf(solve=optimal_trajectories_on(executor), fit=fit)
+
+
+def fitted_optsf(config, data: optsf.Dataset) -> dict[str, np.ndarray]:
+    """optSF's MLP fitted to the trajectories, as the arrays the cache keeps (also a worker's job)."""
+    if not data.solved:
+        raise ValueError("optSF: none of the optimal trajectories converged")
     exp = WheeledStudyExperiment(config)
-    data = optimal_trajectories_on(executor)(exp.optimal_problem(config.comparison.trajectory_s), exp.optsf_starts,
-                                             *exp.lqr_solution)
-    return map_jobs(executor, fit_optsf, [(config, data)])[0]
-
-
-def fit_optsf(config, data: optsf.Dataset) -> Feedback:
-    """optSF fitted to the trajectories `data` and stored (a worker's job)."""
-    return WheeledStudyExperiment(config).optsf(solve=lambda *_: data)
+    model, mse = optsf.fit_state_feedback(data, exp.system.x_low, exp.system.x_high, seed=config.seed,
+                                          hidden=config.comparison.hidden)
+    return {"w": model.w, "y": np.array([model.y_mean, model.y_std]), "mse": np.array(mse),
+            "counts": np.array([data.solved, data.failed, len(data.u)])}
 
 
 def closed_loop_job(config, controller: str, nfq_theta: np.ndarray | None, start) -> ClosedLoop:
