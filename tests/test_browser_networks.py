@@ -11,6 +11,7 @@ from test_page_pictures import missing_series
 
 from lab.executor import LocalExecutor
 from lab.ui.app import LabApp
+from lab.ui.views.learning_curve import TRIAL_COLOR
 from lab.ui.views.wheeled import COLORS
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -38,7 +39,8 @@ def test_dqn_page_shows_the_learning_curve_the_greedy_map_and_the_steps(tab):
                and session.run.last.k >= 20, timeout=120, what="20 DQN episodes")
     wait_until(lambda: int(readout(page, "samples").replace(",", "")) > 200, what="the steps taken")
     assert "/policy/map" in session.view.nodes and "/surface" in session.view.nodes
-    wait_until(lambda: not missing_series(page, "learning-curve", {"steps": "#9bb7e8", "mean of 20": "#1f4fb0"}),
+    wait_until(lambda: not missing_series(page, "learning-curve", {"steps": "#9bb7e8", "mean of 20": "#1f4fb0",
+                                                               "greedy": TRIAL_COLOR}),
                what="the learning curve drawn")
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "page-cartpole-dqn.png"))

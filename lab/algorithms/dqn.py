@@ -48,6 +48,8 @@ class DQNSettings:
     epsilon_final: float = 0.05
     epsilon_steps: int = 10_000  # ε falls linearly to its final value over these steps
     hidden: tuple[int, ...] = (64, 64)  # ReLU units
+    check_every: int = 10  # episodes between trials of the greedy network (no exploration) from fixed starts
+    check_starts: int = 10
 
 
 class QValues:
@@ -74,8 +76,21 @@ def epsilon_at(settings: DQNSettings, step: int) -> float:
     return settings.epsilon + frac * (settings.epsilon_final - settings.epsilon)
 
 
+def trial(plant, task: BalanceTask, q: QValues, starts: np.ndarray, steps: int) -> np.ndarray:
+    """Steps the greedy network keeps each start inside the task's limits (all at once, up to `steps`)."""
+    x, alive, count = starts.copy(), np.ones(len(starts), bool), np.zeros(len(starts), int)
+    for _ in range(steps):
+        x = plant.step(x, q.actions[q.greedy(x)][:, None])
+        alive &= ~task.failed(x)
+        count += alive
+    return count
+
+
 def run(plant, task: BalanceTask, settings: DQNSettings, rng: np.random.Generator) -> Iterator[Iterate]:
-    """One Iterate per episode: θ = the online network's weights at its end, the episode's states as trajectory."""
+    """One Iterate per episode: θ = the online network's weights at its end, the episode's states as trajectory.
+    Every `check_every` episodes the greedy network is tried from fixed starts of the episodes' distribution
+    (`trial`): its diagnostics then say how many it balanced for max_steps (`greedy_balanced`) and the mean
+    steps (`greedy_steps`); the consumer may stop there ("solved")."""
     q = q_values(plant, settings, rng)
     target = q.net.copy()
     adam = Adam(q.net, settings.lr)
@@ -83,6 +98,7 @@ def run(plant, task: BalanceTask, settings: DQNSettings, rng: np.random.Generato
     X, A, R, Xn, E = np.empty((cap, n)), np.empty(cap, np.int64), np.empty(cap), np.empty((cap, n)), np.empty(cap)
     size = head = step = 0
     rows = np.arange(settings.batch)
+    check_starts = np.random.default_rng(12345).uniform(-task.start, task.start, (settings.check_starts, n))
     for k in range(settings.episodes):
         x = rng.uniform(-task.start, task.start, (1, n))
         states, ret, losses, w_before = [x[0]], 0.0, [], q.net.w.copy()
@@ -110,7 +126,11 @@ def run(plant, task: BalanceTask, settings: DQNSettings, rng: np.random.Generato
                 target.load(q.net)
             if ended:
                 break
+        diagnostics = {"episode_return": ret, "length": len(states) - 1, "epsilon": eps,
+                       "loss": float(np.mean(losses)) if losses else 0.0, "steps": step}
+        if (k + 1) % settings.check_every == 0:
+            balanced = trial(plant, task, q, check_starts, settings.max_steps)
+            diagnostics["greedy_balanced"] = int((balanced >= settings.max_steps).sum())
+            diagnostics["greedy_steps"] = float(balanced.mean())
         yield Iterate(k=k + 1, delta=float(np.abs(q.net.w - w_before).max()), theta=q.net.w.copy(),
-                      diagnostics={"episode_return": ret, "length": len(states) - 1, "epsilon": eps,
-                                   "loss": float(np.mean(losses)) if losses else 0.0, "steps": step},
-                      trajectory=np.array(states))
+                      diagnostics=diagnostics, trajectory=np.array(states))

@@ -2,9 +2,9 @@
 
 An iterate's θ is the Q-network's flat weight vector; the page draws its greedy map and max_u Q on a 2-D slice as
 for the linear Q-functions (NFQ's Q is a cost, drawn as −Q so that the greedy action is the map's maximum).
-The run stops after algorithm.max_iter episodes, or earlier once the greedy network balances the plant from every
-one of the lesson's starts for a whole episode (checked every CHECK_EVERY episodes): the usual "solved" rule, so
-that a run ends on a network that works rather than wherever DQN's later oscillations have taken it.
+The run stops after algorithm.max_iter episodes; DQN's earlier, once its greedy network balances the plant from
+every one of the lesson's starts for a whole episode (the algorithm tries it every 10 episodes): the usual
+"solved" rule, so that a run ends on a network that works rather than wherever DQN's later oscillations take it.
 """
 
 from dataclasses import dataclass
@@ -17,8 +17,7 @@ from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Slice, slice_grid
 from lab.experiments.q import QExperiment
 
-CHECK_EVERY = 10
-STARTS = 10
+STARTS = 10  # the lesson's starts: the algorithms' own trial starts (the same fixed draw)
 HELD_OUT = 100  # other starts from the same distribution, reported beside the lesson's own
 
 
@@ -113,12 +112,10 @@ class NetworkExperiment(QExperiment):
         return steps
 
     def done(self, it: Iterate) -> bool:
+        """max_iter episodes; DQN also once its greedy network balanced every one of the lesson's starts."""
         if it.k >= self.config.algorithm.max_iter:
             return True
-        if self.is_nfq or it.k % CHECK_EVERY:
-            return False
-        limit = self.settings.max_steps
-        return bool((self.balanced_steps(it.theta) >= limit).all())
+        return not self.is_nfq and it.diagnostics.get("greedy_balanced") == self.settings.check_starts
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
         extra = super().record_final(rec, it, rollout)

@@ -77,7 +77,7 @@ class WheeledPendulum(Plant):
     x_low = np.array([-1.5, -np.pi / 2, -3.0, -8.0])
     x_high = np.array([1.5, np.pi / 2, 3.0, 8.0])
     roa_axes = (1, 3)  # the region of attraction over (θ, θ̇)
-    scene_scale = 1.5
+    scene_scale = 0.8  # the floor (±0.6 m, the orange line at x = 0) stays clear of the maps
     scene_follow = "base"  # the page keeps the robot in view (the floor slides under it)
 
     @property

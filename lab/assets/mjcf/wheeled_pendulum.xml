@@ -16,8 +16,9 @@
   </default>
   <worldbody>
     <light name="top" pos="0 -2 3" dir="0 1 -1"/>
-    <geom name="floor" type="box" pos="0 0 -0.005" size="3 0.4 0.005" rgba="0.78 0.78 0.8 1"/>
-    <geom name="line" type="box" pos="0 0 0.0005" size="3 0.005 0.001" rgba="0.4 0.4 0.45 1"/>
+    <geom name="floor" type="box" pos="0 0 -0.005" size="0.6 0.25 0.005" rgba="0.78 0.78 0.8 1"/>
+    <geom name="line" type="box" pos="0 0 0.0005" size="0.6 0.005 0.001" rgba="0.4 0.4 0.45 1"/>
+    <geom name="origin" type="box" pos="0 0 0.001" size="0.005 0.25 0.001" rgba="0.85 0.6 0.3 1"/>
     <body name="base" pos="0 0 0.05">
       <joint name="drive" type="slide" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="1.5" diaginertia="0.001 0.001 0.001"/>

@@ -71,16 +71,20 @@ class NetworkView(OnlineView):
 
     def learning_curve(self, gui, config) -> LearningCurve:
         steps = int(round(config.online.episode_s / self.system.dt))
-        if config.algorithm.name == "nfq":
+        if config.algorithm.name != "dqn":
+            gui.add_html('<div id="nfq-sign" style="font-size:12px">NFQ learns a cost: the surface and the map show '
+                         "−Q, so that V = max_u (−Q) = −min_u Q is minus the cost-to-go and the greedy action is "
+                         "NFQ's argmin.</div>")
             return LearningCurve(gui, config.gamma, "never reaching X⁺", "cost per episode (NFQ's: 0 in X⁺, 0.01 a "
                                  "step elsewhere, 1 for a fall)", value="episode_cost", y_label="cost")
         return LearningCurve(gui, config.gamma, f"the whole episode ({steps})", "steps balanced per episode",
-                             value="length", y_label="steps")
+                             value="length", y_label="steps",
+                             trial=("greedy_steps", "greedy network, no exploration (mean of 10 starts)"))
 
     def on_run(self, run) -> None:
         super().on_run(run)
         steps = int(round(run.config.online.episode_s / run.exp.system.dt))
-        self.reference = steps * (0.01 if run.config.algorithm.name == "nfq" else 1.0)
+        self.reference = steps * (1.0 if run.config.algorithm.name == "dqn" else 0.01)
 
     def readout_rows(self) -> list[tuple[str, str, str]]:
         run = self.run

@@ -5,6 +5,8 @@ NFQ's learning curve and its greedy map come from the network view it extends.""
 import html
 import threading
 
+import numpy as np
+
 from lab.experiments.wheeled import CONDITIONS, CONTROLLERS, ClosedLoop, closed_loop_job, warm_optsf
 from lab.ui import svg
 from lab.ui.views.base import ORDER
@@ -180,12 +182,17 @@ class WheeledView(NetworkView):
             return
         t_f = self.config.comparison.t_f
         every = 10  # 10 ms of the 1 ms states: enough for the eye
+        shown = []  # each loop up to its fall (a fallen body spins on: its x and θ would swamp the others)
+        for lp in loops:
+            fell = np.flatnonzero(np.abs(lp.x[:, 1]) >= np.pi / 2)
+            end = int(fell[0]) + 1 if len(fell) else len(lp.t)
+            label = lp.controller + (f" (falls at t = {lp.t[end - 1]:.2f} s)" if len(fell) else "")
+            shown.append((lp, slice(0, end, every), label))
         charts = []
         for key, name, unit, values in (("x", "x", "m", lambda lp: lp.x[:, 0]),
                                         ("theta", "θ", "rad", lambda lp: lp.x[:, 1]),
                                         ("tau", "τ", "N m", lambda lp: lp.u)):
-            lines = [svg.Line(lp.t[::every], values(lp)[::every], COLORS[lp.controller], lp.controller)
-                     for lp in loops]
+            lines = [svg.Line(lp.t[cut], values(lp)[cut], COLORS[lp.controller], label) for lp, cut, label in shown]
             charts.append(svg.Chart(None, None, f"{name}(t) from condition {self.condition + 1}", "t (s)",
                                     svg.with_unit(name, unit), lines=lines, vlines=[(t_f, "#888", "t_f")],
                                     id=f"wheeled-{key}-chart"))
