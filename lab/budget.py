@@ -169,8 +169,11 @@ def nfq_cost(config, system) -> Estimate:
     n, m, net, o = len(system.x_low), len(config.actions), config.network, config.online
     episodes, steps = config.algorithm.max_iter, math.ceil(o.episode_s / system.dt)
     w = _network_weights([n + 1, *net.hidden, 1])
-    rows = episodes * (episodes + 1) / 2 * steps + episodes * net.hints  # Σ_k (transitions after episode k)
-    return Estimate(HISTORY_BYTES * episodes + 8.0 * episodes * steps * (2 * n + 3) + 8.0 * 4 * w * episodes * steps,
+    stored = episodes * steps + net.hints  # transitions (and hints) at the last refit
+    rows = episodes * (episodes + 1) / 2 * steps + episodes * net.hints  # Σ_k (rows refitted after episode k)
+    # memory: the transitions (float64), their scaled inputs (float32), and the targets' pass over every action
+    per_row = 8 * (2 * n + 3) + 4 * (n + 1) + 4 * 2 * m * (sum(net.hidden) + 1)
+    return Estimate(HISTORY_BYTES * episodes + stored * per_row,
                     rows * w * (6 * net.epochs + 2 * m) / NET_FLOPS + rows / net.batch * net.epochs * STEP_S
                     + episodes * steps * STEP_S,
                     f"algorithm.max_iter ({episodes}) episodes × {steps} steps",

@@ -264,6 +264,11 @@ def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True
         run = Run(lesson_id, config, out_dir)
     except KeyboardInterrupt as stop:
         raise Interrupted(None, stop) from None
+    try:
+        run.exp.prepare()
+    except BaseException:
+        run.finish(interrupted=True)
+        raise
     progress = Progress(lesson_id, enabled=show_progress)
     try:
         while (it := run.step()) is not None:

@@ -81,6 +81,10 @@ class Experiment:
     def default_slice(self) -> Slice:
         return default_slice(self.system)
 
+    def prepare(self) -> None:
+        """Work the run needs that may be spread over worker processes, done before a headless run starts (`lab
+        run`; a run inside a worker does it itself, serially, if at all). Nothing for most experiments."""
+
     def iterates(self) -> Iterator[Iterate]:
         """A fresh generator of the configured algorithm's iterates, from its registry entry."""
         return self.config.spec.run(self, np.random.default_rng(self.config.seed))

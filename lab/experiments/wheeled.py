@@ -119,6 +119,20 @@ class WheeledStudyExperiment(NetworkExperiment):
         solved, failed, samples = (int(v) for v in f["counts"])
         return Feedback(model, float(f["mse"]), solved, failed, samples)
 
+    def prepare(self) -> None:
+        """A headless run: optSF's trajectories on a LocalExecutor of one worker per core, unless on disk."""
+        from lab.cache import cache_dir, key_of
+
+        if (cache_dir() / "optsf" / f"{key_of(self.optsf_settings())}.npz").exists():
+            return
+        from lab.executor import LocalExecutor
+
+        executor = LocalExecutor()
+        try:
+            warm_optsf(self.config, executor)
+        finally:
+            executor.close()
+
     def controller_policy(self, controller: str, nfq_theta: np.ndarray | None = None,
                           feedback: Feedback | None = None) -> tuple[Callable, float | None]:
         """A controller as (x ↦ u (rows, 1), its hold): LQR; optSF (given, else from the cache or computed); NFQ
