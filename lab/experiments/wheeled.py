@@ -58,10 +58,11 @@ class ClosedLoop:
 
 def optimal_trajectories_on(executor, chunks: int | None = None) -> Callable:
     """A `solve` for `WheeledStudyExperiment.optsf` that spreads the starts over the executor's workers (one job
-    per chunk of starts, `chunks` default: two per worker)."""
+    per chunk of starts, `chunks` default: eight per worker, since a start that needs continuation takes
+    several times as long as one that does not)."""
 
     def solve(problem, starts, K, P) -> optsf.Dataset:
-        parts = np.array_split(starts, min(len(starts), chunks or 2 * executor.size))
+        parts = np.array_split(starts, min(len(starts), chunks or 8 * executor.size))
         return optsf.merge(map_jobs(executor, optsf.optimal_dataset, [(problem, part, K, P) for part in parts],
                                     JOB_TIMEOUT_S))
 
