@@ -190,6 +190,19 @@ def comparison_cost(config, system) -> Estimate:
                     f"{nfq.time_driver}, and comparison.trajectories ({c.trajectories}) optimal trajectories")
 
 
+def mpc_cost(config, system) -> Estimate:
+    """MPC: one sparse QP of (N + 1) n + N m variables per step (OSQP: ~1 ms for N = 50 measured), and its policy
+    map (one QP per map point)."""
+    n, m, c = len(system.x_low), len(system.input_names), config.mpc
+    variables = (c.horizon + 1) * n + c.horizon * m
+    per_qp = 2e-4 + variables * 2e-5
+    return Estimate(HISTORY_BYTES * c.steps + 8.0 * 200 * variables**2, (c.steps + MAP_POINTS) * per_qp,
+                    f"mpc.horizon ({c.horizon})", f"mpc.steps ({c.steps}) QPs of mpc.horizon ({c.horizon}) steps")
+
+
+MAP_POINTS = 41 * 41  # the page's MPC policy map
+
+
 def check(e: Estimate) -> None:
     """Raise ValueError, naming what sizes the work and the budget, if the run's estimate exceeds it."""
     if e.bytes > MEMORY_BUDGET_BYTES:

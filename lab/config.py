@@ -210,6 +210,21 @@ class ComparisonConfig(Strict):
     hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
 
 
+class MPCConfig(Strict):
+    """Linear MPC (lab/algorithms/mpc.py): the horizon, the terminal ingredient and the constraints."""
+
+    horizon: int = Field(10, ge=1, le=100, description="prediction horizon N, steps")
+    terminal: Literal["none", "lqr", "set"] = Field(
+        "lqr", description="terminal ingredient: none, the LQR cost x_NᵀPx_N, or that cost and the terminal set "
+                           "|x_N|∞ ≤ terminal_box")
+    terminal_box: float = Field(0.1, gt=0, le=100, description="half-width of the box terminal set")
+    lqr_after: int = Field(0, ge=0, le=100, description="N_c: the plan follows u = −Kx after this many free "
+                           "steps (0, or the horizon and more: every input free)")
+    u_max: float = Field(1.0, gt=0, le=100, description="input bound |u| ≤ this")
+    x_max: float = Field(5.0, gt=0, le=1000, description="state bound |x_i| ≤ this")
+    steps: int = Field(30, ge=1, le=1000, description="closed-loop steps simulated")
+
+
 class ExperimentConfig(Strict):
     system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
@@ -226,6 +241,7 @@ class ExperimentConfig(Strict):
     study: StudyConfig = StudyConfig()
     network: NetworkConfig = NetworkConfig()
     comparison: ComparisonConfig = ComparisonConfig()
+    mpc: MPCConfig = MPCConfig()
 
     @field_validator("system")
     @classmethod

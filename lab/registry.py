@@ -228,6 +228,15 @@ def _check_study(config, plant) -> None:
 
 
 STUDY = Family("study", "study", True, _check_study, budget.study_cost, controls=False)
+def _check_mpc(config, plant) -> None:
+    if len(config.reward.q) != len(plant.state_names):
+        raise ValueError(f"reward.q needs {len(plant.state_names)} weights for {config.system}, got {config.reward.q}")
+    if config.reward.r <= 0:
+        raise ValueError(f"reward.r: MPC's QP needs R > 0 (got {config.reward.r})")
+    _check_state_box(config, plant)
+
+
+MPC_FAMILY = Family("mpc", "mpc", False, _check_mpc, budget.mpc_cost, controls=False)  # its run is the closed loop
 NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode")
 
 
@@ -318,6 +327,8 @@ register(Algorithm("reinforce", LQR, _reinforce, view="lqr", needs=(LINEAR_MODEL
                    doc="REINFORCE on a Gaussian linear policy"))
 register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", needs=(LINEAR_MODEL,),
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
+register(Algorithm("mpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="mpc", needs=(LINEAR_PLANT,),
+                   doc="linear MPC: the horizon's QP solved by OSQP at every step (receding horizon)"))
 register(Algorithm("dqn", NETWORK, lambda e, rng: dqn.run(e.system, e.task, e.settings, rng), view="network",
                    plants=("cartpole",), doc="deep Q-network: replay memory, target network, ε-greedy (Mnih 2015)"))
 register(Algorithm("nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng), view="network",

@@ -205,6 +205,11 @@ class Run:
                 extra = exp.record_final(self.recorder, last, ro)  # e.g. the region of attraction: evaluation
                 self.timing["evaluation_s"] += time.perf_counter() - t_final
                 t0 += time.perf_counter() - t_final
+            elif last is not None and not interrupted:  # a run judged otherwise (MPC's closed loop is the run)
+                t_final = time.perf_counter()
+                extra = exp.record_final(self.recorder, last)
+                self.timing["evaluation_s"] += time.perf_counter() - t_final
+                t0 += time.perf_counter() - t_final
             if not exp.is_control and any("validation_mse" in h for h in self.history):  # the approximation lesson
                 evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
             t1 = time.perf_counter()

@@ -39,17 +39,21 @@ def test_with_no_constraint_active_the_first_input_is_lqrs(N):
         np.testing.assert_allclose(sol.u, -K @ np.array(x0), atol=1e-6)
 
 
-def test_mpc_keeps_the_constraints_where_it_is_feasible_and_clipped_lqr_does_not():
-    K = lqr.dlqr(A, B, Q, R)[0]
-    c = controller(10)
-    starts = [np.array([p, v]) for p in np.linspace(-5, 5, 11) for v in np.linspace(-3, 3, 7)]
+@pytest.mark.parametrize("r", [1.0, 0.1])
+def test_mpc_keeps_the_constraints_where_it_is_feasible_and_clipped_lqr_does_not(r):
+    """From a grid of starts: wherever MPC's QP stays feasible its closed loop never leaves |u| ≤ 1, |x|∞ ≤ 5. The
+    LQR gain clipped to |u| ≤ 1 leaves the state box from some of those same starts once R = 0.1 (it brakes late:
+    from (−5, 3.5) it reaches x = 6.4); with R = 1 it happens to brake in time from all of them."""
+    K = lqr.dlqr(A, B, Q, r * R)[0]
+    starts = [np.array([p, v]) for p in np.linspace(-5, 5, 11) for v in np.linspace(-4, 4, 17)]
     mpc_violations, lqr_violations, feasible_runs = 0, 0, 0
     for x0 in starts:
-        c.last = None
-        loop = mpc.closed_loop(c, step, x0, 30)
-        if loop.feasible.all():
-            feasible_runs += 1
-            mpc_violations += mpc.violations(loop.x, loop.u, -X, X, -U, U)
+        loop = mpc.closed_loop(mpc.MPC(A, B, Q, r * R, 10, -U, U, P=lqr.dlqr(A, B, Q, r * R)[1], x_low=-X,
+                                       x_high=X), step, x0, 30)
+        if not loop.feasible.all():
+            continue
+        feasible_runs += 1
+        mpc_violations += mpc.violations(loop.x, loop.u, -X, X, -U, U)
         x, us, xs = x0.copy(), [], [x0.copy()]
         for _ in range(30):
             u = np.clip(-K @ x, -U, U)
@@ -57,8 +61,8 @@ def test_mpc_keeps_the_constraints_where_it_is_feasible_and_clipped_lqr_does_not
             us.append(u)
             xs.append(x)
         lqr_violations += mpc.violations(np.array(xs), np.array(us), -X, X, -U, U) > 0
-    assert feasible_runs >= 40 and mpc_violations == 0
-    assert lqr_violations >= 5  # clipped LQR overshoots |x|∞ ≤ 5 from these starts
+    assert feasible_runs >= 100 and mpc_violations == 0
+    assert (lqr_violations >= 2) if r < 1 else (lqr_violations == 0), lqr_violations
 
 
 def test_a_short_horizon_without_terminal_cost_goes_infeasible_and_the_lqr_terminal_cost_converges():
@@ -95,3 +99,22 @@ def test_warm_starting_cuts_osqp_iterations():
     cold = mpc.closed_loop(controller(20, warm=False), step, x0, 40)
     np.testing.assert_allclose(warm.x, cold.x, atol=1e-6)
     assert cold.iterations.sum() > 1.1 * warm.iterations.sum(), (cold.iterations.sum(), warm.iterations.sum())
+
+
+def test_the_lesson_writes_the_mpc_block_and_its_comparison(tmp_path):
+    from lab.lessons import resolve
+    from lab.runner import run_lesson
+
+    lesson = "double-integrator-mpc-vs-lqr"
+    short = run_lesson(lesson, resolve(lesson).experiment_config({"mpc.horizon": 2, "mpc.terminal": "none"}),
+                       tmp_path / "short", show_progress=False).summary["mpc"]
+    assert short["infeasible_steps"] > 0 and short["horizon"] == 2 and short["terminal"] == "none"
+    full = run_lesson(lesson, resolve(lesson).experiment_config(), tmp_path / "lqr", show_progress=False).summary
+    m = full["mpc"]
+    assert m["infeasible_steps"] == 0 and m["constraint_violations"] == 0 and m["max_abs_u"] <= 1 + 1e-6
+    assert [row["controller"] for row in m["comparison"]] == ["MPC", "clipped LQR"]
+    assert m["cost"] <= m["comparison"][1]["cost"] + 1e-6  # MPC optimizes the cost the clipped gain only follows
+    assert np.abs(m["final_state"]).max() < 1e-3 and full["iterations"] <= 30
+    wide = run_lesson(lesson, resolve(lesson).experiment_config({"reward.r": 0.1, "evaluation.initial_state": [-5.0, 3.5]}),
+                      tmp_path / "r01", show_progress=False).summary["mpc"]
+    assert wide["constraint_violations"] == 0 and wide["comparison"][1]["constraint_violations"] > 0

@@ -17,10 +17,13 @@ follows OSQP's MPC example (B. Stellato et al., "OSQP: an operator splitting sol
 Math. Prog. Comp. 12, 2020).
 """
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+
+from lab.algorithms.iterate import Iterate
 
 SOLVED = ("solved",)  # OSQP's status strings of a usable solution (not "solved inaccurate", not "infeasible")
 
@@ -125,23 +128,18 @@ class ClosedLoop:
 
 
 def closed_loop(mpc: MPC, step, x0, steps: int) -> ClosedLoop:
-    """Receding horizon from x₀: solve, apply u_0* (on an infeasible QP the input is held at 0), step the plant.
+    """Receding horizon from x₀ (`receding_horizon`), collected: the states, inputs, verdicts and predictions.
     `step(x, u)` maps rows of states and inputs to the next states (the plant's own step)."""
-    x = np.empty((steps + 1, mpc.n))
-    u = np.zeros((steps, mpc.m))
-    feasible, iterations, predictions = np.zeros(steps, bool), np.zeros(steps, int), []
-    x[0] = x0
-    for k in range(steps):
-        sol = mpc.solve(x[k])
-        feasible[k], iterations[k] = sol.feasible, sol.iterations
-        predictions.append(sol.x_pred)
-        if sol.feasible:
-            u[k] = sol.u
-        x[k + 1] = step(x[k][None], u[k][None])[0]
-        if not np.all(np.isfinite(x[k + 1])) or np.abs(x[k + 1]).max() > 1e6:
-            x[k + 2 :] = np.nan
-            return ClosedLoop(x[: k + 2], u[: k + 1], feasible[: k + 1], iterations[: k + 1], predictions)
-    return ClosedLoop(x, u, feasible, iterations, predictions)
+    x, u, feasible, iterations, predictions = [np.asarray(x0, float)], [], [], [], []
+    for it in receding_horizon(mpc, step, x0, steps):
+        d = it.diagnostics
+        u.append([d[f"u{i}"] for i in range(mpc.m)])
+        x.append(step(x[-1][None], np.array(u[-1])[None])[0])
+        feasible.append(d["feasible"])
+        iterations.append(d["osqp_iterations"])
+        predictions.append(it.trajectory)
+    return ClosedLoop(np.array(x), np.array(u).reshape(-1, mpc.m), np.array(feasible, bool),
+                      np.array(iterations, int), predictions)
 
 
 def violations(x: np.ndarray, u: np.ndarray, x_low, x_high, u_low, u_high, tol: float = 1e-6) -> int:
@@ -149,3 +147,22 @@ def violations(x: np.ndarray, u: np.ndarray, x_low, x_high, u_low, u_high, tol: 
     bad_x = ((x[1:] < np.asarray(x_low) - tol) | (x[1:] > np.asarray(x_high) + tol)).any(axis=1)
     bad_u = ((u < np.asarray(u_low) - tol) | (u > np.asarray(u_high) + tol)).any(axis=1)
     return int((bad_x | bad_u).sum())
+
+
+def receding_horizon(mpc: MPC, step, x0, steps: int) -> Iterator[Iterate]:
+    """The closed loop one MPC step at a time: iterate k holds the state x_k it solved from, the input applied
+    (u_0*, held at 0 where the QP is infeasible), OSQP's verdict and iterations, and the predicted states as its
+    trajectory (the receding-horizon picture). delta = ‖x_{k+1}‖∞, so a tolerance stops it at the origin."""
+    x = np.asarray(x0, float)
+    for k in range(steps):
+        sol = mpc.solve(x)
+        u = sol.u if sol.feasible else np.zeros(mpc.m)
+        x_next = step(x[None], u[None])[0]
+        yield Iterate(k=k + 1, delta=float(np.abs(x_next).max()),
+                      diagnostics={"feasible": sol.feasible, "osqp_iterations": sol.iterations,
+                                   **{f"x{i}": float(v) for i, v in enumerate(x)},
+                                   **{f"u{i}": float(v) for i, v in enumerate(u)}},
+                      trajectory=sol.x_pred)
+        x = x_next
+        if not np.all(np.isfinite(x)) or np.abs(x).max() > 1e6:
+            return

@@ -14,6 +14,7 @@ from lab.experiments.base import (
     slice_grid,
 )
 from lab.experiments.lqr import LQRExperiment
+from lab.experiments.mpc import MPCExperiment
 from lab.experiments.network import NetworkExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.study import StudyExperiment
@@ -28,6 +29,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "study": StudyExperiment,
     "network": NetworkExperiment,
     "wheeled": WheeledStudyExperiment,
+    "mpc": MPCExperiment,
 }
 
 
@@ -48,7 +50,13 @@ def _exact_reference(exp):
 
 
 # What a page may ask a run's worker to evaluate once (View.extras): name → function of the experiment.
-EXTRAS = {"reference_return": _reference_return, "exact_reference": _exact_reference}
+def _mpc_policy_map(exp):
+    """MPC's first input and clipped LQR's over the state box (one QP per point, lab/experiments/mpc.py)."""
+    return exp.policy_map()
+
+
+EXTRAS = {"reference_return": _reference_return, "exact_reference": _exact_reference,
+          "mpc_policy_map": _mpc_policy_map}
 
 
 __all__ = ["EXPERIMENTS", "EXTRAS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",

@@ -12,6 +12,7 @@ from lab.ui.views.base import ORDER, AnimatedPlantView, View
 from lab.ui.views.cleaning_robot import CleaningRobotView
 from lab.ui.views.curse import CurseView
 from lab.ui.views.lqr import LQRView, ScalarLQRView
+from lab.ui.views.mpc import MPCView
 from lab.ui.views.online import ActorCriticView, NetworkView, OnlineView
 from lab.ui.views.state_space import StateSpaceView
 from lab.ui.views.wheeled import WheeledView
@@ -30,6 +31,7 @@ VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "curse": CurseView,
     "network": NetworkView,
     "wheeled": WheeledView,
+    "mpc": MPCView,
 }
 
 
