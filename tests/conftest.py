@@ -100,3 +100,24 @@ def browser():
         b = p.chromium.launch(executable_path=chromium_path(), args=CHROMIUM_FLAGS)
         yield b
         b.close()
+
+
+@pytest.fixture(scope="module")
+def own_tab(tmp_path_factory, browser):
+    """A lab server of the test module's own (two workers), one browser tab on it after its default run, and the
+    tab's server-side session: (page, session)."""
+    from browser import free_port, readout, wait_until
+
+    from lab.executor import LocalExecutor
+    from lab.ui.app import LabApp
+
+    app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
+                 executor=LocalExecutor(2))
+    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    page = context.new_page()
+    page.goto(app.url)
+    wait_until(lambda: readout(page, "state") == "converged", what="the default run")
+    session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+    yield page, session
+    context.close()
+    app.stop()

@@ -4,11 +4,9 @@ the predicted trajectories and the clipped LQR's, the input against its bound, b
 from pathlib import Path
 
 import pytest
-from browser import choose, free_port, readout, wait_until
+from browser import choose, wait_until
 from test_page_pictures import missing_series
 
-from lab.executor import LocalExecutor
-from lab.ui.app import LabApp
 from lab.ui.views.mpc import LQR_COLOR, MPC_COLOR
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -16,22 +14,8 @@ ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 LESSON = "double-integrator-mpc-vs-lqr"
 
 
-@pytest.fixture(scope="module")
-def tab(tmp_path_factory, browser):
-    app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
-                 executor=LocalExecutor(2))
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
-    page = context.new_page()
-    page.goto(app.url)
-    wait_until(lambda: readout(page, "state") == "converged", what="the default run")
-    session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
-    yield page, session
-    context.close()
-    app.stop()
-
-
-def test_mpc_page_steps_one_qp_at_a_time_and_draws_plan_realized_path_and_maps(tab):
-    page, session = tab
+def test_mpc_page_steps_one_qp_at_a_time_and_draws_plan_realized_path_and_maps(own_tab):
+    page, session = own_tab
     choose(page, "lesson", LESSON)
     wait_until(lambda: getattr(session.run, "lesson_id", None) == LESSON and session.run.last is not None
                and session.run.last.k >= 3, timeout=120, what="three MPC steps")

@@ -6,11 +6,9 @@ import re
 from pathlib import Path
 
 import pytest
-from browser import choose, free_port, readout, wait_until
+from browser import choose, readout, wait_until
 from test_page_pictures import missing_series
 
-from lab.executor import LocalExecutor
-from lab.ui.app import LabApp
 from lab.ui.views.learning_curve import TRIAL_COLOR
 from lab.ui.views.wheeled import COLORS
 
@@ -18,22 +16,8 @@ pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 
 
-@pytest.fixture(scope="module")
-def tab(tmp_path_factory, browser):
-    app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
-                 executor=LocalExecutor(2))
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
-    page = context.new_page()
-    page.goto(app.url)
-    wait_until(lambda: readout(page, "state") == "converged", what="the default run")
-    session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
-    yield page, session
-    context.close()
-    app.stop()
-
-
-def test_dqn_page_shows_the_learning_curve_the_greedy_map_and_the_steps(tab):
-    page, session = tab
+def test_dqn_page_shows_the_learning_curve_the_greedy_map_and_the_steps(own_tab):
+    page, session = own_tab
     choose(page, "lesson", "cartpole-dqn")
     wait_until(lambda: getattr(session.run, "lesson_id", None) == "cartpole-dqn" and session.run.last is not None
                and session.run.last.k >= 20, timeout=120, what="20 DQN episodes")
@@ -50,8 +34,8 @@ def cell(page, controller: str, condition: int) -> str:
     return page.locator(f"#cost-{controller.lower()}-{condition}").inner_text(timeout=30_000)
 
 
-def test_wheeled_study_fills_the_cost_table_and_overlays_the_controllers(tab):
-    page, session = tab
+def test_wheeled_study_fills_the_cost_table_and_overlays_the_controllers(own_tab):
+    page, session = own_tab
     choose(page, "lesson", "wheeled-pendulum-lqr-optsf-nfq")
     wait_until(lambda: getattr(session.run, "lesson_id", None) == "wheeled-pendulum-lqr-optsf-nfq", what="the lesson")
     status = page.locator("#optsf-status")
