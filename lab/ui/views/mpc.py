@@ -82,14 +82,15 @@ class MPCView(View):
         lines = [svg.Line(xs[:, 0], xs[:, 1], MPC_COLOR, "MPC, realized", width=4.0)] if len(xs) else []
         prediction = self.steps[-1][5] if self.steps else None
         if prediction is not None and np.isfinite(prediction).all():
-            lines.append(svg.Line(prediction[:, 0], prediction[:, 1], PLAN_COLOR, f"MPC's plan at step "
-                                  f"{self.steps[-1][0]} (N = {c.horizon})", "5 3", width=2.0))
+            lines.append(svg.Line(prediction[:, 0], prediction[:, 1], PLAN_COLOR, f"MPC's plan (step "
+                                  f"{self.steps[-1][0]}, N = {c.horizon})", "5 3", width=2.0))
         lines.append(svg.Line(x_lqr[:, 0], x_lqr[:, 1], LQR_COLOR, "clipped LQR", width=1.4))
         box = c.x_max
-        lim = (-1.3 * box, 1.3 * box)
         bound = [(box, BOUND_COLOR, f"|x| ≤ {box:g}"), (-box, BOUND_COLOR, "")]
-        phase = svg.Chart(lim, lim, "phase plane: realized (solid) and predicted (dashed)", "position",
-                          "velocity", lines=lines, vlines=bound, hlines=bound, id="mpc-phase-chart")
+        # room above the box for the legend, so that it covers no part of the state box
+        phase = svg.Chart((-1.3 * box, 1.3 * box), (-1.3 * box, 2.1 * box),
+                          "phase plane: realized (solid) and predicted (dashed)", "position", "velocity",
+                          lines=lines, vlines=bound, hlines=bound, id="mpc-phase-chart")
         k = np.arange(len(self.steps))
         u_lines = [svg.Line(k, np.array([s[2] for s in self.steps]), MPC_COLOR, "MPC, applied", width=4.0)] \
             if self.steps else []
