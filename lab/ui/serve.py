@@ -53,6 +53,7 @@ def serve(args) -> int:
     code = 0
     where = (f"the Dask cluster at {args.executor} ({app.executor.size} workers)" if args.executor
              else f"{app.executor.size} worker processes")
+    args.started = True  # from here on an interrupt that escapes is a second one during the stop, not a failed start
     try:  # from the banner on, Ctrl-C is a normal stop (a client may send it the moment it reads the banner)
         print(f"Bellman Lab serving {app.url}  (lesson {args.lesson}; runs computed by {where}; recordings in {runs_dir}/<tab>/, at most {limits.session_disk_mb:g} MB a tab and "
               f"{limits.disk_mb:g} MB in all; Ctrl-C stops)", flush=True)
@@ -76,8 +77,11 @@ def serve(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     signals.install()
+    args = None
     try:
-        return serve(build_parser().parse_args(argv))
+        args = build_parser().parse_args(argv)
+        return serve(args)
     except KeyboardInterrupt as stop:
-        print("lab: interrupted before the server started", file=sys.stderr)
+        if not getattr(args, "started", False):  # (a second Ctrl-C while the first one's stop ran: it has finished)
+            print("lab: interrupted before the server started", file=sys.stderr)
         return signals.exit_code(stop)
