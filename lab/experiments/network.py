@@ -101,13 +101,15 @@ class NetworkExperiment(QExperiment):
         return self.draw_starts(STARTS, 12345)
 
     def balanced_steps(self, theta: np.ndarray, starts: np.ndarray | None = None) -> np.ndarray:
-        """Steps each start stays inside the task's limits under the greedy network (up to one episode)."""
-        model, x = self.model(theta), (self.starts if starts is None else starts).copy()
-        limit = self.settings.episode_steps if self.is_nfq else self.settings.max_steps
-        alive, steps = np.ones(len(x), bool), np.zeros(len(x), int)
-        for _ in range(limit):
+        """Steps each start stays inside the task's limits under the greedy network (up to one episode): DQN's own
+        trial; for NFQ the same count against its allowed box."""
+        model, x = self.model(theta), (self.starts if starts is None else starts)
+        if not self.is_nfq:
+            return dqn.trial(self.system, self.task, model, x, self.settings.max_steps)
+        x, alive, steps = x.copy(), np.ones(len(x), bool), np.zeros(len(x), int)
+        for _ in range(self.settings.episode_steps):
             x = self.system.step(x, model.actions[model.greedy(x)][:, None])
-            alive &= ~(self.task.classify(x)[1] if self.is_nfq else self.task.failed(x))
+            alive &= ~self.task.classify(x)[1]
             steps += alive
         return steps
 
