@@ -7,6 +7,7 @@ signals are only noted, and raised as soon as the files are complete.
 """
 
 import contextlib
+import ctypes
 import signal
 import sys
 import threading
@@ -56,6 +57,12 @@ def install() -> None:
 
 
 def exit_code(err: KeyboardInterrupt) -> int:
+    """The exit code of a handled stop (130 or 143).
+
+    CPython marks a KeyboardInterrupt that leaves code run by PyRun_String (extension modules run Python source that
+    way while they import) as unhandled, and then ends the process by SIGINT at exit even when the lab caught it and
+    returns 130. Running one statement through the same C path clears that mark."""
+    ctypes.pythonapi.PyRun_SimpleString(b"pass")
     return EXIT_CODES[signal.SIGTERM if isinstance(err, Terminated) else signal.SIGINT]
 
 
