@@ -203,6 +203,21 @@ def mpc_cost(config, system) -> Estimate:
 MAP_POINTS = 41 * 41  # the page's MPC policy map
 
 
+def rl_mpc_cost(config, system) -> Estimate:
+    """RL + MPC: per fit, the episodes and the trials stepped together (~30 µs a batched step, measured) and one
+    LSTD solve; once, the first episodes and three scorings of nominal MPC, one QP a state and step."""
+    c, n = config.rl_mpc, len(system.state_names)
+    features = n * (n + 1) // 2 + 1
+    variables = (c.horizon + 1) * n + c.horizon
+    per_qp = 2e-4 + variables * 2e-5
+    qps = c.episode_steps * (c.episodes + 3 * (c.trials + 1))
+    batched = c.iterations * 2 * c.episode_steps * (3e-5 + (c.episodes + c.trials) * n * 1e-7)
+    memory = 8.0 * c.episodes * (c.episode_steps + 1) * (n + 2 * features) + 8.0 * 200 * variables**2
+    return Estimate(memory, qps * per_qp + batched, f"rl_mpc.episodes ({c.episodes}) × rl_mpc.episode_steps "
+                    f"({c.episode_steps})", f"rl_mpc.episodes ({c.episodes}) and rl_mpc.trials ({c.trials}) "
+                    f"closed loops of nominal MPC (horizon {c.horizon})")
+
+
 def check(e: Estimate) -> None:
     """Raise ValueError, naming what sizes the work and the budget, if the run's estimate exceeds it."""
     if e.bytes > MEMORY_BUDGET_BYTES:

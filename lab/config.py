@@ -225,6 +225,24 @@ class MPCConfig(Strict):
     steps: int = Field(30, ge=1, le=1000, description="closed-loop steps simulated")
 
 
+class RLMPCConfig(Strict):
+    """MPC with a learned terminal value on a plant with a model to get wrong (lab/algorithms/rl_mpc.py)."""
+
+    horizon: int = Field(10, ge=1, le=50, description="horizon N of the nominal MPC (the learner's first "
+                         "controller; its terminal cost is the stage cost's xᵀQx, as do-mpc's example)")
+    model_stiffness: float = Field(0.6, gt=0, le=10, description="the MPC's model: spring stiffness, × the true one")
+    model_mass: float = Field(1.4, gt=0, le=10, description="the MPC's model: mass, × the true one")
+    epsilon: float = Field(0.1, gt=0, le=10, description="the sparse reward's box: 0 if ‖x‖∞ ≤ ε, −1 otherwise")
+    iterations: int = Field(10, ge=1, le=100, description="fits of V_θ (policy-iteration steps)")
+    episodes: int = Field(50, ge=1, le=2000, description="closed-loop episodes per fit")
+    episode_steps: int = Field(50, ge=2, le=1000, description="steps per episode")
+    noise: float = Field(0.1, ge=0, le=10, description="exploration: standard deviation added to u")
+    start_width: float = Field(1.0, gt=0, le=4, description="episodes start uniformly in [−w, w] in every state")
+    trials: int = Field(20, ge=1, le=500, description="fixed starts every controller is scored from (mean return)")
+    refit_all: bool = Field(True, description="fit V_θ to every episode so far (off: to the last fit's episodes "
+                            "only, the plain policy iteration)")
+
+
 class ExperimentConfig(Strict):
     system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
@@ -242,6 +260,7 @@ class ExperimentConfig(Strict):
     network: NetworkConfig = NetworkConfig()
     comparison: ComparisonConfig = ComparisonConfig()
     mpc: MPCConfig = MPCConfig()
+    rl_mpc: RLMPCConfig = RLMPCConfig()
 
     @field_validator("system")
     @classmethod

@@ -329,6 +329,9 @@ register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", ne
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
 register(Algorithm("mpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="mpc", needs=(LINEAR_PLANT,),
                    doc="linear MPC: the horizon's QP solved by OSQP at every step (receding horizon)"))
+register(Algorithm("rl_mpc", MPC_FAMILY, lambda e, rng: e.learn(rng), view="rl_mpc", plants=("oscillating_masses",),
+                   experiment="rl_mpc", cost=budget.rl_mpc_cost,
+                   doc="MPC with the horizon 1 and a terminal value learned by LSTD from closed-loop data"))
 register(Algorithm("dqn", NETWORK, lambda e, rng: dqn.run(e.system, e.task, e.settings, rng), view="network",
                    plants=("cartpole",), doc="deep Q-network: replay memory, target network, ε-greedy (Mnih 2015)"))
 register(Algorithm("nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng), view="network",

@@ -34,3 +34,30 @@ def test_mpc_page_steps_one_qp_at_a_time_and_draws_plan_realized_path_and_maps(o
     assert page.locator("#mpc-table").inner_text().count("0") >= 2  # no violation, no infeasible step
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "page-mpc.png"))
+
+
+RL_LESSON = "oscillating-masses-rl-mpc"
+
+
+def test_rl_mpc_page_draws_the_fits_the_nominal_lines_the_value_surface_and_the_masses(own_tab):
+    from lab.ui.views.rl_mpc import LEARNED_COLOR, NOMINAL_COLORS
+
+    page, session = own_tab
+    choose(page, "lesson", RL_LESSON)
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == RL_LESSON and session.run.stopped
+               and session.run.extras.get("rl_mpc_baselines") is not None, timeout=120,
+               what="the ten fits and the nominal MPCs' scores")
+    colors = {"RL + MPC": LEARNED_COLOR, **{f"nominal {i}": c for i, c in enumerate(NOMINAL_COLORS)}}
+    wait_until(lambda: not missing_series(page, "rl-mpc-curve", colors), what="the fits and the nominal lines")
+    wait_until(lambda: not missing_series(page, "rl-mpc-loops", colors), what="every controller's ‖x‖∞")
+    table = page.locator("#rl-mpc-table").inner_text()
+    returns = {line.split("\t")[0]: float(line.split("\t")[1]) for line in table.splitlines() if "MPC" in line}
+    assert returns["RL + MPC N = 1"] > returns["MPC N = 1, its model"]  # the learned value pays
+    assert returns["MPC N = 10, true model"] > returns["MPC N = 10, its model"]  # the wrong model costs
+    assert {"/surface", "/policy/map"} <= set(session.view.nodes)
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "page-rl-mpc.png"))
+    page.get_by_text("animate plant").click()  # the test server starts with animation off
+    wait_until(lambda: session.view.replay is not None and session.view.replay_at > 0,
+               what="MuJoCo replaying RL + MPC's closed loop")
+    page.get_by_text("animate plant").click()

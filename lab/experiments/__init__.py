@@ -17,6 +17,7 @@ from lab.experiments.lqr import LQRExperiment
 from lab.experiments.mpc import MPCExperiment
 from lab.experiments.network import NetworkExperiment
 from lab.experiments.q import QExperiment
+from lab.experiments.rl_mpc import RLMPCExperiment
 from lab.experiments.study import StudyExperiment
 from lab.experiments.swing_up import SwingUpExperiment
 from lab.experiments.wheeled import WheeledStudyExperiment
@@ -30,6 +31,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "network": NetworkExperiment,
     "wheeled": WheeledStudyExperiment,
     "mpc": MPCExperiment,
+    "rl_mpc": RLMPCExperiment,
 }
 
 
@@ -55,8 +57,13 @@ def _mpc_policy_map(exp):
     return exp.policy_map()
 
 
+def _rl_mpc_baselines(exp):
+    """The nominal MPCs' scores and closed loops (OSQP at every step, lab/experiments/rl_mpc.py)."""
+    return exp.baselines()
+
+
 EXTRAS = {"reference_return": _reference_return, "exact_reference": _exact_reference,
-          "mpc_policy_map": _mpc_policy_map}
+          "mpc_policy_map": _mpc_policy_map, "rl_mpc_baselines": _rl_mpc_baselines}
 
 
 __all__ = ["EXPERIMENTS", "EXTRAS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",

@@ -29,8 +29,8 @@ class MujocoPlant:
             self.model.actuator(act).ctrlrange[:] = (float(np.ravel(low)[i]), float(np.ravel(high)[i]))
 
     def set_state(self, x) -> None:
-        x = np.asarray(x, float).ravel()
         b = self.binding
+        x = b.to_joints(np.asarray(x, float).ravel())
         mujoco.mj_resetData(self.model, self.data)
         for i, joint in enumerate(b.positions):
             self.data.joint(joint).qpos[0] = x[i]
@@ -42,7 +42,7 @@ class MujocoPlant:
         b = self.binding
         q = [wrap_angle(self.data.joint(j).qpos[0]) if j in b.angles else self.data.joint(j).qpos[0] for j in b.positions]
         v = [self.data.joint(j).qvel[0] for j in b.velocities]
-        return np.array(q + v, float)
+        return b.from_joints(np.array(q + v, float))
 
     def step(self, u) -> np.ndarray:
         """Hold u for one sampling period and return the new state."""

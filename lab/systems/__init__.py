@@ -11,6 +11,7 @@ from lab.systems.base import Binding, Plant, TargetFunction
 from lab.systems.cartpole import CartPole
 from lab.systems.cleaning_robot import CleaningRobot
 from lab.systems.double_integrator import DoubleIntegrator
+from lab.systems.oscillating_masses import OscillatingMasses
 from lab.systems.pendulum import Pendulum
 from lab.systems.planar_quadrotor import PlanarQuadrotor
 from lab.systems.quadrotor import Quadrotor
@@ -20,7 +21,7 @@ from lab.systems.wheeled_pendulum import WheeledPendulum
 
 PLANTS = Registry("plant")  # the config's `system` → the plant's class
 for _cls in (CleaningRobot, Pendulum, Rosenbrock, Scalar, Aircraft, DoubleIntegrator, CartPole, PlanarQuadrotor,
-             Acrobot, Quadrotor, WheeledPendulum):
+             Acrobot, Quadrotor, WheeledPendulum, OscillatingMasses):
     PLANTS.add(_cls)
 
 __all__ = ["PLANTS", "Binding", "Plant", "TargetFunction"]

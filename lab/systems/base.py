@@ -19,6 +19,19 @@ class Binding:
     velocities: tuple[str, ...]  # joints whose qvel follow
     actuators: tuple[str, ...]  # one per input
     angles: tuple[str, ...] = ()  # joints whose angle is wrapped to [-pi, pi)
+    order: tuple[int, ...] | None = None  # the state entries of (qpos…, qvel…), if the plant orders them otherwise
+
+    def to_joints(self, x: np.ndarray) -> np.ndarray:
+        """The plant's state in the MJCF's order: the positions, then the velocities."""
+        return x if self.order is None else x[list(self.order)]
+
+    def from_joints(self, q: np.ndarray) -> np.ndarray:
+        """(qpos…, qvel…) in the plant's order."""
+        if self.order is None:
+            return q
+        x = np.empty_like(q)
+        x[list(self.order)] = q
+        return x
 
 
 class Plant:
