@@ -203,6 +203,14 @@ def mpc_cost(config, system) -> Estimate:
 MAP_POINTS = 41 * 41  # the page's MPC policy map
 
 
+def pid_cost(config, system) -> Estimate:
+    """PID: the step responses of four controllers stepped together (~40 µs a step, measured), python-control's
+    analysis (~50 ms)."""
+    steps = int(config.pid.duration_s / system.dt)
+    return Estimate(8.0 * 4 * (steps + 1) * (len(system.state_names) + 3), 0.05 + steps * 4e-5,
+                    f"pid.duration_s ({config.pid.duration_s:g})", f"pid.duration_s ({config.pid.duration_s:g})")
+
+
 def rl_mpc_cost(config, system) -> Estimate:
     """RL + MPC: per fit, the episodes and the trials stepped together (~30 µs a batched step, measured) and one
     LSTD solve; once, the first episodes and three scorings of nominal MPC, one QP a state and step."""

@@ -243,6 +243,21 @@ class RLMPCConfig(Strict):
                             "only, the plain policy iteration)")
 
 
+class PIDConfig(Strict):
+    """PID on the plant's angle around hanging down (lab/algorithms/pid.py): gains, limit handling, the step."""
+
+    kp: float = Field(8.0, ge=0, le=1000, description="proportional gain K_p, V/rad")
+    ki: float = Field(40.0, ge=0, le=10_000, description="integral gain K_i, V/(rad s)")
+    kd: float = Field(0.4, ge=0, le=100, description="derivative gain K_d, V s/rad")
+    derivative_filter: float = Field(0.01, gt=0, le=1, description="time constant τ_f of the derivative's filter, s")
+    anti_windup: Literal["back_calculation", "clamp", "none"] = Field(
+        "back_calculation", description="what the integrator does at the actuator's limit: back-calculation "
+                                        "(T_t = K_p/K_i), clamping, or nothing (windup)")
+    setpoint: float = Field(0.7, ge=-1.2, le=1.2, description="the step: the angle from hanging down, rad")
+    disturbance: float = Field(0.0, ge=-3, le=3, description="a constant load added to the input from t = 0, V")
+    duration_s: float = Field(5.0, gt=0, le=60, description="length of the step response, s")
+
+
 class ExperimentConfig(Strict):
     system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
@@ -261,6 +276,7 @@ class ExperimentConfig(Strict):
     comparison: ComparisonConfig = ComparisonConfig()
     mpc: MPCConfig = MPCConfig()
     rl_mpc: RLMPCConfig = RLMPCConfig()
+    pid: PIDConfig = PIDConfig()
 
     @field_validator("system")
     @classmethod

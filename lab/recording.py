@@ -197,7 +197,10 @@ class RunRecorder:
         self.closed = False
 
     # -- per-iterate scalars --------------------------------------------------------
-    def scalar(self, name: str, k: int, value: float) -> None:
+    def scalar(self, name: str, k: int, value: float | None) -> None:
+        """value at iterate k (None: no value there, e.g. a settling time never reached)."""
+        if value is None:
+            return
         ks, vs = self._series.setdefault(name, ([], []))
         ks.append(int(k))
         vs.append(float(value))

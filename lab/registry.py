@@ -237,6 +237,7 @@ def _check_mpc(config, plant) -> None:
 
 
 MPC_FAMILY = Family("mpc", "mpc", False, _check_mpc, budget.mpc_cost, controls=False)  # its run is the closed loop
+PID_FAMILY = Family("pid", "pid", False, cost=budget.pid_cost, controls=False)  # its run is a step response
 NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode")
 
 
@@ -329,6 +330,9 @@ register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", ne
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
 register(Algorithm("mpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="mpc", needs=(LINEAR_PLANT,),
                    doc="linear MPC: the horizon's QP solved by OSQP at every step (receding horizon)"))
+register(Algorithm("pid", PID_FAMILY, lambda e, rng: e.responses(), view="pid", plants=("pendulum",),
+                   doc="P, PI and PID with the actuator's limit and anti-windup: step responses, python-control's "
+                       "margins"))
 register(Algorithm("rl_mpc", MPC_FAMILY, lambda e, rng: e.learn(rng), view="rl_mpc", plants=("oscillating_masses",),
                    experiment="rl_mpc", cost=budget.rl_mpc_cost,
                    doc="MPC with the horizon 1 and a terminal value learned by LSTD from closed-loop data"))

@@ -61,3 +61,28 @@ def test_rl_mpc_page_draws_the_fits_the_nominal_lines_the_value_surface_and_the_
     wait_until(lambda: session.view.replay is not None and session.view.replay_at > 0,
                what="MuJoCo replaying RL + MPC's closed loop")
     page.get_by_text("animate plant").click()
+
+
+PID_LESSON = "pid-tuning"
+
+
+def test_pid_page_overlays_the_responses_the_linear_prediction_and_the_inputs(own_tab):
+    from lab.ui.views.pid import COLORS, LINEAR_COLOR
+
+    page, session = own_tab
+    choose(page, "lesson", PID_LESSON)
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == PID_LESSON and session.run.stopped
+               and session.run.extras.get("pid_analysis") is not None and len(session.view.responses) == 4,
+               timeout=120, what="the four step responses and python-control's analysis")
+    names = {"P": COLORS[0], "PI": COLORS[1], "PID": COLORS[2]}
+    wait_until(lambda: not missing_series(page, "pid-output-chart", {**names, "linear": LINEAR_COLOR}),
+               what="the responses and the linear one")
+    wait_until(lambda: not missing_series(page, "pid-input-chart", names), what="the inputs")
+    table = page.locator("#pid-table").inner_text()
+    assert "not settled" in table and "PID, no anti-windup" in table
+    assert "G(s) = φ(s)/u(s) = 29.54 / (s² + 1.599 s + 118.6)" in page.locator("#pid-formula").inner_text()
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "page-pid.png"))
+    page.get_by_text("animate plant").click()
+    wait_until(lambda: session.view.replay_at > 0, what="MuJoCo replaying PID's response")
+    page.get_by_text("animate plant").click()

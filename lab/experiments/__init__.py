@@ -16,6 +16,7 @@ from lab.experiments.base import (
 from lab.experiments.lqr import LQRExperiment
 from lab.experiments.mpc import MPCExperiment
 from lab.experiments.network import NetworkExperiment
+from lab.experiments.pid import PIDExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.rl_mpc import RLMPCExperiment
 from lab.experiments.study import StudyExperiment
@@ -32,6 +33,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "wheeled": WheeledStudyExperiment,
     "mpc": MPCExperiment,
     "rl_mpc": RLMPCExperiment,
+    "pid": PIDExperiment,
 }
 
 
@@ -62,8 +64,13 @@ def _rl_mpc_baselines(exp):
     return exp.baselines()
 
 
+def _pid_analysis(exp):
+    """python-control's transfer functions, margins and linear responses of the PID loops (lab/experiments/pid.py)."""
+    return exp.analysis()
+
+
 EXTRAS = {"reference_return": _reference_return, "exact_reference": _exact_reference,
-          "mpc_policy_map": _mpc_policy_map, "rl_mpc_baselines": _rl_mpc_baselines}
+          "mpc_policy_map": _mpc_policy_map, "rl_mpc_baselines": _rl_mpc_baselines, "pid_analysis": _pid_analysis}
 
 
 __all__ = ["EXPERIMENTS", "EXTRAS", "ApproximationExperiment", "Experiment", "LQRExperiment", "QExperiment", "Slice",

@@ -14,6 +14,7 @@ from lab.ui.views.curse import CurseView
 from lab.ui.views.lqr import LQRView, ScalarLQRView
 from lab.ui.views.mpc import MPCView
 from lab.ui.views.online import ActorCriticView, NetworkView, OnlineView
+from lab.ui.views.pid import PIDView
 from lab.ui.views.rl_mpc import RLMPCView
 from lab.ui.views.state_space import StateSpaceView
 from lab.ui.views.wheeled import WheeledView
@@ -34,6 +35,7 @@ VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "wheeled": WheeledView,
     "mpc": MPCView,
     "rl_mpc": RLMPCView,
+    "pid": PIDView,
 }
 
 

@@ -1,0 +1,154 @@
+"""PID on the DC-motor pendulum: the step responses of P, PI, PID and PID with the other anti-windup, overlaid
+with python-control's linear response, the inputs against ±3 V, the figures a control engineer reads (overshoot,
+rise and settling time, steady-state error, time at the limit, margins), and MuJoCo replaying one of them."""
+
+import html
+
+import numpy as np
+
+from lab.sim import MujocoPlant
+from lab.ui import scene as sc
+from lab.ui import svg
+from lab.ui.views.base import CAPTION_Y, ORDER, View
+
+COLORS = ("#d35400", "#8e44ad", "#1f4fb0", "#7f8c8d")  # P, PI, PID, PID with the other anti-windup
+LINEAR_COLOR, BOUND_COLOR = "#27ae60", "#555555"
+
+
+def fmt(v, digits: int = 3, unit: str = "") -> str:
+    return "–" if v is None else f"{svg.number(v, digits)}{unit}"
+
+
+class PIDView(View):
+    scene_box = ((-2.4, -0.6, 0.0), (-0.4, 0.6, 1.0))  # the pendulum alone
+    every_iterate = True  # each iterate is one controller's response
+    session_plots = ()
+    finished_word = "done"
+    extras = ("pid_analysis",)
+
+    def __init__(self, session, lesson, config):
+        super().__init__(session, lesson, config)
+        gui, guard, post = self.client.gui, session.guard, session.post
+        with gui.add_folder("View", order=ORDER["View"]) as folder:
+            self.gui.append(folder)
+            self.animate = session.animate_default
+            self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="replay the response in MuJoCo")
+            guard.on_update(self.animate_box, lambda e: post(lambda v=bool(e.target.value): setattr(self, "animate", v)))
+            self.chosen = "PID"
+            self.shown = gui.add_dropdown("controller in MuJoCo", options=["P", "PI", "PID"], initial_value="PID",
+                                          hint="whose step response the pendulum replays")
+            guard.on_update(self.shown, lambda e: post(lambda v=str(e.target.value): self._choose(v)))
+        with gui.add_folder("Step response", order=ORDER["lesson"]) as folder:
+            self.gui.append(folder)
+            self.formula = gui.add_html("")
+            self.output_chart = gui.add_html("")
+            self.input_chart = gui.add_html("")
+            self.table = gui.add_html("")
+        self.sim = MujocoPlant(self.system)
+        self.plant = sc.PlantView(self.client.scene, self.sim.model, scale=self.system.scene_scale)
+        self.put(self.plant.root)
+        self.caption("/captions/plant", "MuJoCo pendulum, φ from hanging down", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
+        self.responses: list = []  # the run's iterates so far, one per controller
+        self.analysis_of, self.replay_at = None, 0
+        self.sim.set_state([np.pi, 0.0])
+        self.plant.update(self.sim.data)
+
+    def _choose(self, name: str) -> None:
+        self.chosen, self.replay_at = name, 0
+
+    def progress_rows(self, run) -> list[tuple[str, str, str]]:
+        c = run.config.pid
+        return [("controllers simulated", "readout-k", f"{len(self.responses)} of 4"),
+                ("K_p, K_i, K_d", "readout-gains", f"{c.kp:g}, {c.ki:g}, {c.kd:g}"),
+                ("anti-windup", "readout-anti-windup", c.anti_windup.replace("_", "-"))]
+
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        return []
+
+    def on_run(self, run) -> None:
+        super().on_run(run)
+        self.responses, self.analysis_of, self.replay_at = [], None, 0
+        names = [row[0] for row in run.exp.rows]
+        self.shown.options = names
+        if self.chosen not in names:
+            self.chosen = "PID"
+        self._draw(run)
+
+    def on_iterate(self, it) -> None:
+        self.responses.append(it)
+        self._draw(self.run)
+
+    def frame(self, dt: float) -> None:
+        run = self.run
+        if run is None:
+            return
+        if self.analysis_of is not run and run.extras.get("pid_analysis") is not None:
+            self.analysis_of = run
+            self._draw(run)
+        if self.animate:
+            self._replay(dt)
+
+    def _replay(self, dt: float) -> None:
+        shown = next((it for it in self.responses if it.label == self.chosen), None)
+        if shown is None:
+            return
+        steps = max(1, int(round(dt / self.system.dt)))
+        x = shown.trajectory
+        self.sim.set_state(x[min(self.replay_at, len(x) - 1)])
+        self.plant.update(self.sim.data)
+        self.replay_at += steps
+        if self.replay_at > len(x) + int(1.0 / self.system.dt):
+            self.replay_at = 0  # again after a second's pause
+
+    # -- drawing ------------------------------------------------------------------------------------------------
+    def _draw(self, run) -> None:
+        if run is None:
+            return
+        c, exp = run.config.pid, run.exp
+        analysis = run.extras.get("pid_analysis")
+        t = exp.response.t
+        out_lines, in_lines, rows = [], [], []
+        for i, it in enumerate(self.responses):
+            color = COLORS[i]
+            dash = "5 3" if i == 3 else ""
+            out_lines.append(svg.Line(t, exp.measure(it.trajectory), color, it.label, dash, 2.4 if i == 2 else 1.6))
+            in_lines.append(svg.Line(t[:-1], exp.response.u[i], color, it.label, dash, 2.4 if i == 2 else 1.4))
+            d = it.diagnostics
+            margins = analysis["rows"][i] if analysis is not None else {}
+            rows.append(
+                f'<tr><td style="color:{color};text-align:left">{html.escape(it.label)}</td>'
+                f"<td>{fmt(d['overshoot_pct'], 3, ' %')}</td><td>{fmt(d['rise_time_s'])}</td>"
+                f"<td>{fmt(d['settling_time_s']) if d['settling_time_s'] is not None else 'not settled'}</td>"
+                f"<td>{d['steady_state_error']:.4f}</td><td>{fmt(d['saturated_s'])}</td>"
+                f"<td>{fmt(margins.get('gain_margin_db'), 3) if margins else '…'}</td>"
+                f"<td>{fmt(margins.get('phase_margin_deg'), 3) if margins else '…'}</td></tr>")
+        if analysis is not None:
+            out_lines.append(svg.Line(t, analysis["rows"][2]["linear_y"], LINEAR_COLOR,
+                                      "PID, linear (python-control: no limit, sin φ ≈ φ)", "2 3", 1.6))
+        span = max(abs(c.setpoint), 0.05)
+        self.output_chart.content = svg.Chart(
+            (0, c.duration_s), (min(0.0, c.setpoint) - 0.6 * span, max(0.0, c.setpoint) + 1.4 * span),
+            f"step response: φ from 0 to {c.setpoint:g} rad at t = 0" + (f", load {c.disturbance:g} V"
+                                                                       if c.disturbance else ""),
+            "t (s)", "φ (rad)", lines=out_lines, hlines=[(c.setpoint, BOUND_COLOR, f"setpoint {c.setpoint:g} rad")],
+            id="pid-output-chart").svg()
+        u_max = float(exp.system.u_high[0])
+        self.input_chart.content = svg.Chart(
+            (0, c.duration_s), (-1.3 * u_max, 2.4 * u_max), "input u(t), after the limit", "t (s)", "u (V)",
+            lines=in_lines, hlines=[(u_max, BOUND_COLOR, f"|u| ≤ {u_max:g} V"), (-u_max, BOUND_COLOR, "")],
+            id="pid-input-chart").svg()
+        self.table.content = (
+            '<table id="pid-table" style="font-size:12px;text-align:right"><tr><th></th><th>overshoot</th>'
+            "<th>rise 10–90 % (s)</th><th>settling ±2 % (s)</th><th>steady-state error (rad)</th>"
+            "<th>at the limit (s)</th><th>gain margin (dB)</th><th>phase margin (°)</th></tr>" + "".join(rows)
+            + "</table>")
+        if analysis is not None:
+            num, den = analysis["num"], analysis["den"]
+            self.formula.content = (
+                f'<div id="pid-formula" style="font-size:12px">G(s) = φ(s)/u(s) = {num[-1]:.4g} / (s² + '
+                f"{den[1]:.4g} s + {den[2]:.4g}) around hanging down (python-control); C(s) = K_p + K_i/s + "
+                f"K_d s/(τ_f s + 1), τ_f = {c.derivative_filter:g} s, the derivative on φ only. Margins of "
+                "L = C G; none: never crossed.</div>")
+        else:
+            self.formula.content = '<div id="pid-formula" style="font-size:12px">python-control: computing…</div>'
+        self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · {len(self.responses)} responses"
