@@ -203,6 +203,16 @@ def mpc_cost(config, system) -> Estimate:
 MAP_POINTS = 41 * 41  # the page's MPC policy map
 
 
+def nmpc_cost(config, system) -> Estimate:
+    """NMPC: one IPOPT solve per control period (the pendulum: ~2 ms per horizon step, the first solve ~10× that,
+    measured), the problem built once."""
+    c = config.nmpc
+    periods = int(round(c.duration_s / c.period))
+    return Estimate(HISTORY_BYTES * periods + 1e6 * c.horizon, 0.5 + periods * c.horizon * 2e-3,
+                    f"nmpc.horizon ({c.horizon})", f"nmpc.duration_s ({c.duration_s:g}) / nmpc.period "
+                    f"({c.period:g}) solves of nmpc.horizon ({c.horizon}) periods")
+
+
 def pid_cost(config, system) -> Estimate:
     """PID: the step responses of four controllers stepped together (~40 µs a step, measured), python-control's
     analysis (~50 ms)."""

@@ -243,6 +243,17 @@ class RLMPCConfig(Strict):
                             "only, the plain policy iteration)")
 
 
+class NMPCConfig(Strict):
+    """Nonlinear MPC (lab/algorithms/nmpc.py): CasADi's multiple shooting, IPOPT at every control period."""
+
+    horizon: int = Field(10, ge=1, le=100, description="prediction horizon N, control periods")
+    period: float = Field(0.05, ge=0.005, le=0.5, description="control period T_c (the input held), s; a multiple "
+                          "of the plant's sampling time")
+    terminal: Literal["none", "lqr"] = Field("lqr", description="terminal cost: none, or the LQR's x_NᵀPx_N (the "
+                                              "DARE of the discretized model at the top)")
+    duration_s: float = Field(4.0, gt=0, le=30, description="closed-loop time simulated, s")
+
+
 class PIDConfig(Strict):
     """PID on the plant's angle around hanging down (lab/algorithms/pid.py): gains, limit handling, the step."""
 
@@ -277,6 +288,7 @@ class ExperimentConfig(Strict):
     mpc: MPCConfig = MPCConfig()
     rl_mpc: RLMPCConfig = RLMPCConfig()
     pid: PIDConfig = PIDConfig()
+    nmpc: NMPCConfig = NMPCConfig()
 
     @field_validator("system")
     @classmethod

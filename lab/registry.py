@@ -330,6 +330,20 @@ register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", ne
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
 register(Algorithm("mpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="mpc", needs=(LINEAR_PLANT,),
                    doc="linear MPC: the horizon's QP solved by OSQP at every step (receding horizon)"))
+def _check_nmpc(config, plant) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("casadi") is None:
+        raise ValueError("algorithm.name: nmpc needs CasADi, an optional extra of the lab: pip install -e '.[nmpc]'")
+    hold = config.nmpc.period / plant.dt
+    if abs(hold - round(hold)) > 1e-9:
+        raise ValueError(f"nmpc.period: must be a multiple of {config.system}'s sampling time {plant.dt:g} s "
+                         f"(got {config.nmpc.period:g})")
+
+
+register(Algorithm("nmpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="nmpc", plants=("pendulum",),
+                   experiment="nmpc", cost=budget.nmpc_cost, check=_check_nmpc,
+                   doc="nonlinear MPC: multiple shooting in CasADi, IPOPT at every control period"))
 register(Algorithm("pid", PID_FAMILY, lambda e, rng: e.responses(), view="pid", plants=("pendulum",),
                    doc="P, PI and PID with the actuator's limit and anti-windup: step responses, python-control's "
                        "margins"))

@@ -65,4 +65,4 @@ def type_into(locator, value: str) -> None:
 def choose(page, label: str, option: str) -> None:
     """Pick an option of the dropdown beside a label."""
     text_box(page, label).click()
-    page.get_by_role("option", name=option).click()
+    page.get_by_role("option", name=option, exact=True).click()

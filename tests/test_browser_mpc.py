@@ -3,6 +3,7 @@ the predicted trajectories and the clipped LQR's, the input against its bound, b
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from browser import choose, wait_until
 from test_page_pictures import missing_series
@@ -86,3 +87,32 @@ def test_pid_page_overlays_the_responses_the_linear_prediction_and_the_inputs(ow
     page.get_by_text("animate plant").click()
     wait_until(lambda: session.view.replay_at > 0, what="MuJoCo replaying PID's response")
     page.get_by_text("animate plant").click()
+
+
+NMPC_LESSON = "pendulum-nmpc-swing-up"
+
+
+def test_nmpc_page_draws_the_swing_up_its_plan_and_the_solver(own_tab):
+    from lab.ui.views.nmpc import PLAN_COLOR, REALIZED_COLOR
+
+    page, session = own_tab
+    choose(page, "lesson", NMPC_LESSON)
+    wait_until(lambda: getattr(session.run, "lesson_id", None) == NMPC_LESSON and session.run.last is not None,
+               timeout=120, what="the first NMPC period (5 a second: a quarter of real time)")
+    page.get_by_role("button", name="Pause").click()
+    wait_until(lambda: not session.playing, what="pause")
+    k = session.run.last.k
+    page.get_by_role("button", name="Step").click()
+    wait_until(lambda: session.run.last.k == k + 1, what="one more NMPC period")
+    wait_until(lambda: f"period {k + 1}: u = " in page.locator("#nmpc-readout").inner_text(), what="its readout")
+    assert "IPOPT solved" in page.locator("#nmpc-readout").inner_text()
+    plan = session.run.last.trajectory
+    assert np.ptp(plan[:, 0]) > 0.5  # mid-swing: the plan is a curve, not a point
+    wait_until(lambda: not missing_series(page, "nmpc-phase-chart", {"realized": REALIZED_COLOR, "plan": PLAN_COLOR}),
+               what="the phase plane")
+    wait_until(lambda: not missing_series(page, "nmpc-input-chart", {"u": REALIZED_COLOR}), what="the input")
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.screenshot(path=str(ARTIFACTS / "page-nmpc.png"))
+    page.get_by_role("button", name="Play").click()
+    wait_until(lambda: "up at t = 0.65 s" in page.locator("#nmpc-readout").inner_text(), timeout=60,
+               what="the pendulum up (the headless run's time)")

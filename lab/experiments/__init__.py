@@ -16,6 +16,7 @@ from lab.experiments.base import (
 from lab.experiments.lqr import LQRExperiment
 from lab.experiments.mpc import MPCExperiment
 from lab.experiments.network import NetworkExperiment
+from lab.experiments.nmpc import NMPCExperiment
 from lab.experiments.pid import PIDExperiment
 from lab.experiments.q import QExperiment
 from lab.experiments.rl_mpc import RLMPCExperiment
@@ -34,6 +35,7 @@ EXPERIMENTS: dict[str, type[Experiment]] = {
     "mpc": MPCExperiment,
     "rl_mpc": RLMPCExperiment,
     "pid": PIDExperiment,
+    "nmpc": NMPCExperiment,
 }
 
 

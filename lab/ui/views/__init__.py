@@ -13,6 +13,7 @@ from lab.ui.views.cleaning_robot import CleaningRobotView
 from lab.ui.views.curse import CurseView
 from lab.ui.views.lqr import LQRView, ScalarLQRView
 from lab.ui.views.mpc import MPCView
+from lab.ui.views.nmpc import NMPCView
 from lab.ui.views.online import ActorCriticView, NetworkView, OnlineView
 from lab.ui.views.pid import PIDView
 from lab.ui.views.rl_mpc import RLMPCView
@@ -36,6 +37,7 @@ VIEWS: dict[str, type[View]] = {  # a lesson's `view` → the view's class
     "mpc": MPCView,
     "rl_mpc": RLMPCView,
     "pid": PIDView,
+    "nmpc": NMPCView,
 }
 
 

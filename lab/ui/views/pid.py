@@ -6,10 +6,9 @@ import html
 
 import numpy as np
 
-from lab.sim import MujocoPlant
-from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
+from lab.ui.views.plant_scene import PlantPose
 
 COLORS = ("#d35400", "#8e44ad", "#1f4fb0", "#7f8c8d")  # P, PI, PID, PID with the other anti-windup
 LINEAR_COLOR, BOUND_COLOR = "#27ae60", "#555555"
@@ -44,14 +43,10 @@ class PIDView(View):
             self.output_chart = gui.add_html("")
             self.input_chart = gui.add_html("")
             self.table = gui.add_html("")
-        self.sim = MujocoPlant(self.system)
-        self.plant = sc.PlantView(self.client.scene, self.sim.model, scale=self.system.scene_scale)
-        self.put(self.plant.root)
-        self.caption("/captions/plant", "MuJoCo pendulum, φ from hanging down", (sc.PLANT_ORIGIN[0], CAPTION_Y, 0))
+        self.pose = PlantPose(self, self.system, "MuJoCo pendulum, φ from hanging down", CAPTION_Y)
         self.responses: list = []  # the run's iterates so far, one per controller
         self.analysis_of, self.replay_at = None, 0
-        self.sim.set_state([np.pi, 0.0])
-        self.plant.update(self.sim.data)
+        self.pose.show([np.pi, 0.0])
 
     def _choose(self, name: str) -> None:
         self.chosen, self.replay_at = name, 0
@@ -94,8 +89,7 @@ class PIDView(View):
             return
         steps = max(1, int(round(dt / self.system.dt)))
         x = shown.trajectory
-        self.sim.set_state(x[min(self.replay_at, len(x) - 1)])
-        self.plant.update(self.sim.data)
+        self.pose.show(x[min(self.replay_at, len(x) - 1)])
         self.replay_at += steps
         if self.replay_at > len(x) + int(1.0 / self.system.dt):
             self.replay_at = 0  # again after a second's pause

@@ -132,3 +132,18 @@ class PlantScene:
             self.view.put(self.view.client.scene.add_line_segments(
                 "/policy/trajectory", pts, colors=(255, 200, 0), thickness=3, thickness_units="screen",
                 position=self.trail_origin))
+
+
+class PlantPose:
+    """The view's plant in MuJoCo, put at given states (a replay of states computed elsewhere), no controls."""
+
+    def __init__(self, view, system, caption: str, caption_y: float = -0.72):
+        self.sim = MujocoPlant(system)
+        self.plant = sc.PlantView(view.client.scene, self.sim.model, scale=system.scene_scale,
+                                  follow=system.scene_follow)
+        view.put(self.plant.root)
+        view.caption("/captions/plant", caption, (sc.PLANT_ORIGIN[0], caption_y, 0))
+
+    def show(self, x) -> None:
+        self.sim.set_state(x)
+        self.plant.update(self.sim.data)
