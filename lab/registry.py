@@ -331,10 +331,6 @@ register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", ne
 register(Algorithm("mpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="mpc", needs=(LINEAR_PLANT,),
                    doc="linear MPC: the horizon's QP solved by OSQP at every step (receding horizon)"))
 def _check_nmpc(config, plant) -> None:
-    import importlib.util
-
-    if importlib.util.find_spec("casadi") is None:
-        raise ValueError("algorithm.name: nmpc needs CasADi, an optional extra of the lab: pip install -e '.[nmpc]'")
     hold = config.nmpc.period / plant.dt
     if abs(hold - round(hold)) > 1e-9:
         raise ValueError(f"nmpc.period: must be a multiple of {config.system}'s sampling time {plant.dt:g} s "

@@ -97,3 +97,15 @@ def test_a_period_off_the_plants_sampling_is_refused():
     with pytest.raises(ValueError, match="nmpc.period: must be a multiple of pendulum's sampling time"):
         resolve(LESSON).experiment_config({"nmpc.period": 0.013})
     assert nmpc.NMPC  # the module imports without CasADi; only building an NMPC loads it
+
+
+def test_without_casadi_the_run_stops_with_the_install_line(monkeypatch):
+    import sys
+
+    from lab.algorithms.errors import MissingExtra
+
+    e = experiment()  # the lesson loads and validates without CasADi: only the run needs it
+    monkeypatch.setitem(sys.modules, "casadi", None)  # `import casadi` now raises ImportError
+    iterates = e.receding_horizon()
+    with pytest.raises(MissingExtra, match=r"pip install -e '\.\[nmpc\]'"):
+        next(iterates)

@@ -32,3 +32,7 @@ class Diverged(AlgorithmError):
 
 class NoData(AlgorithmError):
     """The samples hold nothing for some action (quantity: the action's index)."""
+
+
+class MissingExtra(AlgorithmError):
+    """The run needs an optional extra of the lab that is not installed (pip install -e '.[NAME]')."""

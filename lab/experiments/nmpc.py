@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from lab.algorithms import nmpc
+from lab.algorithms.errors import MissingExtra
 from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
 
@@ -35,7 +36,11 @@ class NMPCExperiment(Experiment):
 
     def controller(self, it: Iterate | None = None) -> nmpc.NMPC:
         """A fresh NMPC of the config (its own CasADi problem and warm start)."""
-        import casadi as ca
+        try:
+            import casadi as ca
+        except ImportError:
+            raise MissingExtra("nonlinear MPC needs CasADi, an optional extra of the lab: "
+                               "pip install -e '.[nmpc]'") from None
 
         c, p, (Q, R) = self.config.nmpc, self.system, self.weights
         return nmpc.NMPC(lambda x, u: ca.vertcat(x[1], p.angular_acceleration(x[0], x[1], u, sin=ca.sin)),
@@ -47,7 +52,8 @@ class NMPCExperiment(Experiment):
         return int(round(self.config.nmpc.duration_s / self.config.nmpc.period))
 
     def receding_horizon(self):
-        return nmpc.receding_horizon(self.controller(), self.system.step, self.config.evaluation.initial_state,
+        """The closed loop's periods; the problem is built at the first (a missing CasADi is the run's error)."""
+        yield from nmpc.receding_horizon(self.controller(), self.system.step, self.config.evaluation.initial_state,
                                      self.periods(), self.hold)
 
     def done(self, it: Iterate) -> bool:
