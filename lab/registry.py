@@ -340,7 +340,7 @@ def _check_nmpc(config, plant) -> None:
 register(Algorithm("nmpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="nmpc", plants=("pendulum",),
                    experiment="nmpc", cost=budget.nmpc_cost, check=_check_nmpc,
                    doc="nonlinear MPC: multiple shooting in CasADi, IPOPT at every control period"))
-register(Algorithm("pid", PID_FAMILY, lambda e, rng: e.responses(), view="pid", plants=("pendulum",),
+register(Algorithm("pid", PID_FAMILY, lambda e, rng: e.responses(), view="pid", plants=("pendulum", "cart"),
                    doc="P, PI and PID with the actuator's limit and anti-windup: step responses, python-control's "
                        "margins"))
 register(Algorithm("rl_mpc", MPC_FAMILY, lambda e, rng: e.learn(rng), view="rl_mpc", plants=("oscillating_masses",),

@@ -95,3 +95,46 @@ def test_the_lesson_writes_the_pid_block(tmp_path):
     assert rows["PI"]["settling_time_s"] is None and rows["PID"]["settling_time_s"] == pytest.approx(0.8, abs=0.02)
     assert rows["PID"]["overshoot_pct"] < rows["PID, no anti-windup"]["overshoot_pct"]
     assert summary["pid"]["plant_tf"]["den"][0] == 1.0 and len(summary["history"]) == 4
+
+
+CART = "pid-cart-position"
+
+
+def cart(**overrides):
+    return make_experiment(resolve(CART).experiment_config({f"pid.{k}": v for k, v in overrides.items()}))
+
+
+def test_on_the_cart_pd_leaves_d_over_kp_under_a_load_and_pid_removes_it():
+    """m ẍ = F − … with a load d: PD holds x = r + d/K_p (the force K_p e must cancel d); the integral removes it."""
+    e = cart(disturbance=3.0, duration_s=10.0)
+    pd = cart(disturbance=3.0, duration_s=10.0, ki=0.0)
+    assert pd.figures(2)["steady_state_error"] == pytest.approx(-3.0 / 25.0, rel=1e-3)
+    assert abs(e.figures(2)["steady_state_error"]) < 1e-3
+
+
+def test_on_the_cart_p_alone_has_no_phase_margin_and_pid_damps_it():
+    e = cart()
+    a = e.analysis()
+    assert a["num"] == [1.0] and a["den"] == [1.0, 0.0, 0.0]  # 1/(m s²), m = 1 kg
+    rows = {r["controller"]: r for r in a["rows"]}
+    assert abs(rows["P"]["phase_margin_deg"]) < 1e-6  # the phase of 1/s² is −180° everywhere
+    assert rows["PID"]["phase_margin_deg"] > 60 and e.figures(2)["settling_time_s"] < 3.0
+    assert e.figures(0)["settling_time_s"] is None
+
+
+def test_on_the_cart_anti_windup_shortens_the_overshoot_after_the_10_newton_limit():
+    e = cart()
+    names = [row[0] for row in e.rows]
+    guarded, plain = e.figures(names.index("PID")), e.figures(names.index("PID, no anti-windup"))
+    assert guarded["saturated_s"] > 0 and guarded["overshoot_pct"] < 0.8 * plain["overshoot_pct"]
+
+
+def test_the_carts_mjcf_is_its_numpy_model():
+    from lab.sim import MujocoPlant
+
+    p = PLANTS["cart"]()
+    sim, x = MujocoPlant(p), np.array([[0.3, -0.5]])
+    sim.set_state(x[0])
+    for F in (10.0, -4.0, 2.5, 12.0):  # 12 N is clipped to 10 by both
+        x = p.step(x, np.array([[F]]))
+        np.testing.assert_allclose(sim.step([F]), x[0], atol=1e-12)

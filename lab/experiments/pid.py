@@ -1,14 +1,17 @@
-"""P, PI and PID on the DC-motor pendulum's angle around hanging down, against the motor's ±3 V (the course's PID
-part: the controller most industrial loops use, and what the actuator's limit does to its integrator).
+"""P, PI and PID on the DC-motor pendulum's angle around hanging down, against the motor's ±3 V, and on the cart's
+position (the cart-pole's cart with its pole removed), against ±10 N (the course's PID part: the controller most
+industrial loops use, and what the actuator's limit does to its integrator).
 
-The measured output is φ = α − π (wrapped), the angle from hanging down; the run steps the setpoint from 0 to
-`pid.setpoint` at t = 0 with a constant load `pid.disturbance` on the input. Its iterates are the controllers'
+The measured output is the pendulum's φ = α − π (wrapped), the angle from hanging down, or the cart's x; the run
+steps the setpoint from 0 to `pid.setpoint` at t = 0, from rest, with a constant load `pid.disturbance` on the
+input. Its iterates are the controllers'
 step responses, all simulated at once on the nonlinear plant (lab/algorithms/pid.py): P, PI, PID with the chosen
 anti-windup, and PID with the other choice (none, or back-calculation when none was chosen). python-control gives
-the linear picture around hanging down: G(s) = φ(s)/u(s), each loop's gain and phase margins, and the linear step
-response (no limit, sin φ ≈ φ), drawn beside the simulated one.
+the linear picture around the rest state: G(s) = y(s)/u(s), each loop's gain and phase margins, and the linear step
+response (no limit; the pendulum's sin φ ≈ φ), drawn beside the simulated one.
 """
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -19,7 +22,19 @@ from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
 from lab.systems.integrators import wrap_angle
 
-HANGING = np.array([np.pi, 0.0])
+
+@dataclass(frozen=True)
+class Loop:
+    """What the PID loop of a plant measures: its rest state, the output there, and the output's name and unit."""
+
+    rest: tuple[float, ...]
+    measure: Callable[[np.ndarray], np.ndarray]
+    output: str
+    unit: str
+
+
+LOOPS = {"pendulum": Loop((np.pi, 0.0), lambda x: wrap_angle(x[:, 0] - np.pi), "φ", "rad"),
+         "cart": Loop((0.0, 0.0), lambda x: x[:, 0], "x", "m")}
 
 
 def finite_or_none(v) -> float | None:
@@ -40,10 +55,13 @@ class PIDExperiment(Experiment):
         return [("P", c.kp, 0.0, 0.0, c.anti_windup), ("PI", c.kp, c.ki, 0.0, c.anti_windup),
                 ("PID", c.kp, c.ki, c.kd, c.anti_windup), (other_name, c.kp, c.ki, c.kd, other)]
 
-    @staticmethod
-    def measure(x: np.ndarray) -> np.ndarray:
-        """φ = α − π, wrapped: the angle from hanging down."""
-        return wrap_angle(x[:, 0] - np.pi)
+    @property
+    def loop(self) -> Loop:
+        return LOOPS[self.config.system]
+
+    def measure(self, x: np.ndarray) -> np.ndarray:
+        """The loop's output for rows of states (the pendulum's angle from hanging down, the cart's position)."""
+        return self.loop.measure(x)
 
     @cached_property
     def steps(self) -> int:
@@ -54,7 +72,7 @@ class PIDExperiment(Experiment):
         c, p = self.config.pid, self.system
         names, kp, ki, kd, modes = zip(*self.rows)
         gains = pid.Gains(np.array(kp), np.array(ki), np.array(kd), tuple(modes))
-        return pid.simulate(p.step, self.measure, gains, HANGING, c.setpoint, self.steps, p.dt, float(p.u_low[0]),
+        return pid.simulate(p.step, self.measure, gains, self.loop.rest, c.setpoint, self.steps, p.dt, float(p.u_low[0]),
                             float(p.u_high[0]), c.derivative_filter, c.disturbance)
 
     def figures(self, i: int) -> dict:
@@ -72,16 +90,16 @@ class PIDExperiment(Experiment):
         return it.k >= len(self.rows)
 
     def plant_tf(self):
-        """G(s) = φ(s)/u(s) of the linearization at hanging down (python-control)."""
+        """G(s) = y(s)/u(s) of the linearization at rest (python-control)."""
         import control
 
-        A, B = self.system.linearize(HANGING)
+        A, B = self.system.linearize(np.array(self.loop.rest))
         return control.ss2tf(A, B, [[1.0, 0.0]], [[0.0]])
 
     def analysis(self) -> dict:
-        """python-control's view of each loop, linear around hanging down: L = C G with
-        C(s) = K_p + K_i/s + K_d s/(τ_f s + 1), its margins, and the linear responses of φ to the step and the load
-        (the derivative acts on φ only, as in the simulation)."""
+        """python-control's view of each loop, linear around the rest state: L = C G with
+        C(s) = K_p + K_i/s + K_d s/(τ_f s + 1), its margins, and the linear responses of y to the step and the load
+        (the derivative acts on the output only, as in the simulation)."""
         import control
 
         c = self.config.pid

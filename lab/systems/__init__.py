@@ -8,6 +8,7 @@ from lab.names import Registry
 from lab.systems.acrobot import Acrobot
 from lab.systems.aircraft import Aircraft
 from lab.systems.base import Binding, Plant, TargetFunction
+from lab.systems.cart import Cart
 from lab.systems.cartpole import CartPole
 from lab.systems.cleaning_robot import CleaningRobot
 from lab.systems.double_integrator import DoubleIntegrator
@@ -21,7 +22,7 @@ from lab.systems.wheeled_pendulum import WheeledPendulum
 
 PLANTS = Registry("plant")  # the config's `system` → the plant's class
 for _cls in (CleaningRobot, Pendulum, Rosenbrock, Scalar, Aircraft, DoubleIntegrator, CartPole, PlanarQuadrotor,
-             Acrobot, Quadrotor, WheeledPendulum, OscillatingMasses):
+             Acrobot, Quadrotor, WheeledPendulum, OscillatingMasses, Cart):
     PLANTS.add(_cls)
 
 __all__ = ["PLANTS", "Binding", "Plant", "TargetFunction"]

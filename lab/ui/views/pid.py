@@ -6,6 +6,7 @@ import html
 
 import numpy as np
 
+from lab.experiments.pid import LOOPS
 from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
 from lab.ui.views.plant_scene import PlantPose
@@ -14,12 +15,28 @@ COLORS = ("#d35400", "#8e44ad", "#1f4fb0", "#7f8c8d")  # P, PI, PID, PID with th
 LINEAR_COLOR, BOUND_COLOR = "#27ae60", "#555555"
 
 
+def polynomial(coefficients) -> str:
+    """"s² + 1.599 s + 118.6" of [1, 1.599, 118.6] (highest power first; zero terms left out)."""
+    powers = {0: "", 1: " s", 2: " s²", 3: " s³"}
+    terms, degree = [], len(coefficients) - 1
+    for i, c in enumerate(coefficients):
+        if abs(c) > 1e-12:
+            power = degree - i
+            number = "" if np.isclose(c, 1.0) and power else f"{c:.4g}"
+            terms.append(f"{number}{powers[power]}".strip())
+    return " + ".join(terms) or "0"
+
+
 def fmt(v, digits: int = 3, unit: str = "") -> str:
     return "–" if v is None else f"{svg.number(v, digits)}{unit}"
 
 
 class PIDView(View):
-    scene_box = ((-2.4, -0.6, 0.0), (-0.4, 0.6, 1.0))  # the pendulum alone
+    @property
+    def scene_box(self):
+        """The plant alone (the cart's track is wider than the pendulum)."""
+        return ((-2.5, -0.6, 0.0), (-0.3, 0.6, 0.9)) if self.system.name == "cart" else ((-2.4, -0.6, 0.0),
+                                                                                          (-0.4, 0.6, 1.0))
     every_iterate = True  # each iterate is one controller's response
     session_plots = ()
     finished_word = "done"
@@ -35,7 +52,7 @@ class PIDView(View):
             guard.on_update(self.animate_box, lambda e: post(lambda v=bool(e.target.value): setattr(self, "animate", v)))
             self.chosen = "PID"
             self.shown = gui.add_dropdown("controller in MuJoCo", options=["P", "PI", "PID"], initial_value="PID",
-                                          hint="whose step response the pendulum replays")
+                                          hint="whose step response MuJoCo replays")
             guard.on_update(self.shown, lambda e: post(lambda v=str(e.target.value): self._choose(v)))
         with gui.add_folder("Step response", order=ORDER["lesson"]) as folder:
             self.gui.append(folder)
@@ -43,10 +60,11 @@ class PIDView(View):
             self.output_chart = gui.add_html("")
             self.input_chart = gui.add_html("")
             self.table = gui.add_html("")
-        self.pose = PlantPose(self, self.system, "MuJoCo pendulum, φ from hanging down", CAPTION_Y)
+        loop = LOOPS[config.system]
+        self.pose = PlantPose(self, self.system, f"MuJoCo {config.system}: {loop.output} = 0 at rest", CAPTION_Y)
         self.responses: list = []  # the run's iterates so far, one per controller
         self.analysis_of, self.replay_at = None, 0
-        self.pose.show([np.pi, 0.0])
+        self.pose.show(loop.rest)
 
     def _choose(self, name: str) -> None:
         self.chosen, self.replay_at = name, 0
@@ -99,6 +117,7 @@ class PIDView(View):
         if run is None:
             return
         c, exp = run.config.pid, run.exp
+        y, unit, u_unit = exp.loop.output, exp.loop.unit, self.system.input_units[0]
         analysis = run.extras.get("pid_analysis")
         t = exp.response.t
         out_lines, in_lines, rows = [], [], []
@@ -118,31 +137,33 @@ class PIDView(View):
                 f"<td>{fmt(margins.get('phase_margin_deg'), 3) if margins else '…'}</td></tr>")
         if analysis is not None:
             out_lines.append(svg.Line(t, analysis["rows"][2]["linear_y"], LINEAR_COLOR,
-                                      "PID, linear (python-control: no limit, sin φ ≈ φ)", "2 3", 1.6))
+                                      "PID, linear (python-control: no limit)", "2 3", 1.6))
         span = max(abs(c.setpoint), 0.05)
         self.output_chart.content = svg.Chart(
             (0, c.duration_s), (min(0.0, c.setpoint) - 0.6 * span, max(0.0, c.setpoint) + 1.4 * span),
-            f"step response: φ from 0 to {c.setpoint:g} rad at t = 0" + (f", load {c.disturbance:g} V"
-                                                                       if c.disturbance else ""),
-            "t (s)", "φ (rad)", lines=out_lines, hlines=[(c.setpoint, BOUND_COLOR, f"setpoint {c.setpoint:g} rad")],
+            f"step response: {y} from 0 to {c.setpoint:g} {unit} at t = 0"
+            + (f", load {c.disturbance:g} {u_unit}" if c.disturbance else ""),
+            "t (s)", f"{y} ({unit})", lines=out_lines,
+            hlines=[(c.setpoint, BOUND_COLOR, f"setpoint {c.setpoint:g} {unit}")],
             id="pid-output-chart").svg()
         u_max = float(exp.system.u_high[0])
         self.input_chart.content = svg.Chart(
-            (0, c.duration_s), (-1.3 * u_max, 2.4 * u_max), "input u(t), after the limit", "t (s)", "u (V)",
-            lines=in_lines, hlines=[(u_max, BOUND_COLOR, f"|u| ≤ {u_max:g} V"), (-u_max, BOUND_COLOR, "")],
+            (0, c.duration_s), (-1.3 * u_max, 2.4 * u_max), "input u(t), after the limit", "t (s)", f"u ({u_unit})",
+            lines=in_lines, hlines=[(u_max, BOUND_COLOR, f"|u| ≤ {u_max:g} {u_unit}"), (-u_max, BOUND_COLOR, "")],
             id="pid-input-chart").svg()
         self.table.content = (
             '<table id="pid-table" style="font-size:12px;text-align:right"><tr><th></th><th>overshoot</th>'
-            "<th>rise 10–90 % (s)</th><th>settling ±2 % (s)</th><th>steady-state error (rad)</th>"
+            "<th>rise 10–90 % (s)</th><th>settling ±2 % (s)</th>"
+            f"<th>steady-state error ({unit})</th>"
             "<th>at the limit (s)</th><th>gain margin (dB)</th><th>phase margin (°)</th></tr>" + "".join(rows)
             + "</table>")
         if analysis is not None:
             num, den = analysis["num"], analysis["den"]
             self.formula.content = (
-                f'<div id="pid-formula" style="font-size:12px">G(s) = φ(s)/u(s) = {num[-1]:.4g} / (s² + '
-                f"{den[1]:.4g} s + {den[2]:.4g}) around hanging down (python-control); C(s) = K_p + K_i/s + "
-                f"K_d s/(τ_f s + 1), τ_f = {c.derivative_filter:g} s, the derivative on φ only. Margins of "
-                "L = C G; none: never crossed.</div>")
+                f'<div id="pid-formula" style="font-size:12px">G(s) = {y}(s)/u(s) = {polynomial(num)} / '
+                f"({polynomial(den)}) around rest (python-control); C(s) = K_p + K_i/s + "
+                f"K_d s/(τ_f s + 1), τ_f = {c.derivative_filter:g} s, the derivative on {y} only. Margins of "
+                "L = C G; –: never crossed.</div>")
         else:
             self.formula.content = '<div id="pid-formula" style="font-size:12px">python-control: computing…</div>'
         self.drawn = f"run {run.recording.parent.name.rsplit('-', 1)[-1]} · {len(self.responses)} responses"
