@@ -50,7 +50,7 @@ def test_the_wheel_installed_outside_the_checkout_runs_a_lesson_and_loads_every_
     from lab.systems import PLANTS
 
     animated = [name for name, cls in PLANTS.items() if cls.mujoco is not None]  # every MJCF ships in the wheel
-    assert models.returncode == 0 and int(models.stdout) == len(animated) == 6, models.stderr
+    assert models.returncode == 0 and int(models.stdout) == len(animated) == 8, models.stderr
     run = lab("-m", "lab", "run", "cleaning-robot-q-iteration", "--out", str(work / "run"), "--quiet")
     assert run.returncode == 0, run.stderr
     summary = json.loads((work / "run" / "summary.json").read_text())

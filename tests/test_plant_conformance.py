@@ -108,6 +108,12 @@ def test_the_mujoco_model_steps_like_the_numpy_model(plant, rng):
         pytest.skip(f"{plant.name} has no MuJoCo model")
     sim = MujocoPlant(plant)
     width = plant.x_high - plant.x_low
+    if not plant.mujoco_steps:  # a scene of the numpy model's states: its free response to the model's 3 digits
+        for _ in range(20):
+            x = plant.upright + 0.05 * width * rng.uniform(-1, 1, len(width))
+            sim.set_state(x)
+            np.testing.assert_allclose(sim.step(plant.u_eq), plant.step(x[None], plant.u_eq[None])[0], atol=1e-3)
+        return
     span = 0.05 * (plant.u_high - plant.u_low)
     for _ in range(20):
         x = plant.upright + 0.05 * width * rng.uniform(-1, 1, len(width))

@@ -87,7 +87,7 @@ class PIDExperiment(Experiment):
             yield Iterate(k=i + 1, delta=0.0, label=name, trajectory=self.response.x[i], diagnostics=self.figures(i))
 
     def done(self, it: Iterate) -> bool:
-        return it.k >= len(self.rows)
+        return it.k >= min(len(self.rows), self.config.algorithm.max_iter)
 
     def plant_tf(self):
         """G(s) = y(s)/u(s) of the linearization at rest (python-control)."""

@@ -45,7 +45,8 @@ class MujocoPlant:
         return b.from_joints(np.array(q + v, float))
 
     def step(self, u) -> np.ndarray:
-        """Hold u for one sampling period and return the new state."""
+        """Hold u for one sampling period and return the new state (MuJoCo's physics: for a plant whose MJCF only
+        shows its states, `mujoco_steps = False`, this is not the lab's model)."""
         u = np.asarray(u, float).ravel()
         for i, act in enumerate(self.binding.actuators):
             self.data.actuator(act).ctrl[0] = u[i]

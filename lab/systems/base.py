@@ -50,6 +50,7 @@ class Plant:
     linear = False  # x_{k+1} = A x_k + B u_k exactly (the LQR learners' plants)
     linearizable = False  # `linearize` gives the Jacobians at `upright`
     mujoco: Binding | None = None  # the MJCF's joints and actuators, for plants the page animates
+    mujoco_steps = True  # MuJoCo's physics is the numpy model's (else the MJCF only shows the numpy model's states)
     roa_axes: tuple[int, int] = (0, 1)  # the two states of the maps and region-of-attraction slices
     roa_half_width: tuple[float, float] | None = None  # slice around `upright` (None = the whole state box)
     scene_scale = 10.0  # MuJoCo model units per scene unit

@@ -74,6 +74,7 @@ class OscillatingMasses(DiscreteLinear):
     roa_axes = (0, 2)  # the maps show the two positions
     mujoco = Binding(positions=("slide_1", "slide_2"), velocities=("slide_1", "slide_2"), actuators=("force",),
                       order=(0, 2, 1, 3))
+    mujoco_steps = False  # do-mpc's B is no force on the MJCF's chain: the scene shows the numpy model's states
     scene_scale = 0.2  # the 6-m track drawn 1.2 wide, beside the unit-square maps
 
     def model(self, stiffness: float = 1.0, mass: float = 1.0) -> tuple[np.ndarray, np.ndarray]:

@@ -242,7 +242,8 @@ class Chart:
 
     def _legend(self) -> list[str]:
         drawn = [ln for ln in self.lines if ln.label and np.isfinite(np.asarray(ln.y, float)).any()]  # (no data: none)
-        items = [(ln.color, ln.label) for ln in drawn] + [(m.color, m.label) for m in self.markers if m.label]
+        items = list(dict.fromkeys([(ln.color, ln.label) for ln in drawn]  # a series in pieces: one entry
+                                   + [(m.color, m.label) for m in self.markers if m.label]))
         if len(items) == 1 and not self.markers and drawn[0].label == self.ylabel:
             return []  # one series named by its axis: no legend over the data
         out: list[str] = []

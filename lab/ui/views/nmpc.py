@@ -70,23 +70,24 @@ class NMPCView(View):
         c, p = run.config.nmpc, self.system
         xs = np.array([s[1] for s in self.steps]) if self.steps else np.empty((0, 2))
         t = c.period * np.arange(len(xs))
-        lines = [svg.Line(a, w, REALIZED_COLOR, "" if i else "realized", width=2.4)
-                 for i, (a, w) in enumerate(unwrapped_parts(xs[:, 0], xs[:, 1]))]
+        lines = [svg.Line(a, w, REALIZED_COLOR, "realized", width=2.4) for a, w in unwrapped_parts(xs[:, 0], xs[:, 1])]
+        markers = []
         if self.steps:
             plan = np.array(self.steps[-1][6], float)
             plan[:, 0] = (plan[:, 0] + np.pi) % (2 * np.pi) - np.pi  # drawn wrapped, as the realized angle
             label = f"plan at period {self.steps[-1][0]} (N = {c.horizon})"
-            lines += [svg.Line(a, w, PLAN_COLOR, "" if i else label, "5 3", 1.8)
-                      for i, (a, w) in enumerate(unwrapped_parts(plan[:, 0], plan[:, 1]))]
+            if np.ptp(plan[:, 0]) < 0.02 * 2 * np.pi and np.ptp(plan[:, 1]) < 0.02 * 65:  # a plan to stay put
+                markers.append(svg.Marker(float(plan[-1, 0]), float(plan[-1, 1]), PLAN_COLOR, f"{label}: stay"))
+            else:
+                lines += [svg.Line(a, w, PLAN_COLOR, label, "5 3", 1.8) for a, w in unwrapped_parts(*plan.T)]
         self.phase.content = svg.Chart(
             (-np.pi, np.pi), (-25.0, 40.0), "phase plane: realized (solid) and the current plan (dashed)",
-            "α (rad), 0 = up", "α̇ (rad/s)", lines=lines, vlines=[(0.3, GOAL_COLOR, "|α| ≤ 0.3: up"),
+            "α (rad), 0 = up", "α̇ (rad/s)", lines=lines, markers=markers, vlines=[(0.3, GOAL_COLOR, "|α| ≤ 0.3: up"),
                                                                (-0.3, GOAL_COLOR, "")], id="nmpc-phase-chart").svg()
         duration = max(c.duration_s, c.period)
         self.angle.content = svg.Chart(
             (0, duration), (-np.pi, 1.8 * np.pi), "angle α(t)", "t (s)", "α (rad)",
-            lines=[svg.Line(tt, a, REALIZED_COLOR, "" if i else "α", width=2.0)
-                   for i, (a, tt) in enumerate(unwrapped_parts(xs[:, 0], t))],
+            lines=[svg.Line(tt, a, REALIZED_COLOR, "α", width=2.0) for a, tt in unwrapped_parts(xs[:, 0], t)],
             hlines=[(0.0, GOAL_COLOR, "up")], id="nmpc-angle-chart").svg()
         u_max = float(p.u_high[0])
         u = np.array([s[2] for s in self.steps])
