@@ -35,6 +35,8 @@ def test_mpc_page_steps_one_qp_at_a_time_and_draws_plan_realized_path_and_maps(o
     assert page.locator("#mpc-table").inner_text().count("0") >= 2  # no violation, no infeasible step
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "page-mpc.png"))
+    page.get_by_role("button", name="Play").click()  # the tab as the next test expects it
+    wait_until(lambda: session.playing, what="play")
 
 
 RL_LESSON = "oscillating-masses-rl-mpc"
@@ -100,8 +102,9 @@ def test_nmpc_page_draws_the_swing_up_its_plan_and_the_solver(own_tab):
     wait_until(lambda: getattr(session.run, "lesson_id", None) == NMPC_LESSON, what="the lesson's run")
     choose(page, "speed (iterations/s)", "1")  # slower than the lesson's 5 a second: the pause lands mid-swing
     wait_until(lambda: session.run.last is not None, timeout=120, what="the first NMPC period")
-    page.get_by_role("button", name="Pause").click()
-    wait_until(lambda: not session.playing, what="pause")
+    if session.playing:  # (a test before may have left the tab paused)
+        page.get_by_role("button", name="Pause").click()
+        wait_until(lambda: not session.playing, what="pause")
     k = session.run.last.k
     page.get_by_role("button", name="Step").click()
     wait_until(lambda: session.run.last.k == k + 1, what="one more NMPC period")
