@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from lab.algorithms import lqr, nmpc
+from lab.algorithms import lqr
 from lab.experiments import make_experiment
 from lab.lessons import resolve
 from lab.systems.linear import zero_order_hold
@@ -51,7 +51,7 @@ def test_near_the_top_the_first_input_is_the_terminal_lqrs():
     K = lqr.dlqr(A_f, B_f, controller.period * controller.Q, controller.period * controller.R)[0]
     for x0 in ([1e-3, 0.0], [0.0, 2e-3], [-1e-3, 1e-3]):
         controller.plan = None
-        u = controller.solve(np.array(x0))["u"]
+        u = controller.solve(np.array(x0)).u
         np.testing.assert_allclose(u, -K @ np.array(x0), rtol=2e-3, atol=1e-9)
 
 
@@ -64,9 +64,9 @@ def test_warm_starting_saves_ipopt_iterations():
             if not warm:
                 controller.plan = None
             sol = controller.solve(x)
-            total += sol["iterations"]
+            total += sol.iterations
             for _ in range(e.hold):
-                x = e.system.step(x[None], sol["u"][None])[0]
+                x = e.system.step(x[None], sol.u[None])[0]
         return total
 
     assert iterations(True) < 0.8 * iterations(False)
@@ -96,7 +96,6 @@ def test_half_a_second_of_horizon_swings_up_with_the_lqr_terminal_cost_and_not_w
 def test_a_period_off_the_plants_sampling_is_refused():
     with pytest.raises(ValueError, match="nmpc.period: must be a multiple of pendulum's sampling time"):
         resolve(LESSON).experiment_config({"nmpc.period": 0.013})
-    assert nmpc.NMPC  # the module imports without CasADi; only building an NMPC loads it
 
 
 def test_without_casadi_the_run_stops_with_the_install_line(monkeypatch):

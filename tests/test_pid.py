@@ -55,7 +55,7 @@ def test_without_saturation_the_three_anti_windups_are_one_controller():
 def test_python_controls_plant_and_margins_match_the_parameters():
     """G(s) = K/(RJ) / (s² + (b + K²/R)/J s + mgl/J); the PID loop's phase margin from |L(jω_c)| = 1 by hand."""
     e = experiment()
-    a, p = e.analysis(), PLANTS["pendulum"]()
+    a, p = e.analysis, PLANTS["pendulum"]()
     np.testing.assert_allclose(a["num"], [p.K / (p.R * p.J)], rtol=1e-12)
     np.testing.assert_allclose(a["den"], [1.0, (p.b + p.K**2 / p.R) / p.J, p.m * p.g * p.l / p.J], rtol=1e-12)
     c = e.config.pid
@@ -71,7 +71,7 @@ def test_python_controls_plant_and_margins_match_the_parameters():
 
 def test_the_simulated_pid_follows_the_linear_response_below_the_limit():
     e = experiment(setpoint=0.05)
-    linear = e.analysis()["rows"][2]["linear_y"]
+    linear = e.analysis["rows"][2]["linear_y"]
     assert np.abs(e.response.u[2]).max() < 3
     assert np.abs(e.response.y[2] - linear).max() < 0.05 * 0.05  # within 5 % of the step (a 5-ms sampled PID)
 
@@ -114,7 +114,7 @@ def test_on_the_cart_pd_leaves_d_over_kp_under_a_load_and_pid_removes_it():
 
 def test_on_the_cart_p_alone_has_no_phase_margin_and_pid_damps_it():
     e = cart()
-    a = e.analysis()
+    a = e.analysis
     assert a["num"] == [1.0] and a["den"] == [1.0, 0.0, 0.0]  # 1/(m s²), m = 1 kg
     rows = {r["controller"]: r for r in a["rows"]}
     assert abs(rows["P"]["phase_margin_deg"]) < 1e-6  # the phase of 1/s² is −180° everywhere

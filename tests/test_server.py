@@ -11,10 +11,23 @@ from browser import free_port
 from lab.ui.app import LabApp, PortInUse
 
 
+def listening_addresses(port: int) -> set[str]:
+    """The local addresses (hex, as the kernel writes them) of every socket listening on the port."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in open(table).read().splitlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, hex_port = local.split(":")
+            if state == "0A" and int(hex_port, 16) == port:  # 0A: LISTEN
+                found.add(address)
+    return found
+
+
 def test_binds_loopback_by_default_and_refuses_a_busy_port(tmp_path):
     app = LabApp(port=free_port(), runs_dir=tmp_path)
     try:
         assert app.url == f"http://127.0.0.1:{app.port}"
+        assert listening_addresses(app.port) == {"0100007F"}  # 127.0.0.1 only: no 0.0.0.0, no other interface
         with socket.create_connection(("127.0.0.1", app.port), timeout=5):
             pass
         with pytest.raises(PortInUse, match=f"port {app.port} on 127.0.0.1 is already in use"):

@@ -143,6 +143,11 @@ def test_fifty_headless_runs_in_one_process_leave_threads_and_files_flat(tmp_pat
         "pendulum-q-learning": {"algorithm.max_iter": 3, "online.episode_s": 0.5},
         "acrobot-reward-design": {"algorithm.name": "energy_swing_up", "evaluation.duration_s": 1.0},
         "rosenbrock-approximation": {"algorithm.compare": ["tabular", "rbf"]},
+        "double-integrator-mpc-vs-lqr": {"mpc.steps": 3},  # OSQP solvers
+        "oscillating-masses-rl-mpc": {"rl_mpc.iterations": 1, "rl_mpc.episodes": 3, "rl_mpc.trials": 2,
+                                      "rl_mpc.episode_steps": 5},
+        "pendulum-nmpc-swing-up": {"nmpc.duration_s": 0.15},  # CasADi's problem and IPOPT, built each run
+        "pid-tuning": {"pid.duration_s": 0.5},  # python-control
     }
     configs = [(name, resolve(name).experiment_config(o)) for name, o in short.items()]
     for name, config in configs:  # warm up each layout

@@ -36,6 +36,7 @@ class Solution:
     feasible: bool
     status: str
     iterations: int
+    seconds: float = 0.0  # the solver's wall time
 
 
 @dataclass(eq=False)
@@ -147,6 +148,18 @@ def violations(x: np.ndarray, u: np.ndarray, x_low, x_high, u_low, u_high, tol: 
     bad_x = ((x[1:] < np.asarray(x_low) - tol) | (x[1:] > np.asarray(x_high) + tol)).any(axis=1)
     bad_u = ((u < np.asarray(u_low) - tol) | (u > np.asarray(u_high) + tol)).any(axis=1)
     return int((bad_x | bad_u).sum())
+
+
+def loop_figures(x: np.ndarray, u: np.ndarray, Q: np.ndarray, R: np.ndarray, x_low, x_high, u_low, u_high,
+                 infeasible: int) -> dict:
+    """What summary.json's `mpc` block says of a closed loop, states x (T + 1, n) and inputs u (T, m): steps out of
+    the boxes (`violations`), infeasible steps, max |u|, the realized cost Σ_{k<T} x_kᵀQx_k + u_kᵀRu_k (None if
+    the loop diverged) and the final state."""
+    finite = np.isfinite(x).all() and np.isfinite(u).all()
+    cost = float(np.einsum("ki,ij,kj->", x[:-1], Q, x[:-1]) + np.einsum("ki,ij,kj->", u, R, u)) if finite else None
+    return {"constraint_violations": violations(x, u, x_low, x_high, u_low, u_high),
+            "infeasible_steps": int(infeasible), "max_abs_u": float(np.abs(u).max()) if len(u) else 0.0,
+            "cost": cost, "final_state": [float(v) for v in x[-1]]}
 
 
 def receding_horizon(mpc: MPC, step, x0, steps: int) -> Iterator[Iterate]:

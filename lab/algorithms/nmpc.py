@@ -26,6 +26,7 @@ import numpy as np
 
 from lab.algorithms import lqr
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.mpc import Solution
 
 
 @dataclass(eq=False)
@@ -106,7 +107,7 @@ class NMPC:
         A, B = self.linearization()
         return lqr.dlqr(A, B, self.period * self.Q, self.period * self.R)[1]
 
-    def solve(self, x0) -> dict:
+    def solve(self, x0) -> Solution:
         """u_0* from x̂ = x0, the plan, IPOPT's verdict, iterations and wall time."""
         x0 = np.asarray(x0, float)
         opti = self.opti
@@ -130,9 +131,9 @@ class NMPC:
         X = np.asarray(sol.value(self.X), float).reshape(self.n, self.N + 1)
         U = np.asarray(sol.value(self.U), float).reshape(self.m, self.N)
         self.plan = (X, U)
-        iterations = int(opti.stats()["iter_count"])
-        return {"u": np.clip(U[:, 0], self.u_low, self.u_high), "X": X.T, "success": success,
-                "iterations": iterations, "seconds": seconds}
+        stats = opti.stats()
+        return Solution(np.clip(U[:, 0], self.u_low, self.u_high), X.T, U.T, success, str(stats["return_status"]),
+                        int(stats["iter_count"]), seconds)
 
 
 def receding_horizon(nmpc: NMPC, step: Callable[[np.ndarray, np.ndarray], np.ndarray], x0, periods: int,
@@ -144,16 +145,16 @@ def receding_horizon(nmpc: NMPC, step: Callable[[np.ndarray, np.ndarray], np.nda
     target = nmpc.target_x
     for k in range(periods):
         sol = nmpc.solve(x)
-        u, x_next = sol["u"], x
+        u, x_next = sol.u, x
         for _ in range(hold):
             x_next = step(x_next[None], u[None])[0]
         d = x_next - target
         for i in nmpc.angles:
             d[i] = (d[i] + np.pi) % (2 * np.pi) - np.pi
         yield Iterate(k=k + 1, delta=float(np.abs(d).max()),
-                      diagnostics={"success": sol["success"], "ipopt_iterations": sol["iterations"],
-                                   "solve_ms": 1e3 * sol["seconds"],
+                      diagnostics={"success": sol.feasible, "ipopt_iterations": sol.iterations,
+                                   "solve_ms": 1e3 * sol.seconds,
                                    **{f"x{i}": float(v) for i, v in enumerate(x)},
                                    **{f"u{i}": float(v) for i, v in enumerate(u)}},
-                      trajectory=sol["X"])
+                      trajectory=sol.x_pred)
         x = x_next

@@ -63,12 +63,12 @@ def _mpc_policy_map(exp):
 
 def _rl_mpc_baselines(exp):
     """The nominal MPCs' scores and closed loops (OSQP at every step, lab/experiments/rl_mpc.py)."""
-    return exp.baselines()
+    return exp.baselines
 
 
 def _pid_analysis(exp):
     """python-control's transfer functions, margins and linear responses of the PID loops (lab/experiments/pid.py)."""
-    return exp.analysis()
+    return exp.analysis
 
 
 EXTRAS = {"reference_return": _reference_return, "exact_reference": _exact_reference,

@@ -75,13 +75,8 @@ class MPCExperiment(Experiment):
 
     def figures(self, x: np.ndarray, u: np.ndarray, infeasible: int) -> dict:
         """What summary.json's `mpc` block says of one controller's closed loop."""
-        Q, R = self.weights
         u_max, x_max = self.bounds
-        finite = np.isfinite(x).all() and np.isfinite(u).all()
-        cost = float(np.einsum("ki,ij,kj->", x[:-1], Q, x[:-1]) + np.einsum("ki,ij,kj->", u, R, u)) if finite else None
-        return {"constraint_violations": mpc.violations(x, u, -x_max, x_max, -u_max, u_max),
-                "infeasible_steps": int(infeasible), "max_abs_u": float(np.abs(u).max()) if len(u) else 0.0,
-                "cost": cost, "final_state": [float(v) for v in x[-1]]}
+        return mpc.loop_figures(x, u, *self.weights, -x_max, x_max, -u_max, u_max, infeasible)
 
     def policy_map(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """MPC's first input u₀*(x) over the state box (NaN where its QP is infeasible: explicit MPC's regions, in

@@ -8,7 +8,7 @@ symbols), integrated by RK4 over each control period; the closed loop runs on th
 iterations and time per solve, the largest input and the realized cost.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -24,6 +24,7 @@ UP_BOX = (0.3, 3.0)  # "up": |α| ≤ 0.3 rad and |α̇| ≤ 3 rad/s (the swing-
 @dataclass(eq=False)
 class NMPCExperiment(Experiment):
     layout = "lqr"
+    terminal_weight: np.ndarray | None = field(default=None, init=False)  # the run's NMPC's P, once it is built
 
     @property
     def hold(self) -> int:
@@ -53,8 +54,10 @@ class NMPCExperiment(Experiment):
 
     def receding_horizon(self):
         """The closed loop's periods; the problem is built at the first (a missing CasADi is the run's error)."""
-        yield from nmpc.receding_horizon(self.controller(), self.system.step, self.config.evaluation.initial_state,
-                                     self.periods(), self.hold)
+        controller = self.controller()
+        self.terminal_weight = controller.P
+        yield from nmpc.receding_horizon(controller, self.system.step, self.config.evaluation.initial_state,
+                                         self.periods(), self.hold)
 
     def done(self, it: Iterate) -> bool:
         return it.k >= min(self.periods(), self.config.algorithm.max_iter)
@@ -95,5 +98,4 @@ class NMPCExperiment(Experiment):
                         "terminal": c.terminal}}
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
-        P = self.controller().P if self.config.nmpc.terminal == "lqr" else None
-        return {} if P is None else {"P": P}
+        return {} if self.terminal_weight is None else {"P": self.terminal_weight}

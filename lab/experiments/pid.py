@@ -96,10 +96,12 @@ class PIDExperiment(Experiment):
         A, B = self.system.linearize(np.array(self.loop.rest))
         return control.ss2tf(A, B, [[1.0, 0.0]], [[0.0]])
 
+    @cached_property
     def analysis(self) -> dict:
         """python-control's view of each loop, linear around the rest state: L = C G with
         C(s) = K_p + K_i/s + K_d s/(τ_f s + 1), its margins, and the linear responses of y to the step and the load
-        (the derivative acts on the output only, as in the simulation)."""
+        (the derivative acts on the output only, as in the simulation). Once per run: the page's extra and the
+        summary share it."""
         import control
 
         c = self.config.pid
@@ -124,7 +126,7 @@ class PIDExperiment(Experiment):
         return out
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
-        c, linear = self.config.pid, self.analysis()
+        c, linear = self.config.pid, self.analysis
         rows = []
         for i, ((name, kp, ki, kd, mode), lin) in enumerate(zip(self.rows, linear["rows"])):
             rows.append({"controller": name, "kp": kp, "ki": ki, "kd": kd, "anti_windup": mode, **self.figures(i),

@@ -102,9 +102,10 @@ class RLMPCExperiment(Experiment):
                                p.u_low, p.u_high)
         return x[0], u[0]
 
+    @cached_property
     def baselines(self) -> dict[str, dict]:
         """The nominal controllers, each scored: name → {mean_return, x, u, infeasible} (x, u from the lesson's
-        start)."""
+        start). Once per run: the page's extra and the summary share it."""
         rows = {}
         for name, controller in self.nominal_controllers().items():
             mean_return, x, u = self.scores(rows_policy(controller))
@@ -115,11 +116,8 @@ class RLMPCExperiment(Experiment):
     def figures(self, x: np.ndarray, u: np.ndarray, infeasible: int, mean_return: float) -> dict:
         """What summary.json's `mpc` block says of one controller."""
         (Q, R), p = self.weights, self.system
-        cost = float(np.einsum("ki,ij,kj->", x[:-1], Q, x[:-1]) + R * float((u**2).sum()))
-        return {"mean_return": mean_return, "constraint_violations":
-                mpc.violations(x, u, p.x_low, p.x_high, p.u_low, p.u_high),
-                "infeasible_steps": infeasible, "max_abs_u": float(np.abs(u).max()), "cost": cost,
-                "final_state": [float(v) for v in x[-1]]}
+        return {"mean_return": mean_return,
+                **mpc.loop_figures(x, u, Q, R * np.eye(1), p.x_low, p.x_high, p.u_low, p.u_high, infeasible)}
 
     def value_slice(self, it: Iterate) -> tuple[np.ndarray, np.ndarray]:
         """V_θ on the positions' plane (velocities 0) over the starts' square ±1.5 w: (axes' values, V (41, 41))."""
@@ -134,7 +132,7 @@ class RLMPCExperiment(Experiment):
         mean_return, x, u = self.scores(self.controller(it))
         learned = self.figures(x, u, 0, mean_return)
         rows = [{"controller": LEARNED, **learned}]
-        for name, b in self.baselines().items():
+        for name, b in self.baselines.items():
             rows.append({"controller": name, **self.figures(b["x"], b["u"], b["infeasible"], b["mean_return"])})
         c = self.config.rl_mpc
         rec.log_document("mpc/comparison", it.k, "\n".join(f"{r['controller']}: mean return {r['mean_return']:.2f}"

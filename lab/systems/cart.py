@@ -27,10 +27,12 @@ m_c = 1.0 kg, Ts = 0.02 s (the cart-pole's).
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from lab.systems.base import Binding, Plant
+from lab.systems.linear import zero_order_hold
 from lab.systems.rewards import quadratic_reward
 
 
@@ -60,14 +62,19 @@ class Cart(Plant):
     def u_high(self) -> np.ndarray:
         return np.array([self.max_force])
 
-    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The exact zero-order hold of m_c ẍ = F over Ts, F clipped to ±max_force, for rows of x and u."""
-        a = np.clip(u[:, 0], -self.max_force, self.max_force) / self.m_c
-        return np.column_stack([x[:, 0] + self.dt * x[:, 1] + 0.5 * self.dt**2 * a, x[:, 1] + self.dt * a])
-
     def linearize(self, x0=None, u0=None) -> tuple[np.ndarray, np.ndarray]:
         """Continuous-time A, B (the plant is linear)."""
         return np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0 / self.m_c]])
+
+    @cached_property
+    def sampled(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A_d, B_d), the zero-order hold over Ts."""
+        return zero_order_hold(*self.linearize(), self.dt)
+
+    def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """x_{k+1} = A_d x_k + B_d F_k for rows of x and u, F clipped to ±max_force."""
+        A_d, B_d = self.sampled
+        return x @ A_d.T + np.clip(u, -self.max_force, self.max_force) @ B_d.T
 
     def reward(self, kind: str, q=(1.0, 0.1), r=0.01):
         if kind != "quadratic":

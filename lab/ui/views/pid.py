@@ -138,9 +138,11 @@ class PIDView(View):
         if analysis is not None:
             out_lines.append(svg.Line(t, analysis["rows"][2]["linear_y"], LINEAR_COLOR,
                                       "PID, linear (python-control: no limit)", "2 3", 1.6))
-        span = max(abs(c.setpoint), 0.05)
+        drawn = np.concatenate([[0.0, c.setpoint], *(line.y for line in out_lines)])
+        lo, hi = float(np.nanmin(drawn)), float(np.nanmax(drawn))
+        span = max(hi - lo, 0.05)  # the data, and room above them for the legend's two rows
         self.output_chart.content = svg.Chart(
-            (0, c.duration_s), (min(0.0, c.setpoint) - 0.6 * span, max(0.0, c.setpoint) + 1.4 * span),
+            (0, c.duration_s), (lo - 0.05 * span, hi + 0.45 * span),
             f"step response: {y} from 0 to {c.setpoint:g} {unit} at t = 0"
             + (f", load {c.disturbance:g} {u_unit}" if c.disturbance else ""),
             "t (s)", f"{y} ({unit})", lines=out_lines,

@@ -14,6 +14,7 @@ from lab.ui.views.base import CAPTION_Y, ORDER, AnimatedPlantView
 from lab.ui.views.html import legend_html
 
 LEARNED_COLOR, TRAINING_COLOR = "#1f4fb0", "#9bb7e8"
+LOOPS_KEPT = 32  # closed loops remembered (starts × controllers × fits)
 NOMINAL_COLORS = ("#d35400", "#8e44ad", "#27ae60")  # N on its model, 1 on its model, N on the true model
 
 
@@ -36,6 +37,7 @@ class RLMPCView(AnimatedPlantView):
         self.caption("/captions/policy", "RL + MPC N = 1: u(x)", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
         self.baselines_of, self.replay, self.replay_at, self.replay_key = None, None, 0, None
         self.curve_key = None
+        self.loop_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     @staticmethod
     def _names(config) -> list[str]:
@@ -138,14 +140,23 @@ class RLMPCView(AnimatedPlantView):
 
     def _loop_of(self, run, name: str) -> tuple[np.ndarray, np.ndarray] | None:
         """The closed loop of a controller from the View's start (the lesson's start: the worker's, for the nominal
-        ones); None until the run has an iterate."""
+        ones); None until the run has an iterate. Each is computed once per run, start and fit: another start
+        costs the nominal MPCs one QP a step here, once."""
         exp = run.exp
-        if name == LEARNED:
-            return None if run.last is None else exp.closed_loop(exp.controller(self.shown_iterate(run)), self.start)
-        baselines = run.extras.get("rl_mpc_baselines")
-        if baselines is not None and np.allclose(self.start, run.config.evaluation.initial_state):
-            return baselines[name]["x"], baselines[name]["u"]
-        return exp.closed_loop(rows_policy(exp.nominal_controllers()[name]), self.start)
+        if name == LEARNED and run.last is None:
+            return None
+        key = (id(run), name, tuple(self.start), self.shown_iterate(run).k if name == LEARNED else None)
+        if key not in self.loop_cache:
+            baselines = run.extras.get("rl_mpc_baselines")
+            if name == LEARNED:
+                loop = exp.closed_loop(exp.controller(self.shown_iterate(run)), self.start)
+            elif baselines is not None and np.allclose(self.start, run.config.evaluation.initial_state):
+                loop = baselines[name]["x"], baselines[name]["u"]
+            else:
+                loop = exp.closed_loop(rows_policy(exp.nominal_controllers()[name]), self.start)
+            kept = [(k, v) for k, v in self.loop_cache.items() if k[0] == id(run)][-(LOOPS_KEPT - 1):]
+            self.loop_cache = dict(kept + [(key, loop)])  # this run's latest few
+        return self.loop_cache[key]
 
     def _draw_tables(self, run) -> None:
         """‖x_t‖∞ of every controller from the View's start, and the comparison table."""
