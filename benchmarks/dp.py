@@ -3,12 +3,20 @@
     python benchmarks/dp.py [--repeat 5] [--peers]
 
 Rows (the problem of shared/reference/peers.md: DC-motor pendulum, γ = 0.98, Ts = 0.005 s):
-- fuzzy Q-iteration to a change ≤ 1e-5 on 41×21×5 and 201×101×5 (wall time, sweeps, per sweep);
-- the straightforward Python baseline measured here: scipy.sparse CSR @ dense + numpy max;
+- fuzzy Q-iteration to a change ≤ 1e-5 on 41×21×5 and 201×101×5 (wall time with the transition model, sweeps,
+  per sweep): the lab's compiled sweeps (lab/compiled/dp.py, several per call, the weights recomputed from the
+  grid's fractions) and its readable sweep (Φ' stored as CSR, scipy's mat-vec), which give the same θ bit for bit;
+- the straightforward Python baseline measured here: one CSR matrix per action @ V + numpy max;
 - LSPI on 7500 uniform transitions, Gaussian RBF 11×11, 3 actions (features, per iteration, iterations);
 - the plain dense-numpy LSPI baseline measured here.
 With --peers, Drake's FittedValueIteration and MushroomRL's LSPI run in their own virtual
 environments (benchmarks/peers/); without it their figures are quoted from peers.md.
+
+The physical limit a sweep is compared with: each (state, action) row reads its cell's 4 values of V at
+scattered addresses plus its own 3 numbers (the cell, 2 fractions) and R, θ: about 9 loads, and this machine's
+cores issue at most 3 loads a cycle, so a row costs at least 3 cycles (1.2 ns at 2.45 GHz) before any arithmetic.
+The figure printed as "floor" is that bound for the sweeps run; LLVM does not vectorize the scattered reads here
+(AVX2 gathers issue the same loads), so the kernels run scalar.
 """
 
 import argparse
@@ -38,10 +46,15 @@ def pendulum_problem(actions):
     return Problem(p, p.reward("quadratic"), 0.98, actions)
 
 
-def lab_fuzzy(shape, tol=1e-5):
+CLOCK_HZ = 2.45e9  # this kind of machine's nominal clock (lscpu's BogoMIPS / 2)
+FLOOR_CYCLES_PER_ROW = 3
+TARGETS = {(41, 21): 5e-3, (201, 101): 0.25}  # issue 19
+
+
+def lab_fuzzy(shape, tol=1e-5, compiled=True):
     problem = pendulum_problem(ACTIONS5)
     basis = Interpolation(Grid(problem.system.x_low, problem.system.x_high, shape))
-    for it in fuzzy_q_iteration.run(problem, basis):
+    for it in fuzzy_q_iteration.run(problem, basis, tol=tol, compiled=compiled):
         if it.delta <= tol:
             return it.k
 
@@ -132,11 +145,17 @@ def main():
         source = "measured now"
 
     print(f"fuzzy Q-iteration, pendulum, 5 actions, γ = 0.98, to ||Δθ||∞ ≤ 1e-5 (best of {args.repeat})")
+    lab_fuzzy((5, 5))  # numba's start-up and the kernels' cache load, once per process (lab.compiled.STARTUP_S)
     for shape, drake_key, rep in (((41, 21), "drake_41", args.repeat), ((201, 101), "drake_201", max(1, args.repeat // 2))):
         t, sweeps = best_of(lambda: lab_fuzzy(shape), rep)
+        t_readable, _ = best_of(lambda: lab_fuzzy(shape, compiled=False), rep)
         t_plain, sweeps_plain = best_of(lambda: straightforward_fuzzy(shape), rep)
+        rows = 5 * shape[0] * shape[1]
+        floor = sweeps * rows * FLOOR_CYCLES_PER_ROW / CLOCK_HZ
         label = "×".join(map(str, shape))
-        print(f"  {label:8s} lab {t * 1e3:8.1f} ms  {sweeps} sweeps  {t / sweeps * 1e6:6.1f} µs/sweep")
+        print(f"  {label:8s} lab, compiled {t * 1e3:8.1f} ms  {sweeps} sweeps  {t / sweeps * 1e6:6.1f} µs/sweep "
+              f"({t / sweeps / rows * 1e9:.1f} ns a row; floor {floor * 1e3:.1f} ms; target {TARGETS[shape] * 1e3:g} ms)")
+        print(f"  {'':8s} lab, readable sweep (CSR)  {t_readable * 1e3:8.1f} ms  ratio {t_readable / t:5.1f}×")
         print(f"  {'':8s} straightforward scipy {t_plain * 1e3:8.1f} ms ({sweeps_plain} sweeps)  ratio {t_plain / t:5.1f}×")
         print(f"  {'':8s} Drake FittedValueIteration {peers[drake_key]:.3f} s ({source})  ratio {peers[drake_key] / t:5.1f}×")
 

@@ -271,7 +271,8 @@ def _swing_up(exp, rng):
 
 register(Algorithm("q_iteration", DP, lambda e, rng: q_iteration.run(e.problem, e.basis), bases=("tabular",),
                    doc="Q-iteration on a finite MDP (the cleaning robot)"))
-register(Algorithm("fuzzy_q_iteration", DP, lambda e, rng: fuzzy_q_iteration.run(e.problem, e.basis),
+register(Algorithm("fuzzy_q_iteration", DP,
+                   lambda e, rng: fuzzy_q_iteration.run(e.problem, e.basis, tol=e.config.algorithm.tol),
                    bases=("interpolation",), needs=(NONLINEAR_PLANT,),
                    doc="fuzzy (interpolated) Q-iteration on a grid of triangular basis functions"))
 register(Algorithm("fitted_q_iteration", BATCH,

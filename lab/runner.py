@@ -6,6 +6,7 @@ browser session (paced, paused, stepped) drive the same code. `run_lesson` is th
 
 import platform
 import time
+from dataclasses import replace
 from functools import lru_cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -151,6 +152,8 @@ class Run:
         exp = self.exp
         if not exp.is_control or not (force or snapshot_schedule(it.k)):
             return
+        if it.theta is not None and it.theta.base is not None and it.theta.base.nbytes > it.theta.nbytes:
+            it = replace(it, theta=it.theta.copy())  # kept for a while: not as a view pinning a block of iterates
         exp.record_snapshot(self.recorder, it)
         self.history[-1].update(exp.compare_to_reference(self.recorder, it))
         self._unevaluated.append((self.history[-1], it))

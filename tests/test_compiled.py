@@ -141,6 +141,7 @@ def test_compiled_greedy_rollouts_agree_with_the_readable_ones(lesson_id, overri
     that differ only in the last digits."""
     exp = make_experiment(resolve(lesson_id).experiment_config(overrides))
     its = list(islice(exp.iterates(), 0, 6 * stride, stride))
+    exp.compiled_rollouts = True
     fast = exp.evaluate_iterates(its)
     exp.compiled_rollouts = False
     readable = exp.evaluate_iterates(its)

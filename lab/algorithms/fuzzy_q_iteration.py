@@ -16,7 +16,9 @@ from lab.approximators import Interpolation
 from lab.problem import Problem
 
 
-def run(problem: Problem, basis: Interpolation, theta0=None) -> Iterator[Iterate]:
+def run(problem: Problem, basis: Interpolation, theta0=None, tol: float = 0.0,
+        compiled: bool | None = None) -> Iterator[Iterate]:
+    """`q_iteration.run` on the interpolation basis (its compiled sweeps where they pay; see there)."""
     if not isinstance(basis, Interpolation):
         raise ValueError("fuzzy Q-iteration needs approximator.type = 'interpolation'")
-    yield from q_iteration.run(problem, basis, theta0)
+    yield from q_iteration.run(problem, basis, theta0, tol, compiled)

@@ -31,10 +31,27 @@ class Interpolation(GridBasis, LocalBasis):
 
     def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Indices (N, 2^d) of the corners of the cell holding each x, and their weights φ."""
-        i, t = self.grid.cell(np.atleast_2d(x))  # (N, d)
-        w = np.where(self._corners[None], t[:, None, :], 1.0 - t[:, None, :]).prod(axis=2)
-        cols = (i @ self._strides)[:, None] + self._corner_offsets  # the C-order flat index of each corner
-        return cols, w
+        base, t = self.cells(x)
+        return base[:, None] + self.corner_offsets, self.corner_weights(t)
+
+    def cells(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The C-order flat index (N,) of the lower corner of the cell holding each clipped x, and the fractions
+        t (N, d) of x inside that cell."""
+        i, t = self.grid.cell(np.atleast_2d(x))
+        return i @ self._strides, t
+
+    def corner_weights(self, t: np.ndarray) -> np.ndarray:
+        """φ of the 2^d corners (N, 2^d) at fractions t: ∏_d (t_d if the corner is upper along d else 1 − t_d),
+        the product taken over d in order, one axis at a time (no (N, 2^d, d) temporary)."""
+        w = np.ones((len(t), 1))
+        for t_d in t.T:
+            w = (w[:, :, None] * np.stack([1.0 - t_d, t_d], axis=1)[:, None, :]).reshape(len(t), -1)
+        return w
+
+    @property
+    def corner_offsets(self) -> np.ndarray:
+        """The corners' flat offsets (2^d,) from the lower one, in the order of `weights`' columns."""
+        return self._corner_offsets
 
     def weights_one(self, x) -> tuple:
         """`weights` of one state in plain Python (the online learners' inner loop)."""

@@ -17,6 +17,7 @@ from lab.algorithms.online import Environment
 from lab.approximators import BASES, Grid, QFunction
 from lab.approximators.linear import greedy, q_rows
 from lab.colors import action_colors, to_uint8
+from lab.compiled import pays
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 from lab.problem import Problem, Transitions
 from lab.systems.held import Held
@@ -99,7 +100,11 @@ class QExperiment(Experiment):
     def controller(self, it: Iterate):
         return self.policy(it.theta)
 
-    compiled_rollouts = True  # greedy rollouts compiled where the plant and basis allow (lab/compiled/online.py)
+    # Greedy rollouts compiled where the plant and basis allow (lab/compiled/online.py): True always, False never,
+    # None where they pay for numba's start-up. The readable ones cost about ROLLOUT_STEP_S a step plus
+    # ROLLOUT_ROW_S a step per rollout (numpy calls on all rows at once), the compiled ones COMPILED_ROW_S.
+    compiled_rollouts: bool | None = None
+    ROLLOUT_STEP_S, ROLLOUT_ROW_S, COMPILED_ROW_S = 1.4e-4, 1e-6, 3e-7
 
     @cached_property
     def compiled_plan(self):
@@ -114,15 +119,19 @@ class QExperiment(Experiment):
     def evaluate_iterates(self, its: list[Iterate], x0=None):
         """Greedy rollouts of the iterates, compiled when the plant and the basis have a compiled form: the same
         steps as the readable `rollouts`, agreeing to rounding (the Q-values' and the reward's sums in order)."""
-        plan = self.compiled_plan
-        if not self.compiled_rollouts or self.is_actor_critic or plan is None:
+        e = self.config.evaluation
+        steps = int(round(e.duration_s / self.system.dt))
+        compiled = self.compiled_rollouts
+        if compiled is None:
+            saving = steps * (self.ROLLOUT_STEP_S + (self.ROLLOUT_ROW_S - self.COMPILED_ROW_S) * len(its))
+            compiled = pays(saving)
+        if not compiled or self.is_actor_critic or self.compiled_plan is None:
             return super().evaluate_iterates(its, x0)
         from lab.compiled import online
         from lab.evaluation import judge
 
-        e = self.config.evaluation
+        plan = self.compiled_plan
         starts = np.tile(np.asarray(e.initial_state if x0 is None else x0, float), (len(its), 1))
-        steps = int(round(e.duration_s / self.system.dt))
         S, d = starts.shape
         x, u, r = np.empty((S, steps + 1, d)), np.empty((S, steps)), np.empty((S, steps))
         online.greedy_rollouts(np.stack([it.theta for it in its]), starts, steps, self.problem.actions[:, 0],
