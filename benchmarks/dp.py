@@ -13,8 +13,8 @@ With --peers, Drake's FittedValueIteration and MushroomRL's LSPI run in their ow
 environments (benchmarks/peers/); without it their figures are quoted from peers.md.
 
 The physical limit a sweep is compared with: each (state, action) row reads its cell's 4 values of V at
-scattered addresses plus its own 3 numbers (the cell, 2 fractions) and R, θ: about 9 loads, and this machine's
-cores issue at most 3 loads a cycle, so a row costs at least 3 cycles (1.2 ns at 2.45 GHz) before any arithmetic.
+scattered addresses plus its own 6 numbers (the cell, 4 weights, R) and θ: 11 loads, and this machine's cores
+issue at most 3 loads a cycle, so a row costs at least 11/3 cycles (1.5 ns at 2.45 GHz) before any arithmetic.
 The figure printed as "floor" is that bound for the sweeps run; LLVM does not vectorize the scattered reads here
 (AVX2 gathers issue the same loads), so the kernels run scalar.
 """
@@ -47,7 +47,7 @@ def pendulum_problem(actions):
 
 
 CLOCK_HZ = 2.45e9  # this kind of machine's nominal clock (lscpu's BogoMIPS / 2)
-FLOOR_CYCLES_PER_ROW = 3
+FLOOR_CYCLES_PER_ROW = 11 / 3
 TARGETS = {(41, 21): 5e-3, (201, 101): 0.25}  # issue 19
 
 

@@ -107,12 +107,10 @@ def compiled_saving_s(R_t: np.ndarray, theta_t: np.ndarray, gamma: float, tol: f
     return (SAVED_S_PER_ROW if bilinear else 0.0) * R_t.size * sweeps_bound(R_t, theta_t, gamma, tol)
 
 
-def grid_structure(basis, x_next: np.ndarray) -> tuple:
-    """Φ' as the compiled sweeps read it: on a 2-D grid (b, t₀, t₁, stride) (the cells' lower corners, the fractions
-    and axis 0's stride), on others (b, W, offsets) (the 2^d weights and the corners' offsets)."""
+def grid_structure(basis, x_next: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Φ' as the compiled sweeps read it: each row's cell (its lower corner's flat index b), the 2^d weights W of
+    the cell's corners and the corners' offsets from b (the columns are b + offsets)."""
     base, t = basis.cells(x_next)
-    if t.shape[1] == 2:
-        return base, np.ascontiguousarray(t[:, 0]), np.ascontiguousarray(t[:, 1]), int(basis.grid.shape[1])
     return base, basis.corner_weights(t), basis.corner_offsets
 
 
@@ -121,7 +119,12 @@ def compiled_sweeps(theta_t: np.ndarray, structure: tuple, R_t: np.ndarray, gamm
     """`run`'s sweeps on an interpolation basis, a block of sweeps per compiled call."""
     from lab.compiled import dp
 
-    sweeps: Callable[..., int] = dp.sweeps_bilinear if len(structure) == 4 else dp.sweeps_multilinear
+    base, W, offsets = structure
+    if offsets.size == 4:  # a 2-D grid: offsets 0, 1, stride, stride + 1
+        sweeps: Callable[..., int] = dp.sweeps_bilinear
+        structure = (base, W, int(offsets[2]))
+    else:
+        sweeps = dp.sweeps_multilinear
     size, k = max(1, BLOCK_BYTES // R_t.nbytes), 0
     while True:
         block, deltas = np.empty((size, *R_t.shape)), np.empty(size)

@@ -1,4 +1,4 @@
-"""Fuzzy Q-iteration's sweeps compiled with numba: many sweeps per call, the weights read from the grid's structure.
+"""Fuzzy Q-iteration's sweeps compiled with numba: many sweeps per call, the weights' columns from the grid.
 
 Each sweep is the readable one, `q_iteration.bellman_backup_t` with Φ' stored as a CSR matrix,
 
@@ -7,9 +7,9 @@ Each sweep is the readable one, `q_iteration.bellman_backup_t` with Φ' stored a
 where b_{ij} is the flat index of the lower corner of the cell holding f(x_i, u_j) and o_c are the 2^d corners'
 offsets from it, in the CSR row's order. The products, the sum over the corners (in order, from 0) and the
 γ-scaling are the readable sweep's floating-point operations one for one, so θ agrees bit for bit
-(tests/test_compiled_dp.py). Only the storage differs: on a 2-D grid a row keeps b and the two fractions t
-(20 bytes instead of the CSR's 48) and its weights (1 − t₀)(1 − t₁), (1 − t₀)t₁, t₀(1 − t₁), t₀t₁ are recomputed
-each sweep, exactly as `Interpolation.weights` computes them; on other grids it keeps b and the 2^d weights.
+(tests/test_compiled_dp.py). Only the storage differs: a row keeps b and its 2^d weights (40 bytes on a 2-D grid
+against the CSR's 56), the columns follow from the grid's strides. (Recomputing the weights from the fractions
+each sweep reads less but multiplies more: 20 % slower here, where a sweep is bound by the multiplier ports.)
 
 A call runs up to `out.shape[0]` sweeps and stops early after the first whose change is ≤ tol, so that a run
 pays one Python call per block of sweeps, not per sweep.
@@ -32,17 +32,16 @@ def greedy_values(theta: np.ndarray, V: np.ndarray) -> None:
 
 
 @njit(cache=True, boundscheck=False)
-def backup_bilinear(V, base, t0, t1, stride, R, gamma, prev, new) -> float:
-    """One sweep on a 2-D grid into `new` (flat, (m·n,)); returns ||new − prev||∞."""
+def backup_bilinear(V, base, W, stride, R, gamma, prev, new) -> float:
+    """One sweep on a 2-D grid into `new` (flat, (m·n,)); returns ||new − prev||∞. The corners' offsets are
+    0, 1, stride, stride + 1: unrolled, the sweep runs ~20 % faster than the loop of `backup_multilinear`."""
     delta = 0.0
     for r in range(base.size):
         b = base[r]
-        s0, s1 = t0[r], t1[r]
-        u0, u1 = 1.0 - s0, 1.0 - s1
-        q = (u0 * u1) * V[b]
-        q += (u0 * s1) * V[b + 1]
-        q += (s0 * u1) * V[b + stride]
-        q += (s0 * s1) * V[b + stride + 1]
+        q = W[r, 0] * V[b]
+        q += W[r, 1] * V[b + 1]
+        q += W[r, 2] * V[b + stride]
+        q += W[r, 3] * V[b + stride + 1]
         q = q * gamma + R[r]
         new[r] = q
         change = abs(q - prev[r])
@@ -69,14 +68,14 @@ def backup_multilinear(V, base, W, offsets, R, gamma, prev, new) -> float:
 
 
 @njit(cache=True, boundscheck=False)
-def sweeps_bilinear(theta, base, t0, t1, stride, R, gamma, tol, out, deltas) -> int:
+def sweeps_bilinear(theta, base, W, stride, R, gamma, tol, out, deltas) -> int:
     """Sweeps from θ (m, n) into out[0], out[1], ...; deltas[k] = ||out[k] − out[k−1]||∞; returns how many ran."""
     K, m, n = out.shape
     V = np.empty(n)
     prev = theta
     for k in range(K):
         greedy_values(prev, V)
-        deltas[k] = backup_bilinear(V, base, t0, t1, stride, R.reshape(m * n), gamma, prev.reshape(m * n),
+        deltas[k] = backup_bilinear(V, base, W, stride, R.reshape(m * n), gamma, prev.reshape(m * n),
                                        out[k].reshape(m * n))
         prev = out[k]
         if deltas[k] <= tol:
