@@ -16,7 +16,9 @@ The physical limit a sweep is compared with: each (state, action) row reads its 
 scattered addresses plus its own 6 numbers (the cell, 4 weights, R) and θ: 11 loads, and this machine's cores
 issue at most 3 loads a cycle, so a row costs at least 11/3 cycles (1.5 ns at 2.45 GHz) before any arithmetic.
 The figure printed as "floor" is that bound for the sweeps run; LLVM does not vectorize the scattered reads here
-(AVX2 gathers issue the same loads), so the kernels run scalar.
+(AVX2 gathers issue the same loads), so the kernels run scalar. The second limit is memory traffic: a row moves
+64 bytes (b, W, R, θ read, θ' written); "traffic" is those bytes over this machine's copy bandwidth measured on
+a working set of the sweep's size (L2 at 41×21, L3 at 201×101).
 """
 
 import argparse
@@ -49,6 +51,17 @@ def pendulum_problem(actions):
 CLOCK_HZ = 2.45e9  # this kind of machine's nominal clock (lscpu's BogoMIPS / 2)
 FLOOR_CYCLES_PER_ROW = 11 / 3
 TARGETS = {(41, 21): 5e-3, (201, 101): 0.25}  # issue 19
+
+
+ROW_BYTES = 64
+
+
+def copy_bandwidth(nbytes: int) -> float:
+    """Bytes per second that np.copyto moves (read + write) on a working set of about nbytes."""
+    a = np.ones(max(nbytes // 16, 1024))
+    b = np.empty_like(a)
+    t, _ = best_of(lambda: [np.copyto(b, a) for _ in range(20)], 5)
+    return 20 * 2 * a.nbytes / t
 
 
 def lab_fuzzy(shape, tol=1e-5, compiled=True):
@@ -152,9 +165,11 @@ def main():
         t_plain, sweeps_plain = best_of(lambda: straightforward_fuzzy(shape), rep)
         rows = 5 * shape[0] * shape[1]
         floor = sweeps * rows * FLOOR_CYCLES_PER_ROW / CLOCK_HZ
+        traffic = sweeps * rows * ROW_BYTES / copy_bandwidth(rows * ROW_BYTES)
         label = "×".join(map(str, shape))
         print(f"  {label:8s} lab, compiled {t * 1e3:8.1f} ms  {sweeps} sweeps  {t / sweeps * 1e6:6.1f} µs/sweep "
-              f"({t / sweeps / rows * 1e9:.1f} ns a row; floor {floor * 1e3:.1f} ms; target {TARGETS[shape] * 1e3:g} ms)")
+              f"({t / sweeps / rows * 1e9:.1f} ns a row; floor: loads {floor * 1e3:.1f} ms, traffic "
+              f"{traffic * 1e3:.1f} ms; target {TARGETS[shape] * 1e3:g} ms)")
         print(f"  {'':8s} lab, readable sweep (CSR)  {t_readable * 1e3:8.1f} ms  ratio {t_readable / t:5.1f}×")
         print(f"  {'':8s} straightforward scipy {t_plain * 1e3:8.1f} ms ({sweeps_plain} sweeps)  ratio {t_plain / t:5.1f}×")
         print(f"  {'':8s} Drake FittedValueIteration {peers[drake_key]:.3f} s ({source})  ratio {peers[drake_key] / t:5.1f}×")

@@ -26,6 +26,7 @@ from collections import deque
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 
+from lab import compiled
 from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
@@ -258,6 +259,7 @@ class Scheduler:
 def main(conn) -> None:
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
+    compiled.warm_up()  # once per worker: its runs' sweeps and rollouts then take the compiled paths
     Scheduler(conn).serve()
     conn.close()
 

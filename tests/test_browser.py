@@ -125,7 +125,7 @@ def test_bad_input_shows_a_message_and_the_run_goes_on(app, open_tab):
     wait_until(lambda: readout(page, "recording") == recording and readout(page, "state") == "converged",
                what="the page to show the 301 × 21 run converged")
     type_into(number_box(page, "grid alpha_dot"), "301")  # 301 × 301 is over the page's cap
-    page.get_by_text("this lesson's page allows at most 40000").first.wait_for(timeout=30_000)
+    page.get_by_text("this lesson's page allows at most 50000").first.wait_for(timeout=30_000)
 
     type_into(text_box(page, "actions"), "-3, x, 3")
     message = page.get_by_text("is not a comma-separated list of numbers")

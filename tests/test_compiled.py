@@ -15,9 +15,10 @@ from lab.approximators.grid import Grid
 from lab.approximators.interpolation import Interpolation
 from lab.approximators.rbf import RBF
 from lab.approximators.tiles import TileCoding
-from lab.compiled import online
+from lab.compiled import online, rollouts
 from lab.experiments import make_experiment
 from lab.lessons import resolve
+from lab.systems.acrobot import Acrobot
 from lab.systems.held import Held
 from lab.systems.pendulum import Pendulum
 from lab.systems.rewards import quadratic_reward_one
@@ -36,6 +37,18 @@ def test_the_compiled_pendulum_step_is_step_one_bit_for_bit(hold):
     for x, u in zip(_states(500), rng.uniform(-5, 5, 500)):
         assert online.pendulum_step(x[0], x[1], u, np.array(plant.compiled_params()), hold) == \
             readable.step_one(tuple(x), u)
+
+
+def test_the_compiled_acrobot_step_is_the_batched_step_bit_for_bit():
+    """Its scalar factors are the ones numpy's expression computes, its operations in the same order."""
+    plant = Acrobot()
+    rng = np.random.default_rng(2)
+    x = rng.uniform(1.3 * plant.x_low, 1.3 * plant.x_high, (3000, 4))  # beyond the speed limits and the wrap too
+    u = rng.uniform(-1.5, 1.5, (3000, 1))
+    compiled, p = np.empty_like(x), np.asarray(plant.compiled_params(), float)
+    for i in range(len(x)):
+        rollouts.acrobot_step(x[i], u[i, 0], p, compiled[i])
+    np.testing.assert_array_equal(compiled, plant.step(x, u))
 
 
 def test_the_compiled_reward_is_quadratic_reward_one_bit_for_bit():
@@ -135,6 +148,7 @@ def test_a_student_s_td_step_runs_in_the_readable_loop():
     ("pendulum-fuzzy-q-iteration", {}, 60),
     ("pendulum-fitted-q-iteration", {"samples": 2000}, 1),   # RBF
     ("pendulum-sarsa", {"approximator.type": "tiles"}, 20),
+    ("acrobot-reward-design", {"approximator.grid": [9, 9, 7, 7]}, 40),
 ])
 def test_compiled_greedy_rollouts_agree_with_the_readable_ones(lesson_id, overrides, stride):
     """The run's evaluation: the same trajectories to rounding, the same success and time to goal, and returns

@@ -24,6 +24,6 @@ def test_only_bad_values_start_nothing_and_keep_the_accepted_overrides():
 
 def test_the_page_cap_is_checked_against_the_whole_grid():
     accepted, config, errors = merge_changes(LESSON, {"approximator.grid": [301, 21]}, {"approximator.grid": [301, 301]})
-    assert config is None and "allows at most 40000" in errors["approximator.grid"]
+    assert config is None and "allows at most 50000" in errors["approximator.grid"]
     _, config, errors = merge_changes(LESSON, {}, {"approximator.grid": [101, 51], "reward.r": 2.0})
     assert not errors and config.approximator.grid == [101, 51] and config.reward.r == 2.0

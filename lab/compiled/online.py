@@ -268,21 +268,3 @@ def actor_critic_episode(theta, vartheta, x0, steps, gamma, alpha_c, alpha_a, si
         phi, phi_next = phi_next, phi
         states[t + 1] = x
     return ret, td_abs, td_max, states
-
-
-@njit(cache=True)
-def greedy_rollouts(thetas, x0, steps, u_values, plant, hold, reward_q, reward_r, basis, active, x, u, r):
-    """lab.evaluation.rollouts of the greedy policies of Q̂_s = φᵀθ_s (thetas (S, n_features, m)) from x0[s]:
-    fills x (S, steps + 1, d), u (S, steps) and r (S, steps)."""
-    S, d = x0.shape
-    cols, w = np.empty(active, np.int64), np.empty(active)
-    q, scratch = np.empty(thetas.shape[2]), np.empty(d)
-    for s in range(S):
-        x[s, 0] = x0[s]
-        for t in range(steps):
-            weights(basis, x[s, t], cols, w, scratch)
-            q_values(thetas[s], cols, w, q)
-            u_t = u_values[np.argmax(q)]
-            u[s, t] = u_t
-            r[s, t] = quadratic_reward(x[s, t], u_t, reward_q, reward_r)
-            x[s, t + 1, 0], x[s, t + 1, 1] = pendulum_step(x[s, t, 0], x[s, t, 1], u_t, plant, hold)

@@ -17,7 +17,7 @@ from lab.algorithms.online import Environment
 from lab.approximators import BASES, Grid, QFunction
 from lab.approximators.linear import greedy, q_rows
 from lab.colors import action_colors, to_uint8
-from lab.compiled import pays
+from lab.compiled import ROLLOUT_PLANTS, pays
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 from lab.problem import Problem, Transitions
 from lab.systems.held import Held
@@ -100,44 +100,47 @@ class QExperiment(Experiment):
     def controller(self, it: Iterate):
         return self.policy(it.theta)
 
-    # Greedy rollouts compiled where the plant and basis allow (lab/compiled/online.py): True always, False never,
-    # None where they pay for numba's start-up. The readable ones cost about ROLLOUT_STEP_S a step plus
-    # ROLLOUT_ROW_S a step per rollout (numpy calls on all rows at once), the compiled ones COMPILED_ROW_S.
+    # Greedy rollouts compiled where the plant and basis allow (lab/compiled/rollouts.py): True always, False
+    # never, None where they pay for numba's start-up. The readable ones cost about ROLLOUT_STEP_S[plant] a step
+    # plus ROLLOUT_ROW_S a step per rollout (numpy calls on all rows at once), the compiled ones COMPILED_ROW_S.
     compiled_rollouts: bool | None = None
-    ROLLOUT_STEP_S, ROLLOUT_ROW_S, COMPILED_ROW_S = 1.4e-4, 1e-6, 3e-7
+    ROLLOUT_STEP_S = {"pendulum": 1.4e-4, "acrobot": 1e-3}  # the acrobot: 4 RK4 substeps a step
+    ROLLOUT_ROW_S, COMPILED_ROW_S = 1e-6, 3e-7
 
     @cached_property
-    def compiled_plan(self):
-        """What the compiled rollouts need (lab.compiled.online.plan), or None: the plant or basis has no compiled
-        form (then numba is not even imported)."""
-        if self.environment.compiled is None:
-            return None
-        from lab.compiled import online
+    def rollout_plan(self):
+        """What the compiled rollouts need (lab.compiled.rollouts.rollout_plan), or None: the plant or the basis has
+        no compiled form."""
+        from lab.compiled.rollouts import rollout_plan
 
-        return online.plan(self.environment, self.basis)
+        return rollout_plan(self.system, self.basis)
 
     def evaluate_iterates(self, its: list[Iterate], x0=None):
-        """Greedy rollouts of the iterates, compiled when the plant and the basis have a compiled form: the same
-        steps as the readable `rollouts`, agreeing to rounding (the Q-values' and the reward's sums in order)."""
+        """Greedy rollouts of the iterates, compiled where the plant and the basis have a compiled form and it pays
+        (lab/compiled/rollouts.py): the same steps as the readable `rollouts`, agreeing to rounding (the Q-values'
+        sums in order), and the rewards from the same batched reward."""
         e = self.config.evaluation
         steps = int(round(e.duration_s / self.system.dt))
         compiled = self.compiled_rollouts
-        if compiled is None:
-            saving = steps * (self.ROLLOUT_STEP_S + (self.ROLLOUT_ROW_S - self.COMPILED_ROW_S) * len(its))
-            compiled = pays(saving)
-        if not compiled or self.is_actor_critic or self.compiled_plan is None:
+        if self.is_actor_critic or self.system.name not in ROLLOUT_PLANTS:
+            compiled = False
+        elif compiled is None:
+            per_step = self.ROLLOUT_STEP_S[self.system.name] + (self.ROLLOUT_ROW_S - self.COMPILED_ROW_S) * len(its)
+            compiled = pays(steps * per_step)
+        if not compiled or self.rollout_plan is None:
             return super().evaluate_iterates(its, x0)
-        from lab.compiled import online
+        from lab.compiled import rollouts
         from lab.evaluation import judge
 
-        plan = self.compiled_plan
+        plan = self.rollout_plan
         starts = np.tile(np.asarray(e.initial_state if x0 is None else x0, float), (len(its), 1))
         S, d = starts.shape
-        x, u, r = np.empty((S, steps + 1, d)), np.empty((S, steps)), np.empty((S, steps))
-        online.greedy_rollouts(np.stack([it.theta for it in its]), starts, steps, self.problem.actions[:, 0],
-                               plan.plant, plan.hold, plan.reward_q, plan.reward_r, plan.basis, plan.active, x, u, r)
-        return judge(np.arange(steps + 1) * self.system.dt, x, u[:, :, None], r, self.config.gamma, self.goal,
-                     e.hold_s)
+        x, u = np.empty((S, steps + 1, d)), np.empty((S, steps, 1))
+        rollouts.greedy_rollouts(np.stack([it.theta for it in its]), starts, steps, self.problem.actions[:, 0],
+                                 plan.plant_kind, plan.plant, plan.hold, plan.basis, plan.active, x, u[:, :, 0])
+        r = self.reward(x[:, :-1].reshape(S * steps, d), u.reshape(S * steps, 1), x[:, 1:].reshape(S * steps, d))
+        return judge(np.arange(steps + 1) * self.system.dt, x, u, r.reshape(S, steps), self.config.gamma,
+                     self.goal, e.hold_s)
 
     def controllers(self, its: list[Iterate]):
         """Greedy in each iterate's Q̂, row by row, with the features of all rows computed at once."""
@@ -166,6 +169,8 @@ class QExperiment(Experiment):
 
     def q_on_plot_grid(self, theta: np.ndarray, cut: Slice | None = None) -> np.ndarray:
         """Q̂(x, u_j) on the plot grid (2-D plants) or on a slice (default: `default_slice`), shape (n0, n1, m)."""
+        if len(self.system.x_low) == 2 and self.plot_grid is self.grid and self.basis.kind == "interpolation":
+            return theta.reshape(*self.grid.shape, -1)  # φ(c_j) = δ_ij at the basis' own centers: Q̂ is θ
         if len(self.system.x_low) == 2:
             shape, phi = self.plot_grid.shape, self._plot_features(None, lambda: self.plot_grid.centers)
         else:

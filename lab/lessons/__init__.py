@@ -102,7 +102,7 @@ class Lesson(BaseModel):
     controls: list[Control] = []
     speed: Literal["1", "2", "5", "20", "100", "500", "max"] = Field(
         "max", description="iterations per second the page runs at first (max = as fast as it can)")
-    page_max_grid_points: int = Field(40_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
+    page_max_grid_points: int = Field(50_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
     view: str | None = Field(None, description="the page's view of this lesson (lab/ui/views: VIEWS); default: the "
                              "algorithm's (lab/registry.py)")
     narrative: str = ""

@@ -110,6 +110,14 @@ class Acrobot(Plant):
         th1_ddot = -(d2 * th2_ddot + phi1) / d1
         return np.stack([w1, w2, th1_ddot, th2_ddot], axis=1)
 
+    def compiled_params(self) -> tuple[float, ...]:
+        """The scalar factors of `dynamics` as lab/compiled/rollouts.py's `acrobot_step` reads them, each computed
+        here as the numpy expression computes it (Python floats, left to right), then the step's constants."""
+        m1, m2, l1, lc1, lc2, I1, I2, g = self.m1, self.m2, self.l1, self.lc1, self.lc2, self.I1, self.I2, self.g
+        return (m1 * lc1**2, l1**2 + lc2**2, 2 * l1 * lc2, lc2**2, l1 * lc2, m2 * lc2 * g, -m2 * l1 * lc2,
+                2 * m2 * l1 * lc2, (m1 * lc1 + m2 * l1) * g, m2 * l1 * lc2, m2 * lc2**2 + I2, m2, I1, I2,
+                self.dt / self.substeps, float(self.substeps), self.max_torque, *map(float, self.max_speed))
+
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         u = np.clip(u, self.u_low, self.u_high)
         h = self.dt / self.substeps

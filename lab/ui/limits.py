@@ -12,7 +12,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 class Limits(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
-    max_grid_points: int = Field(40_000, ge=4, description="largest basis grid a page accepts (a lesson may allow "
+    # 50 000 points × 5 actions of the pendulum's fuzzy Q-iteration run to 1e-5 in about 0.8 s on a worker
+    # (benchmarks/page_caps.py): a slider change is answered within a second.
+    max_grid_points: int = Field(50_000, ge=4, description="largest basis grid a page accepts (a lesson may allow "
                                  "fewer)")
     max_run_s: float = Field(120.0, gt=0, description="seconds of computing one run may take in the page; then it "
                              "stops with a message, its recording closed")
