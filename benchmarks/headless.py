@@ -2,7 +2,9 @@
 
     python benchmarks/headless.py [LESSON ...]
 
-Prints per lesson: iterations, wall_time_s and its breakdown (summary.json's `timing`: start, algorithm,
+First the first lesson as a lone `lab run` in a fresh interpreter (numba not started: `lab.compiled.pays`), then
+numba is started as a worker starts it (`lab.compiled.warm_up`) and every lesson runs in this process. Prints per
+lesson: iterations, wall_time_s and its breakdown (summary.json's `timing`: start, algorithm,
 evaluation (the greedy rollouts, and a region of attraction where the lesson draws one), recording, writing),
 the time beyond the algorithm; then the run's snapshot iterates rolled out as a run does (together, compiled
 where the plant and basis allow) against the readable rollout one snapshot at a time (the baseline: what a run
@@ -11,13 +13,17 @@ Target (issue 19): a default fuzzy-QI run within about 2× its algorithm's time 
 """
 
 import argparse
+import json
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 from timing import best_of
 
+from lab.compiled import warm_up
 from lab.experiments import make_experiment
 from lab.lessons import resolve
 from lab.runner import _snapshot_iterates, run_lesson
@@ -44,12 +50,27 @@ def snapshot_rollouts_s(lesson_id: str) -> tuple[float, float]:
     return together, time.perf_counter() - t0
 
 
+def cold_lab_run(lesson_id: str, work: Path) -> tuple[float, float]:
+    """(process seconds, its summary's wall_time_s): `lab run` in a fresh interpreter, as a user types it."""
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "lab", "run", lesson_id, "--out", str(work / f"cold-{lesson_id}"),
+                    "--quiet"], check=True)
+    process_s = time.perf_counter() - t0
+    return process_s, json.loads((work / f"cold-{lesson_id}" / "summary.json").read_text())["wall_time_s"]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("lessons", nargs="*", default=DEFAULT)
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix="lab-headless-bench-"))
     try:
+        for lesson_id in args.lessons[:1]:
+            process_s, wall = cold_lab_run(lesson_id, work)
+            print(f"a lone `lab run {lesson_id}` in a fresh interpreter: {process_s:.2f} s in all, wall_time_s "
+                  f"{wall * 1000:.0f} ms (numba not started: the readable paths, lab.compiled.pays)")
+        warm_up()
+        print("in a process with numba started (a worker of the page, a sweep or the grading), best of 3:")
         print(f"{'lesson':30s} {'iters':>6s} {'wall':>8s} {'start':>7s} {'alg':>8s} {'evaluate':>9s} {'record':>7s} "
               f"{'write':>6s} {'beyond alg':>10s} | snapshot rollouts: as a run does, readable one at a time (ratio)")
         for lesson_id in args.lessons:
