@@ -4,8 +4,9 @@
 A new family's experiment: a module here (a subclass of `base.Experiment`) and one line below.
 """
 
+from importlib import import_module
+
 from lab.config import ExperimentConfig
-from lab.experiments.approximation import ApproximationExperiment
 from lab.experiments.base import (
     Experiment,
     Slice,
@@ -13,34 +14,39 @@ from lab.experiments.base import (
     record_map_axes,
     slice_grid,
 )
-from lab.experiments.lqr import LQRExperiment
-from lab.experiments.mpc import MPCExperiment
-from lab.experiments.network import NetworkExperiment
-from lab.experiments.nmpc import NMPCExperiment
-from lab.experiments.pid import PIDExperiment
-from lab.experiments.q import QExperiment
-from lab.experiments.rl_mpc import RLMPCExperiment
-from lab.experiments.study import StudyExperiment
-from lab.experiments.swing_up import SwingUpExperiment
-from lab.experiments.wheeled import WheeledStudyExperiment
 
-EXPERIMENTS: dict[str, type[Experiment]] = {
-    "q": QExperiment,
-    "approximation": ApproximationExperiment,
-    "lqr": LQRExperiment,
-    "swing_up": SwingUpExperiment,
-    "study": StudyExperiment,
-    "network": NetworkExperiment,
-    "wheeled": WheeledStudyExperiment,
-    "mpc": MPCExperiment,
-    "rl_mpc": RLMPCExperiment,
-    "pid": PIDExperiment,
-    "nmpc": NMPCExperiment,
+# family key → the module and class of its experiment, imported when a run of it is made (the wheeled study's
+# imports alone, scipy.integrate and the optimal trajectories, cost a `lab run` of any other lesson 0.14 s)
+EXPERIMENTS: dict[str, str] = {
+    "q": "lab.experiments.q:QExperiment",
+    "approximation": "lab.experiments.approximation:ApproximationExperiment",
+    "lqr": "lab.experiments.lqr:LQRExperiment",
+    "swing_up": "lab.experiments.swing_up:SwingUpExperiment",
+    "study": "lab.experiments.study:StudyExperiment",
+    "network": "lab.experiments.network:NetworkExperiment",
+    "wheeled": "lab.experiments.wheeled:WheeledStudyExperiment",
+    "mpc": "lab.experiments.mpc:MPCExperiment",
+    "rl_mpc": "lab.experiments.rl_mpc:RLMPCExperiment",
+    "pid": "lab.experiments.pid:PIDExperiment",
+    "nmpc": "lab.experiments.nmpc:NMPCExperiment",
 }
 
 
+def experiment_class(key: str) -> type[Experiment]:
+    module, name = EXPERIMENTS[key].split(":")
+    return getattr(import_module(module), name)
+
+
 def make_experiment(config: ExperimentConfig) -> Experiment:
-    return EXPERIMENTS[config.spec.experiment_key](config)
+    return experiment_class(config.spec.experiment_key)(config)
+
+
+def __getattr__(name: str) -> type[Experiment]:
+    """`from lab.experiments import QExperiment`: an experiment class by its name, imported then."""
+    for key, target in EXPERIMENTS.items():
+        if target.endswith(f":{name}"):
+            return experiment_class(key)
+    raise AttributeError(f"module 'lab.experiments' has no attribute {name!r}")
 
 
 def _reference_return(exp):
