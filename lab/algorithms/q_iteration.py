@@ -119,12 +119,7 @@ def compiled_sweeps(theta_t: np.ndarray, structure: tuple, R_t: np.ndarray, gamm
     """`run`'s sweeps on an interpolation basis, a block of sweeps per compiled call."""
     from lab.compiled import dp
 
-    base, W, offsets = structure
-    if offsets.size == 4:  # a 2-D grid: offsets 0, 1, stride, stride + 1
-        sweeps: Callable[..., int] = dp.sweeps_bilinear
-        structure = (base, W, int(offsets[2]))
-    else:
-        sweeps = dp.sweeps_multilinear
+    sweeps: Callable[..., int] = dp.sweeps
     size, k = max(1, BLOCK_BYTES // R_t.nbytes), 0
     while True:
         block, deltas = np.empty((size, *R_t.shape)), np.empty(size)

@@ -81,31 +81,18 @@ def backup_multilinear(V, base, W, offsets, R, gamma, prev, new) -> float:
 
 
 @njit(cache=True, boundscheck=False)
-def sweeps_bilinear(theta, base, W, stride, R, gamma, tol, out, deltas) -> int:
+def sweeps(theta, base, W, offsets, R, gamma, tol, out, deltas) -> int:
     """Sweeps from θ (m, n) into out[0], out[1], ...; deltas[k] = ||out[k] − out[k−1]||∞; returns how many ran."""
     K, m, n = out.shape
     V = np.empty(n)
     prev = theta
     for k in range(K):
         greedy_values(prev, V)
-        deltas[k] = backup_bilinear(V, base, W, stride, R.reshape(m * n), gamma, prev.reshape(m * n),
-                                       out[k].reshape(m * n))
-        prev = out[k]
-        if deltas[k] <= tol:
-            return k + 1
-    return K
-
-
-@njit(cache=True, boundscheck=False)
-def sweeps_multilinear(theta, base, W, offsets, R, gamma, tol, out, deltas) -> int:
-    """`sweeps_bilinear` for a grid of any dimension."""
-    K, m, n = out.shape
-    V = np.empty(n)
-    prev = theta
-    for k in range(K):
-        greedy_values(prev, V)
-        deltas[k] = backup_multilinear(V, base, W, offsets, R.reshape(m * n), gamma, prev.reshape(m * n),
-                                       out[k].reshape(m * n))
+        new = out[k].reshape(m * n)
+        if offsets.size == 4:  # a 2-D grid: the offsets are 0, 1, stride, stride + 1
+            deltas[k] = backup_bilinear(V, base, W, offsets[2], R.reshape(m * n), gamma, prev.reshape(m * n), new)
+        else:
+            deltas[k] = backup_multilinear(V, base, W, offsets, R.reshape(m * n), gamma, prev.reshape(m * n), new)
         prev = out[k]
         if deltas[k] <= tol:
             return k + 1
