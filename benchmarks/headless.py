@@ -3,7 +3,7 @@
     python benchmarks/headless.py [LESSON ...]
 
 First the first lesson as a lone `lab run` in a fresh interpreter (numba not started: `lab.compiled.pays`), then
-numba is started as a worker starts it (`lab.compiled.warm_up`) and every lesson runs in this process. Prints per
+numba is started as a worker starts it (`lab.worker.warm_up_compiled`) and every lesson runs in this process. Prints per
 lesson: iterations, wall_time_s and its breakdown (summary.json's `timing`: start, algorithm,
 evaluation (the greedy rollouts, and a region of attraction where the lesson draws one), recording, writing),
 the time beyond the algorithm; then the run's snapshot iterates rolled out as a run does (together, compiled
@@ -23,10 +23,10 @@ from pathlib import Path
 
 from timing import best_of
 
-from lab.compiled import warm_up
 from lab.experiments import make_experiment
 from lab.lessons import resolve
 from lab.runner import _snapshot_iterates, run_lesson
+from lab.worker import warm_up_compiled
 
 DEFAULT = ("pendulum-fuzzy-q-iteration", "pendulum-fitted-q-iteration", "pendulum-lspi", "acrobot-reward-design",
            "pendulum-lqr-balance", "aircraft-riccati")
@@ -69,7 +69,7 @@ def main() -> None:
             process_s, wall = cold_lab_run(lesson_id, work)
             print(f"a lone `lab run {lesson_id}` in a fresh interpreter: {process_s:.2f} s in all, wall_time_s "
                   f"{wall * 1000:.0f} ms (numba not started: the readable paths, lab.compiled.pays)")
-        warm_up()
+        warm_up_compiled()
         print("in a process with numba started (a worker of the page, a sweep or the grading), best of 3:")
         print(f"{'lesson':30s} {'iters':>6s} {'wall':>8s} {'start':>7s} {'alg':>8s} {'evaluate':>9s} {'record':>7s} "
               f"{'write':>6s} {'beyond alg':>10s} | snapshot rollouts: as a run does, readable one at a time (ratio)")

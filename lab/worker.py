@@ -26,7 +26,6 @@ from collections import deque
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 
-from lab import compiled
 from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
@@ -256,10 +255,38 @@ class Scheduler:
             self.close()
 
 
+def warm_up_compiled() -> None:
+    """Pay numba's start-up now (its import, its first call, the caches of the sweeps and the rollouts a run uses),
+    in a process that will compute many runs: a worker of the page, a sweep or a class's grading, before its first
+    run asks for anything. A tiny fuzzy Q-iteration and one greedy step run compiled, so that every kernel they
+    call is loaded (or, on a fresh installation, compiled once for all processes) with the types a run gives it."""
+    from itertools import islice
+
+    import numpy as np
+
+    from lab.algorithms import q_iteration
+    from lab.approximators import Grid, Interpolation
+    from lab.compiled import ROLLOUT_PLANTS
+    from lab.compiled.rollouts import greedy_rollouts, rollout_plan
+    from lab.problem import Problem
+    from lab.systems import PLANTS
+
+    for name in ROLLOUT_PLANTS:
+        plant = PLANTS[name]()
+        basis = Interpolation(Grid(plant.x_low, plant.x_high, (3,) * len(plant.x_low)))
+        actions = np.array([[float(plant.u_low[0])], [0.0]])
+        problem = Problem(plant, lambda x, u, x_next: np.zeros(len(x)), 0.9, actions)
+        theta = next(islice(q_iteration.run(problem, basis, compiled=True), 1)).theta
+        plan = rollout_plan(plant, basis)
+        x0 = np.zeros((1, len(plant.x_low)))
+        greedy_rollouts(np.ascontiguousarray(theta)[None], x0, 1, actions[:, 0], plan.plant_kind, plan.plant,
+                        plan.hold, plan.basis, plan.active, np.empty((1, 2, x0.shape[1])), np.empty((1, 1)))
+
+
 def main(conn) -> None:
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
-    compiled.warm_up()  # once per worker: its runs' sweeps and rollouts then take the compiled paths
+    warm_up_compiled()  # once per worker: its runs' sweeps and rollouts then take the compiled paths
     Scheduler(conn).serve()
     conn.close()
 

@@ -71,13 +71,16 @@ def test_change_gamma_reruns_converges_and_records(app, open_tab):
     first = session.run
     assert readout(page, "gamma") == "0.98" and int(readout(page, "k")) == first.last.k
 
-    frames_before = session.frames
     type_into(number_box(page, "γ (discount)"), "0.9")
-    wait_until(lambda: readout(page, "gamma") == "0.9", what="the new run to start")
+    new = wait_until(lambda: session.run if session.run is not first else None, what="the new run to start")
+    frames_at_start = session.frames  # counted from the server's start of the run: the browser's latency aside
+    wait_until(lambda: new.stopped, what="the new run to stop")
+    frames = session.frames - frames_at_start
+    wait_until(lambda: readout(page, "gamma") == "0.9", what="the page to show the new run")
     wait_until(lambda: readout(page, "state") == "converged", what="the new run to converge")
     k_new = int(readout(page, "k"))
     # paced at 500 iterations/s, i.e. ~25 per 20 Hz frame: far more than one iterate per frame
-    assert k_new > 2 * (session.frames - frames_before)
+    assert k_new > 2 * frames
     assert 100 < k_new < first.last.k  # γ = 0.9 converges in fewer sweeps (~150 vs 668)
 
     new = session.run

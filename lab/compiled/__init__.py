@@ -22,16 +22,6 @@ STARTUP_S = 0.6  # what numba costs a process before its first compiled call ret
 
 def pays(saved_s: float) -> bool:
     """Whether compiled code is worth its start-up here: numba is loaded in this process already (a worker warms it
-    up when it starts: `warm_up`), or the work ahead saves more than STARTUP_S (a lone `lab run`). The compiled and
+    up when it starts: lab/worker.py), or the work ahead saves more than STARTUP_S (a lone `lab run`). The compiled and
     the readable paths give the same results, so the choice changes only the time."""
     return "numba" in sys.modules or saved_s > STARTUP_S
-
-
-def warm_up() -> None:
-    """Pay numba's start-up now (its import and its first cached call), in a process that will compute many runs:
-    a worker of the page, a sweep or a class's grading, before its first run asks for anything."""
-    import numpy as np
-
-    from lab.compiled import dp
-
-    dp.greedy_values(np.zeros((1, 1)), np.zeros(1))

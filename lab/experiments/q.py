@@ -136,8 +136,9 @@ class QExperiment(Experiment):
         starts = np.tile(np.asarray(e.initial_state if x0 is None else x0, float), (len(its), 1))
         S, d = starts.shape
         x, u = np.empty((S, steps + 1, d)), np.empty((S, steps, 1))
-        rollouts.greedy_rollouts(np.stack([it.theta for it in its]), starts, steps, self.problem.actions[:, 0],
-                                 plan.plant_kind, plan.plant, plan.hold, plan.basis, plan.active, x, u[:, :, 0])
+        thetas = np.ascontiguousarray(np.stack([it.theta for it in its]))  # iterates are often transposed views
+        rollouts.greedy_rollouts(thetas, starts, steps, self.problem.actions[:, 0], plan.plant_kind, plan.plant,
+                                 plan.hold, plan.basis, plan.active, x, u[:, :, 0])
         r = self.reward(x[:, :-1].reshape(S * steps, d), u.reshape(S * steps, 1), x[:, 1:].reshape(S * steps, d))
         return judge(np.arange(steps + 1) * self.system.dt, x, u, r.reshape(S, steps), self.config.gamma,
                      self.goal, e.hold_s)

@@ -28,8 +28,11 @@ class CurseView(View):
             series.append(Series(f"{config.system} (computed)", COMPUTED_COLOR, 2.0, "6 4"))
             self.time_plot = Plot(gui, "sweep-chart", "one sweep (log-log)", "log₁₀ grid points N^d", "ms per sweep",
                                   series, log_y=True, empty_text="no grid measured yet")
+            # The cart-pole and the acrobot (4-D, 3 actions) have the same Φ′ on the same grid: the acrobot's line,
+            # drawn last, is dotted so that the cart-pole's shows through it.
+            memory = [Series(s.label, s.color, s.width, "2 3") if s.label == "acrobot" else s for s in series]
             self.memory_plot = Plot(gui, "memory-chart", "the transition model Φ′ (log-log)", "log₁₀ grid points N^d",
-                                    "MiB", list(series), log_y=True, empty_text="no grid measured yet")
+                                    "MiB", memory, log_y=True, empty_text="no grid measured yet")
             self.table = gui.add_html("")
         self.rows: list = []
 
