@@ -45,7 +45,7 @@ from lab.executor import (
     RunRequest,
     next_run_id,
 )
-from lab.worker import Scheduler
+from lab.worker import Scheduler, warm_up_compiled
 
 CONNECT_S = 10.0
 
@@ -55,10 +55,30 @@ class _Outbox(list):
         self.append(event)
 
 
+_WARM_LOCK = threading.Lock()
+_warm = False
+
+
+def warm_up_once() -> None:
+    """`warm_up_compiled` once in this cluster worker, before its first run or job: numba and the compiled modules
+    are then imported by one thread, never lazily by the worker's actor and task threads at once."""
+    global _warm
+    with _WARM_LOCK:
+        if not _warm:
+            warm_up_compiled()
+            _warm = True
+
+
+def _warmed_call(fn: Callable, *args: Any) -> Any:
+    warm_up_once()
+    return fn(*args)
+
+
 class ClusterRun:
     """One run on a cluster worker: the local scheduler's slicing of a single run, driven by calls."""
 
     def __init__(self, run_id: int, request: RunRequest, imports: tuple[str, ...] = ()):
+        warm_up_once()
         for module in imports:
             importlib.import_module(module)
         self.id = run_id
@@ -232,7 +252,8 @@ class DaskExecutor:
             if self.closing:
                 raise ExecutorUnavailable("the executor is closed")
             handle = JobHandle(next_run_id(), on_done)
-            future = self.client.submit(fn, *args, pure=False, key=f"lab-job-{handle.id}-{uuid.uuid4().hex[:8]}")
+            future = self.client.submit(_warmed_call, fn, *args, pure=False,
+                                        key=f"lab-job-{handle.id}-{uuid.uuid4().hex[:8]}")
             self.jobs[handle.id] = future
 
         def finished(f) -> None:
