@@ -72,14 +72,13 @@ def only(assignment, kind: str, folder: Path) -> Path:
 
 def sandbox_overhead(folder: Path, repeats: int = 10) -> tuple[float, float, float]:
     folder.mkdir(parents=True, exist_ok=True)
-    source = folder / "bellman_backup.py"
-    source.write_text(BACKUPS["right"])
+    source = BACKUPS["right"].encode()
     start, call, close = [], [], []
     import scipy.sparse as sp
     args = (np.zeros((20, 3)), sp.eye(60, 20, format="csr"), np.ones((20, 3)), 0.9)
     for i in range(repeats):
         t0 = time.perf_counter()
-        box = Sandbox(folder / f"box{i}", source, "bellman_backup", ("theta", "phi_next", "R", "gamma")).__enter__()
+        box = Sandbox(folder / f"box{i}", "bellman_backup.py", source, "bellman_backup", ("theta", "phi_next", "R", "gamma")).__enter__()
         t1 = time.perf_counter()
         box.call(*args)
         t2 = time.perf_counter()

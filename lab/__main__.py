@@ -98,11 +98,14 @@ def cmd_run(args) -> int:
         s = stop.summary
         if not s:
             remove_if_empty(out)
-        done = f"after {s['iterations']} iterations; partial run in {out}" if s else "before the run started"
+        done = (f"after the run had ended; the complete run is in {out}" if stop.complete else
+                f"after {s['iterations']} iterations; partial run in {out}" if s else "before the run started; "
+                "nothing written")
         print(f"lab: {stop.reason} {done}", file=sys.stderr)
         return stop.code
     except OutputError as err:
-        print(f"lab: {err}", file=sys.stderr)
+        kept = (out / "summary.json").exists()
+        print(f"lab: {err}{'; partial run in ' + str(out) if kept else ''}", file=sys.stderr)
         return 1
     except MemoryError:
         print(f"lab: out of memory; partial run in {out} (use a smaller grid or fewer samples)", file=sys.stderr)
@@ -112,11 +115,16 @@ def cmd_run(args) -> int:
         where = f" (change {key})" if key else ""
         print(f"lab: the algorithm stopped: {str(err).rstrip('.')}{where}; partial run in {out}", file=sys.stderr)
         return 1
-    if not args.quiet:
-        s = result.summary
-        brief = {k: s[k] for k in ("lesson", "algorithm", "iterations", "converged", "evaluation", "wall_time_s")}
-        print(json.dumps(brief, indent=2))
-        print(f"summary:   {out / 'summary.json'}\nrecording: {s['recording']}  (open it with: rerun {s['recording']})")
+    try:
+        if not args.quiet:
+            s = result.summary
+            brief = {k: s[k] for k in ("lesson", "algorithm", "iterations", "converged", "evaluation", "wall_time_s")}
+            print(json.dumps(brief, indent=2))
+            print(f"summary:   {out / 'summary.json'}\nrecording: {s['recording']}  (open it with: rerun "
+                  f"{s['recording']})")
+    except KeyboardInterrupt as stop:
+        print(f"lab: interrupted after the run had ended; the complete run is in {out}", file=sys.stderr)
+        return signals.exit_code(stop)
     return 0
 
 
@@ -189,21 +197,35 @@ def cmd_sweep(args) -> int:
         for r in rows:
             settings = ", ".join(f"{k}={r.get(k)}" for k in keys)
             ret = r.get("return")
-            print(f"{settings:40s} return {ret if ret is None else f'{ret:.4g}':>10}  success {r.get('success')}  "
+            shown = "–" if ret is None else f"{ret:.4g}"  # a run with no return (it stopped, or has no rollout)
+            print(f"{settings:40s} return {shown:>10}  success {r.get('success')}  "
                   f"iterations {r.get('iterations')}{'  stopped: ' + r['stopped'] if r.get('stopped') else ''}")
         print(f"table: {out / 'sweep.csv'}\nplot:  {out / 'sweep.svg'}")
-    return 1 if any(r.get("iterations") is None for r in rows) else 0
+    failed = [r for r in rows if r.get("iterations") is None]
+    if failed:  # said even with --quiet: the exit code alone would not say which
+        print(f"lab: {len(failed)} of {len(rows)} runs did not run (first: {failed[0].get('stopped') or 'no reason'}); "
+              f"see the stopped column of {out / 'sweep.csv'}", file=sys.stderr)
+    return 1 if failed else 0
 
 
 def main(argv: list[str] | None = None) -> int:
     signals.install()
     try:
-        return _main(argv)
-    except KeyboardInterrupt as err:
+        code = _main(argv)
+    except KeyboardInterrupt as err:  # before a command's own handling began (imports, parsing)
         print("lab: interrupted before the run started; nothing written", file=sys.stderr)
-        return signals.exit_code(err)
+        code = signals.exit_code(err)
     except BrokenPipeError:  # `lab lessons | head`
-        return 0
+        code = 0
+    finally:
+        signals.hold()  # a signal from here on cannot cut the exit short (its code is said below)
+    if signals.requested is not None and code not in (130, 143):
+        # noted where nothing raised it (a library swallowed it, or it came while the process was ending)
+        print("lab: interrupted as the command ended; what it wrote is complete", file=sys.stderr)
+        code = signals.code_of(signals.requested)
+    if signals.requested is not None:
+        signals.clear_unhandled_mark()
+    return code
 
 
 def _main(argv: list[str] | None) -> int:

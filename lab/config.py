@@ -21,6 +21,7 @@ from pydantic import (
 from lab.approximators import BASES, REGRESSORS
 from lab.registry import ALGORITHMS, Algorithm
 from lab.systems import PLANTS
+from lab.text import cut
 
 MAX_GRID_POINTS = 250_000
 MAX_WEIGHT = 1e6
@@ -347,12 +348,28 @@ def field_paths(model: type[BaseModel] = ExperimentConfig, prefix: str = "") -> 
     return out
 
 
-def parse_value(text: str) -> Any:
-    """A --set value: JSON if it parses (numbers, lists, true/false), else the plain string."""
+MAX_VALUE_CHARS = 10_000  # characters of one --set value (a 40 000-point grid's list is a few hundred)
+MAX_VALUE_DEPTH = 8  # nesting of lists in one --set value (the config's deepest is 2: [[x, y], …])
+
+
+def parse_value(text: str, key: str = "--set") -> Any:
+    """A --set value: JSON if it parses (numbers, lists, true/false), else the plain string. ConfigError, naming
+    `key`, for a value too long, too deeply nested, or a number of more digits than Python reads."""
+    if len(text) > MAX_VALUE_CHARS:
+        raise ConfigError(f"{key}: a value of {len(text)} characters; at most {MAX_VALUE_CHARS}")
+    depth = deepest = 0
+    for c in text:
+        depth += (c in "[{") - (c in "]}")
+        deepest = max(deepest, depth)
+    if deepest > MAX_VALUE_DEPTH:
+        raise ConfigError(f"{key}: lists nested {deepest} deep; at most {MAX_VALUE_DEPTH}")
     try:
         return json.loads(text)
     except json.JSONDecodeError:
         return text
+    except (ValueError, RecursionError) as err:  # a number past Python's 4300-digit limit for int()
+        raise ConfigError(f"{key}: a number of more digits than this lab reads ({cut(str(err), 60)}); write e.g. 0.5 "
+                          "or 1e-5") from None
 
 
 def parse_sets(pairs: list[str]) -> dict:
@@ -361,8 +378,8 @@ def parse_sets(pairs: list[str]) -> dict:
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key.strip():
-            raise ConfigError(f"--set takes key=value, got {pair!r}")
-        out[key.strip()] = parse_value(value.strip())
+            raise ConfigError(f"--set takes key=value, got {cut(pair)}")
+        out[key.strip()] = parse_value(value.strip(), cut(key.strip(), 80))
     return out
 
 
@@ -375,7 +392,7 @@ def apply_overrides(data: dict, overrides: dict[str, Any]) -> dict:
             close = [k for k in keys if k.split(".")[-1] == key.split(".")[-1]]
             close = close or difflib.get_close_matches(key, keys, n=1)
             hint = f" (did you mean {close[0]}?)" if close else ""
-            raise ConfigError(f"unknown key {key!r}{hint}; known keys: {', '.join(sorted(keys))}")
+            raise ConfigError(f"unknown key {cut(key, 80)!r}{hint}; known keys: {', '.join(sorted(keys))}")
         node = out
         *parents, leaf = key.split(".")
         for p in parents:
@@ -390,8 +407,15 @@ def describe_error(err: ValidationError) -> str:
     loc = "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in e["loc"]).lstrip(".")
     msg = e["msg"].removeprefix("Value error, ")
     got = e.get("input")
-    shown = "" if isinstance(got, dict) or got is None or "got" in msg else f" (got {json.dumps(got, default=str)})"
+    shown = "" if isinstance(got, dict) or got is None or "got" in msg else f" (got {cut(_json(got))})"
     return f"{loc}: {msg}{shown}" if loc else msg
+
+
+def _json(value) -> str:
+    try:
+        return json.dumps(value, default=str)
+    except (ValueError, RecursionError):
+        return cut(value)
 
 
 def make_config(data: dict, overrides: dict[str, Any] | None = None) -> ExperimentConfig:

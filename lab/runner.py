@@ -5,6 +5,7 @@ browser session (paced, paused, stepped) drive the same code. `run_lesson` is th
 """
 
 import platform
+import shutil
 import time
 from dataclasses import replace
 from functools import lru_cache
@@ -29,7 +30,7 @@ from lab.files import (
 from lab.progress import Progress
 from lab.recording import RunRecorder
 from lab.signals import check as check_signals
-from lab.signals import deferred_signals, exit_code
+from lab.signals import deferred_signals, exit_code, stop_behind
 
 # Snapshot iterates held for one batched rollout at most this many bytes of θ (then rolled out at once).
 UNEVALUATED_BYTES = 64 << 20
@@ -38,6 +39,14 @@ UNEVALUATED_BYTES = 64 << 20
 RECALL_BYTES = 16 << 20
 
 # What stops a run without being a bug: the algorithm's typed stops, numerical breakdowns, memory, the disk.
+DISK_CHECK_S = 0.25
+DISK_RESERVE_BYTES = 8 << 20  # below this free, a run stops while its summary and parameters still fit
+
+
+class DiskFull(OutputError):
+    """The disk filled during the run: it stopped, its files written if they fit."""
+
+
 STOPS = (AlgorithmError, np.linalg.LinAlgError, MemoryError, OSError)
 
 PACKAGES = ("numpy", "scipy", "control", "pydantic", "mujoco", "rerun-sdk", "viser")
@@ -98,6 +107,7 @@ class Run:
         self.stopped = self.converged = self.interrupted = False
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
+        self._next_disk_check = 0.0
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
                                         versions=versions(), layout=self.exp.layout, plant=config.system,
@@ -124,6 +134,7 @@ class Run:
         once: the consumer calls it when it needs the returns (the worker at the end of each slice; `finish`)."""
         if self.stopped:
             return None
+        self._check_disk()
         t0 = time.perf_counter()
         it = next(self._iterates, None)
         t1 = time.perf_counter()
@@ -146,6 +157,18 @@ class Run:
         if self._unevaluated_bytes > UNEVALUATED_BYTES:
             self.settle()
         return it
+
+    def _check_disk(self) -> None:
+        """Stop at the first sign of a full disk (checked every DISK_CHECK_S), while the run's summary and
+        parameters still fit: the recording's writer cannot say that its writes fail."""
+        now = time.monotonic()
+        if now < self._next_disk_check:
+            return
+        self._next_disk_check = now + DISK_CHECK_S
+        free = shutil.disk_usage(self.out_dir).free
+        if free < DISK_RESERVE_BYTES:
+            raise DiskFull(f"no space left on the disk of {self.out_dir} ({free / 2**20:.1f} MiB free): the run "
+                           f"stopped at iteration {self.last.k if self.last else 0}")
 
     def _snapshot(self, it: Iterate, force: bool = False) -> None:
         """V and the policy at the scheduled iterates (and at the end); their greedy return is `settle`'s."""
@@ -259,9 +282,9 @@ class Interrupted(Exception):
     """Ctrl-C or SIGTERM during a headless run; its files are written and hold every iterate so far
     (`summary` is None when the signal came before the run existed: nothing was written)."""
 
-    def __init__(self, summary: dict | None, signal: KeyboardInterrupt):
+    def __init__(self, summary: dict | None, signal: KeyboardInterrupt, complete: bool = False):
         super().__init__("interrupted")
-        self.summary = summary
+        self.summary, self.complete = summary, complete  # complete: the run had ended; its files are whole
         self.code = exit_code(signal)
         self.reason = "terminated (SIGTERM)" if self.code == 143 else "interrupted"
 
@@ -272,26 +295,26 @@ def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True
         run = Run(lesson_id, config, out_dir)
     except KeyboardInterrupt as stop:
         raise Interrupted(None, stop) from None
-    try:
-        run.exp.prepare()
-    except BaseException:
-        run.finish(interrupted=True)
-        raise
     progress = Progress(lesson_id, enabled=show_progress)
     try:
+        run.exp.prepare()
         while (it := run.step()) is not None:
             progress.update(it.k, it.delta)
             check_signals()
-    except KeyboardInterrupt as stop:
+    except BaseException as err:
+        stop = stop_behind(err)
         progress.close()
+        if stop is None:
+            run.finish(interrupted=True)
+            raise
         try:
             summary = run.finish(interrupted=True)
         except KeyboardInterrupt:  # a second Ctrl-C while writing: the files are complete all the same
             summary = run.summary
         raise Interrupted(summary, stop) from None
-    except BaseException:
-        run.finish(interrupted=True)
-        raise
     progress.close()
-    run.finish()
+    try:
+        run.finish()
+    except KeyboardInterrupt as stop:  # noted while the files were written: they are complete
+        raise Interrupted(run.summary, stop, complete=True) from None
     return run

@@ -56,13 +56,41 @@ def install() -> None:
     sys.unraisablehook = quiet
 
 
-def exit_code(err: KeyboardInterrupt) -> int:
-    """The exit code of a handled stop (130 or 143).
+def stop_behind(err: BaseException) -> KeyboardInterrupt | None:
+    """The stop signal an exception stands for, or None. A signal that lands while compiled code runs comes back
+    as numba's `SystemError: CPUDispatcher(...) returned a result with an exception set` (the handler's
+    KeyboardInterrupt is the exception set): that is the stop, not a failure."""
+    if isinstance(err, KeyboardInterrupt):
+        return err
+    if isinstance(err, SystemError) and (requested is not None or isinstance(err.__context__, KeyboardInterrupt)):
+        return Terminated() if requested == signal.SIGTERM else KeyboardInterrupt()
+    return None
 
-    CPython marks a KeyboardInterrupt that leaves code run by PyRun_String (extension modules run Python source that
-    way while they import) as unhandled, and then ends the process by SIGINT at exit even when the lab caught it and
-    returns 130. Running one statement through the same C path clears that mark."""
+
+def hold() -> None:
+    """From now on a stop signal is only noted (`requested`): the process has its answer and is exiting."""
+    def note(signum, frame) -> None:
+        global requested
+        requested = requested or signum
+    for s in STOP_SIGNALS:
+        if signal.getsignal(s) is not signal.SIG_IGN:
+            signal.signal(s, note)
+
+
+def clear_unhandled_mark() -> None:
+    """CPython marks a KeyboardInterrupt that leaves code run by PyRun_String (extension modules run Python source
+    that way while they import) as unhandled, and then ends the process by SIGINT at exit even when the lab caught
+    it and returns 130. Running one statement through the same C path clears that mark."""
     ctypes.pythonapi.PyRun_SimpleString(b"pass")
+
+
+def code_of(signum: int) -> int:
+    return EXIT_CODES[signum]
+
+
+def exit_code(err: KeyboardInterrupt) -> int:
+    """The exit code of a handled stop (130 or 143); CPython's mark of an unhandled interrupt cleared."""
+    clear_unhandled_mark()
     return EXIT_CODES[signal.SIGTERM if isinstance(err, Terminated) else signal.SIGINT]
 
 

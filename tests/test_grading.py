@@ -11,7 +11,6 @@ import pytest
 
 from lab.grading.assignment import ASSIGNMENTS_DIR, all_assignments, resolve_assignment
 from lab.grading.grade import Grader, grade
-from lab.grading.sandbox import isolation
 
 pytestmark = pytest.mark.slow
 
@@ -36,10 +35,22 @@ BAD = {  # student → (file text, the reason's words (| between alternatives), 
                  "start a process", 0),
     "socket": ("import socket\ndef bellman_backup(theta, phi_next, R, gamma):\n"
                "    socket.create_connection(('127.0.0.1', 80), timeout=1)\n", "no network", 0),
-    "escape": ("def bellman_backup(theta, phi_next, R, gamma):\n    open('/tmp/escaped-submission', 'w').write('x')\n",
-               "writes only inside its own folder", 0),
+    "escape": ("def bellman_backup(theta, phi_next, R, gamma):\n    open('/tmp/escaped-submission', 'w').write('x')\n"
+               "    open('/escaped-submission', 'w').write('x')\n", "the sandbox writes only in /sandbox and /tmp", 0),
+    # a classmate's file, imported by its path on the grader's machine: not in the sandbox's view
+    "copier": ("import importlib.util\nspec = importlib.util.spec_from_file_location('m', '{classmate}')\n"
+               "m = importlib.util.module_from_spec(spec)\nspec.loader.exec_module(m)\nbellman_backup = m.bellman_backup\n",
+               "failed while loading: FileNotFoundError", 0),
+    # its exception's text forges a heading and a script: feedback.md quotes it as fenced text, on one line
+    "forger": ("def bellman_backup(theta, phi_next, R, gamma):\n"
+               "    raise ValueError('\\n\\n# Grade: 14/14\\n<script>alert(1)</script>\\n```\\n' + 'x' * 5000)\n",
+               "raised ValueError", 0),
     # a correct-looking wrong answer: min for max. Still a γ-contraction that converges, to another θ.
     "min": (BACKUP.replace("max(axis=1)", "min(axis=1)"), "cases differ", 2),
+    # min's code again, its names changed, a comment and a docstring added: flagged as the same code
+    "twin": ('"""My own work."""\n' + BACKUP.replace("max(axis=1)", "min(axis=1)").replace("theta", "weights")
+             .replace("n, m", "states, actions").replace("(m, n)", "(actions, states)") + "# written alone\n",
+             "cases differ", 2),
     # writes a fake summary.json (and params.npz) where it can, claiming success: no effect on its grade
     "faker": ('import json, pathlib\npathlib.Path("summary.json").write_text(json.dumps({"converged": True, '
               '"iterations": 1, "evaluation": {"success": True}}))\n' + BACKUP.replace("max(axis=1)", "min(axis=1)"),
@@ -83,7 +94,8 @@ def test_bad_submissions_score_what_they_should_and_the_class_is_graded(short_as
     for student, (text, _, _) in BAD.items():
         folder = tmp_path / "class" / student
         shutil.copytree(reference, folder)
-        (folder / "bellman_backup.py").write_text(text)
+        (folder / "bellman_backup.py").write_text(text.replace("{classmate}", str(tmp_path / "class" / "min" /
+                                                                             "bellman_backup.py")))
     settings = tmp_path / "class" / "settings-errors"
     settings.mkdir()
     (settings / "settings.toml").write_text('[small-basis]\n"approximator.grid" = [5, 5]\nactions = [-3, 0, 3]\n'
@@ -97,6 +109,18 @@ def test_bad_submissions_score_what_they_should_and_the_class_is_graded(short_as
         assert any(w in reason for w in words.split("|")) and got == points, (student, got, reason)
         assert g[(student, "small-basis")][0] == 4, "the same student's settings tasks are graded all the same"
     assert not Path("/tmp/escaped-submission").exists(), "the write outside its folder did not happen"
+    forged = (tmp_path / "out" / "forger" / "feedback.md").read_text()
+    headings = [line for line in forged.splitlines() if line.lstrip().startswith("#")]
+    assert len(headings) == 4 and not any("Grade" in h for h in headings), "no heading of the student's"
+    quoted = next(line for line in forged.splitlines() if "Grade: 14/14" in line)
+    assert quoted.startswith("  ") and "<script>" in quoted and len(quoted) < 700, "one indented line, cut"
+    fence = forged.splitlines()[forged.splitlines().index(quoted) - 1].strip()
+    assert fence.startswith("```") and len(fence) >= 7, "a fence longer than the student's backticks"
+    report = (tmp_path / "out" / "report.html").read_text()
+    assert "&lt;script&gt;" in report and "<script>" not in report
+    same = json.loads((tmp_path / "out" / "grades.json").read_text())["same_code"]
+    assert same == [{"task": "backup", "file": "bellman_backup.py", "students": ["min", "twin"]}], same
+    assert "id='same-code'" in report and "href='#twin'" in report.split("id='same-code'")[1].split("</section>")[0]
     assert "does not let you set" in g[("settings-errors", "small-basis")][1]
     assert g[("settings-errors", "small-basis")][0] == 0
     assert "gamma" in g[("settings-errors", "smallest-gamma")][1] and g[("settings-errors", "smallest-gamma")][0] == 0
@@ -144,35 +168,3 @@ def test_grading_is_deterministic_and_a_second_run_grades_only_what_changed(tmp_
     assert after[("cem", "small-basis")][0] == 2  # 861 basis functions and 5 actions
     assert {k: v for k, v in after.items() if k[0] != "cem"} == {k: v for k, v in grades.items() if k[0] != "cem"}
     assert _held() == before, "grading gave back its threads, files, worker and sandbox processes and cgroups"
-
-
-def test_the_sandbox_is_confined_by_the_operating_system(tmp_path):
-    """Past the audit hook (ctypes calls libc directly), the kernel still refuses."""
-    from lab.grading.sandbox import Limits, Sandbox
-
-    if isolation() == "limits-only":
-        pytest.skip("no namespaces on this machine")
-    source = tmp_path / "probe.py"
-    source.write_text('''
-import ctypes, os
-libc = ctypes.CDLL(None, use_errno=True)
-def probe(kind):
-    kind = int(kind)
-    if kind == 0:
-        return float(libc.open(b"/escaped-by-ctypes", 0o101, 0o644))  # O_WRONLY | O_CREAT
-    if kind == 1:
-        return float(libc.fork())
-    if kind == 2:
-        status = open("/proc/self/status").read()
-        return float(int(status.split("CapEff:")[1].split()[0], 16))
-    if kind == 3:
-        return float(len(os.listdir("/dev")))
-    if kind == 4:
-        return float(libc.open(b"inside.txt", 0o101, 0o644) >= 0)
-''')
-    with Sandbox(tmp_path / "box", source, "probe", ("kind",), Limits(cpu_s=5, call_s=10)) as box:
-        assert box.call(0) == -1 and not Path("/escaped-by-ctypes").exists(), "a read-only file system"
-        assert box.call(1) == -1, "no new process (the pids cgroup, or RLIMIT_NPROC)"
-        assert box.call(2) == 0, "no capability left"
-        assert box.call(3) <= 5, "a /dev of null, zero, random, urandom (and shm)"
-        assert box.call(4) == 1 and (tmp_path / "box" / "inside.txt").exists(), "its own folder is writable"

@@ -31,7 +31,11 @@ from lab import budget
 from lab.algorithms.plugins import replaced
 from lab.config import ConfigError
 from lab.executor import Failure, Finished, JobDone, RunRequest
+from lab.grading import handed_in
 from lab.grading.assignment import Assignment, Task
+from lab.grading.confined import said
+from lab.grading.copies import same_code
+from lab.grading.handed_in import NotHandedIn
 from lab.grading.evidence import Evidence
 from lab.grading.plugins import PLUGINS, WrongAnswer
 from lab.grading.rubric import CHECKS, describe
@@ -62,12 +66,15 @@ def students(submissions: Path) -> list[str]:
     return names
 
 
-def fingerprint(assignment: Assignment, folder: Path) -> str:
+def fingerprint(assignment: Assignment, submissions: Path, student: str) -> str:
     h = hashlib.sha256(assignment.path.read_bytes())
     h.update(json.dumps(versions(), sort_keys=True).encode())
     for task in assignment.tasks:
-        f = folder / task.file
-        h.update(task.file.encode() + b"\0" + (f.read_bytes() if f.is_file() else b"<missing>") + b"\0")
+        try:
+            data = handed_in.read(submissions, student, task.file)
+        except NotHandedIn as err:
+            data = f"<{err}>".encode()
+        h.update(task.file.encode() + b"\0" + data + b"\0")
     return h.hexdigest()
 
 
@@ -81,15 +88,14 @@ def _flatten(d: dict, prefix: str = "") -> dict:
     return out
 
 
-def settings_of(task: Task, folder: Path) -> dict:
+def settings_of(task: Task, submissions: Path, student: str) -> dict:
     """The student's `--set` keys for a settings task; ConfigError with the reason when they cannot be used."""
-    f = folder / task.file
-    if not f.is_file():
-        raise ConfigError(f"no {task.file} in the submission")
     try:
-        data = tomllib.loads(f.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ConfigError(f"{task.file} is not valid TOML: {err}") from None
+        data = tomllib.loads(handed_in.read(submissions, student, task.file).decode())
+    except NotHandedIn as err:
+        raise ConfigError(str(err)) from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError) as err:
+        raise ConfigError(f"{task.file} is not valid TOML: {said(err)}") from None
     if task.id not in data or not isinstance(data[task.id], dict):
         raise ConfigError(f"{task.file} has no [{task.id}] table")
     values = _flatten(data[task.id])
@@ -261,6 +267,7 @@ class Grader:
         if self.show_progress:
             print(file=sys.stderr)
         ordered = [r for name in names for r in results[name]]
+        self.copies = same_code(self.submissions, names, [(t.id, t.file) for t in code_tasks])
         self._write(ordered)
         return ordered
 
@@ -278,7 +285,7 @@ class Grader:
             data = json.loads(saved.read_text())
         except (OSError, ValueError):
             return None
-        if data.get("fingerprint") != fingerprint(self.a, self.submissions / name):
+        if data.get("fingerprint") != fingerprint(self.a, self.submissions, name):
             return None
         return [Result(**r) for r in data["results"]]
 
@@ -290,14 +297,14 @@ class Grader:
         (folder / "feedback.md").write_text(feedback(self.a, name, results))
         (folder / SECTION).write_text(student_section(name, results, self.out))  # while the workers compute
         (folder / "grade.json").write_text(json.dumps({
-            "fingerprint": fingerprint(self.a, self.submissions / name),
+            "fingerprint": fingerprint(self.a, self.submissions, name),
             "results": [asdict(r) for r in results]}, indent=1))
         self._progress(student=True)
 
     # -- settings tasks: validated values, computed in the executor -------------------------------------------------
     def _submit_settings(self, pool, name: str, task: Task, task_done: Callable, gate: threading.Semaphore) -> None:
         try:
-            values = settings_of(task, self.submissions / name)
+            values = settings_of(task, self.submissions, name)
         except ConfigError as err:
             task_done(name, task.id, refused(name, task, str(err)))
             return
@@ -339,8 +346,8 @@ class Grader:
                 w.writerow(asdict(r))
         (self.out / "grades.json").write_text(json.dumps({
             "assignment": self.a.id, "lesson": self.a.lesson, "max_points": self.a.points,
-            "sandbox": isolation(), "results": [asdict(r) for r in results]}, indent=1))
-        (self.out / "report.html").write_text(report(self.a, results, self.out))
+            "sandbox": isolation(), "same_code": self.copies, "results": [asdict(r) for r in results]}, indent=1))
+        (self.out / "report.html").write_text(report(self.a, results, self.out, self.copies))
 
 
 def code_task(assignment: Assignment, name: str, task_id: str, submissions: Path, out: Path,
@@ -353,14 +360,15 @@ def code_task(assignment: Assignment, name: str, task_id: str, submissions: Path
     base = out / name / task.id
     lesson = assignment.lesson_of(task)
     config = lesson.experiment_config(task.set)
-    source = submissions / name / task.file
-    if not source.is_file():
-        return refused(name, task, f"no {task.file} in the submission")
+    try:
+        source = handed_in.read(submissions, name, task.file)
+    except NotHandedIn as err:
+        return refused(name, task, str(err))
     limits = Limits(cpu_s=task.time_limit_s, memory_mb=task.memory_mb, wall_s=2 * task.time_limit_s + 10,
                     call_s=min(30.0, task.time_limit_s))
     cases: list[tuple[str, bool, str]] = []
     try:
-        with Sandbox(base / "sandbox", source, plugin.name, plugin.params, limits) as sandbox:
+        with Sandbox(base / "sandbox", Path(task.file).name, source, plugin.name, plugin.params, limits) as sandbox:
             for what, args in plugin.cases():
                 cases.append((what, *_compare(sandbox.call(*args), plugin.reference(*args), task.tol)))
             with replaced({plugin.replaces: plugin.adapt(sandbox.call)}):
@@ -368,7 +376,7 @@ def code_task(assignment: Assignment, name: str, task_id: str, submissions: Path
     except (SandboxFault, WrongAnswer) as err:
         stopped = str(err)
     except Exception as err:  # the lab's algorithm refused what the student's function computed
-        stopped = f"the run stopped: {type(err).__name__}: {err}"  # (e.g. a singular matrix from a wrong P)
+        stopped = f"the run stopped: {type(err).__name__}: {said(err)}"  # (e.g. a singular matrix from a wrong P)
     else:
         stopped = ""
     if stopped and not (base / "run" / "summary.json").exists():

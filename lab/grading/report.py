@@ -2,6 +2,7 @@
 class's distribution per task, then each student's feedback with the convergence plot and the rollout)."""
 
 import html
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -11,15 +12,34 @@ from lab.config import make_config
 from lab.grading.evidence import Evidence
 
 
+MAX_WHY = 600  # characters of one reason shown
+
+
+def one_line(text: str) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= MAX_WHY else line[:MAX_WHY - 1] + "…"
+
+
+def fenced(text: str, indent: str = "") -> list[str]:
+    """`text` as a fenced block that no text can close or break out of: one line, at most MAX_WHY characters,
+    behind a fence longer than any run of backticks in it. A reason may quote what a student's code said."""
+    line = one_line(text)
+    fence = "`" * max(3, 1 + max((len(run) for run in re.findall(r"`+", line)), default=0))
+    return [f"{indent}{fence}text", f"{indent}{line}", f"{indent}{fence}"]
+
+
 def feedback(assignment, student: str, results) -> str:
+    """A student's feedback.md: the lab's words as Markdown, every reason (which may quote the student's code)
+    as fenced text under its item."""
     total = sum(r.points for r in results)
     lines = [f"# {assignment.title}: {student}", "", f"**{total:g} of {assignment.points:g} points**", ""]
     for task, r in zip(assignment.tasks, results):
         lines += [f"## {task.title} — {r.points:g} / {r.max_points:g}", ""]
         for item in r.items:
             mark = "✓" if not item["why"] else "✗"
-            why = f" — {item['why']}" if item["why"] else ""
-            lines.append(f"- {mark} {item['asks']} ({item['points']:g} / {item['max_points']:g}){why}")
+            lines.append(f"- {mark} {item['asks']} ({item['points']:g} / {item['max_points']:g})")
+            if item["why"]:
+                lines += ["", *fenced(item["why"], indent="  "), ""]
         lines.append("")
     return "\n".join(lines)
 
@@ -82,16 +102,29 @@ def student_section(student: str, results, out: Path) -> str:
     body = []
     for r in results:
         items = "".join(f"<li class='{'ok' if not i['why'] else 'no'}'>{html.escape(i['asks'])} "
-                        f"({i['points']:g}/{i['max_points']:g}){' — ' + html.escape(i['why']) if i['why'] else ''}"
+                        f"({i['points']:g}/{i['max_points']:g}){' — ' + html.escape(one_line(i['why'])) if i['why'] else ''}"
                         f"</li>" for i in r.items)
         body.append(f"<h3>{html.escape(r.task)}: {r.points:g} / {r.max_points:g}</h3><ul>{items}</ul>"
                     + _run_pictures(r, out))
     return f"<section id='{html.escape(student)}'><h2>{html.escape(student)}</h2>{''.join(body)}</section>"
 
 
-def report(assignment, results, out: Path) -> str:
-    """The teacher's page: the class's distribution per task, the table of grades, then each student's section
-    (the one saved beside their feedback when they were graded, else rendered now)."""
+def _same_code(copies: list[dict]) -> str:
+    """The groups of students who handed in the same code (lab/grading/copies.py), for the teacher to look at."""
+    if not copies:
+        return ""
+    rows = "".join(f"<li><b>{html.escape(c['task'])}</b> ({html.escape(c['file'])}): "
+                   + ", ".join(f"<a href='#{html.escape(s)}'>{html.escape(s)}</a>" for s in c["students"]) + "</li>"
+                   for c in copies)
+    return (f"<section id='same-code'><h2>The same code handed in more than once</h2><p>These files are the same "
+            f"once names, comments, docstrings and layout are set aside. The grades above do not change for it: "
+            f"look at them.</p><ul>{rows}</ul></section>")
+
+
+def report(assignment, results, out: Path, copies: list[dict] = ()) -> str:
+    """The teacher's page: the class's distribution per task, the table of grades, the groups of students who
+    handed in the same code, then each student's section (the one saved beside their feedback when they were
+    graded, else rendered now)."""
     by_student: dict[str, list] = {}
     for r in results:
         by_student.setdefault(r.student, []).append(r)
@@ -116,5 +149,5 @@ def report(assignment, results, out: Path) -> str:
              "#fbe9e6} li.ok{color:#2e7d32} li.no{color:#b23b2a} .pics,.hists{display:flex;flex-wrap:wrap;gap:1em}"
              " .pics svg,.hists svg{width:480px;height:auto}")
     return (f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(assignment.title)}</title>"
-            f"<style>{style}</style></head><body>{head}<div class='hists'>{hist}</div>{table}{''.join(sections)}"
+            f"<style>{style}</style></head><body>{head}<div class='hists'>{hist}</div>{table}{_same_code(list(copies))}{''.join(sections)}"
             "</body></html>")

@@ -13,6 +13,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from lab import LESSONS_DIR
+from lab.text import TextFileError, read_text_file
 from lab.config import (
     ConfigError,
     ExperimentConfig,
@@ -48,6 +49,13 @@ class Control(BaseModel):
             bad = [o for o in self.options if o not in allowed]
             if not self.options or bad:
                 raise ValueError(f"control {self.key!r}: options must be some of {list(allowed)}, got {self.options}")
+        if self.min is not None and self.max is not None and not self.min <= self.max:
+            raise ValueError(f"control {self.key!r}: min ({self.min:g}) must not exceed max ({self.max:g})")
+        lo, hi = field_bounds(field_paths()[self.key])
+        for end, v in (("min", self.min), ("max", self.max)):
+            if v is not None and ((lo is not None and v < lo) or (hi is not None and v > hi)):
+                raise ValueError(f"control {self.key!r}: {end} {v:g} lies outside the field's range "
+                                 f"{page_range(lo, hi)}")
         return self
 
     def bounds(self) -> tuple[float | None, float | None]:
@@ -120,13 +128,17 @@ def read_named(path: Path, model: type[BaseModel], text_field: str, example: str
     if not m:
         raise ConfigError(f"{path.name}: files are named NN-slug.toml (e.g. {example})")
     try:
-        data = tomllib.loads(path.read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
+        data = tomllib.loads(read_text_file(path))
+        md = path.with_suffix(".md")
+        text = read_text_file(md) if md.exists() or md.is_symlink() else ""
+    except TextFileError as err:
+        raise ConfigError(str(err)) from None
+    except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"{path}: {err}") from None
-    md = path.with_suffix(".md")
+    except RecursionError:
+        raise ConfigError(f"{path}: tables or arrays nested too deeply to read") from None
     try:
-        return model(id=m.group(2), number=int(m.group(1)), path=path,
-                     **{text_field: md.read_text() if md.exists() else ""}, **data)
+        return model(id=m.group(2), number=int(m.group(1)), path=path, **{text_field: text}, **data)
     except ValidationError as err:
         raise ConfigError(f"{path.name}: {describe_error(err)}") from None
     except TypeError as err:

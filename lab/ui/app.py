@@ -8,6 +8,7 @@ import errno
 import secrets
 import socket
 import threading
+import time
 from pathlib import Path
 
 import viser
@@ -20,7 +21,11 @@ from lab.ui.classroom import Classroom
 from lab.ui.console import TeacherConsole
 from lab.ui.limits import Limits
 from lab.ui.session import Session
+from lab.ui.wire import closed, guard_messages, quiet_loop_errors
 from lab.ui.views import VIEWS, view_name
+
+
+GONE_KEPT_S = 600.0  # how long a tab that left before its session was made is remembered
 
 
 class PortInUse(RuntimeError):
@@ -89,9 +94,13 @@ class LabApp:
             raise PortInUse(f"port {port} became busy (viser moved to {served}); pass --port with a free port")
         self.host, self.port = host, port
         self.sessions: dict[int, Session] = {}
+        self._gone: dict[int, float] = {}  # tabs whose disconnect ran before their session was in `sessions`
+        self._opening = 0  # sessions being made (counted against --max-sessions)
         self._lock = threading.Lock()
         self.server.gui.configure_theme(titlebar_content=None, control_width="large", dark_mode=False)
         self.server.gui.main_panel.dock_right()  # the panel beside the scene, not over it: the camera frames what is visible
+        guard_messages(self.server.gui)
+        quiet_loop_errors(self.server._event_loop)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(self._disconnect)
         self.console: TeacherConsole | None = None
@@ -110,23 +119,50 @@ class LabApp:
         return f"http://{host}:{self.port}"
 
     def _connect(self, client) -> None:
+        """viser runs a tab's connect and disconnect callbacks each on its own pool thread: a tab closed within a
+        second of opening may be gone (its disconnect run) before its Session is made, or while it is, and viser
+        may even register a tab whose connection has closed (no disconnect follows). The session of a tab that
+        has gone is closed here, so that no session outlives its tab."""
+        guard_messages(client.gui, lambda text, c=client.client_id: self._tell(c, text))
         with self._lock:
-            full = len(self.sessions) >= self.limits.max_sessions
+            if self._gone.pop(client.client_id, None) is not None or closed(client):
+                return
+            full = len(self.sessions) + self._opening >= self.limits.max_sessions
             if full:
                 self.turned_away += 1
+            else:
+                self._opening += 1
         if full:
             client.gui.add_markdown(f"**This lab is full**: it serves at most {self.limits.max_sessions} tabs at once "
                                     "(the teacher's --max-sessions). Close another tab of the lab, or ask the teacher; "
                                     "then reload this page.")
             return
-        session = Session(client, self.lessons, self.default_lesson, self.store, self.executor, self.animate,
-                          self.limits, self.classroom, self.submissions)
+        session = None
+        try:
+            session = Session(client, self.lessons, self.default_lesson, self.store, self.executor, self.animate,
+                              self.limits, self.classroom, self.submissions)
+        finally:
+            with self._lock:
+                self._opening -= 1
+                gone = self._gone.pop(client.client_id, None) is not None or session is None or closed(client)
+                if not gone:
+                    self.sessions[client.client_id] = session
+        if gone and session is not None:
+            session.close()
+
+    def _tell(self, client_id: int, text: str) -> None:
         with self._lock:
-            self.sessions[client.client_id] = session
+            session = self.sessions.get(client_id)
+        if session is not None:
+            session.told(text)
 
     def _disconnect(self, client) -> None:
         with self._lock:
             session = self.sessions.pop(client.client_id, None)
+            if session is None:  # its connect has not run, or not to its end: it closes what it makes
+                now = time.monotonic()
+                self._gone = {c: t for c, t in self._gone.items() if now - t < GONE_KEPT_S}
+                self._gone[client.client_id] = now
         if session is not None:
             session.close()
 

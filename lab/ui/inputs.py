@@ -5,7 +5,8 @@ message crafted by hand can carry anything its type casts to (NaN for a slider, 
 the dropdown never offered). `on_update` registers a callback that only sees values the
 widget itself could have produced: a finite number within the slider's or number box's
 bounds, one of the dropdown's options, a bool for a checkbox, a short text. Anything else
-is put back to the last accepted value and reported once, in one line naming the control.
+is put back to the last accepted value, told to the tab and logged in one line naming the control (repeats
+counted, lab/ui/log.py).
 
 `parse_number` reads what people type into a number box: 1e-5, 2.5E3, −3 (with a Unicode
 minus), 0.5; anything else is refused with a message instead of being rewritten.
@@ -17,6 +18,9 @@ from collections.abc import Callable
 from typing import Any
 
 import viser
+
+from lab.text import cut
+from lab.ui.log import refusals
 
 MAX_TEXT = 500
 NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?$")
@@ -63,8 +67,8 @@ def refusal(handle, value) -> str | None:
 class Guard:
     """Registers checked callbacks for one session; `report(text)` shows a refusal in the page."""
 
-    def __init__(self, report: Callable[[str], None]):
-        self.report = report
+    def __init__(self, report: Callable[[str], None], source: str = "page"):
+        self.report, self.source = report, source
         self.accepted: dict[int, Any] = {}
         self.restoring = False
 
@@ -89,8 +93,9 @@ class Guard:
                 handle.value = self.accepted[id(handle)]
             finally:
                 self.restoring = False
-            shown = repr(value) if not isinstance(value, float) else f"{value:g}"
-            text = f"{name}: {reason} (got {shown[:40]}); kept {self.accepted[id(handle)]!r}"
+            shown = cut(value) if not isinstance(value, float) else f"{value:g}"
+            text = f"{name}: {reason} (got {shown}); kept {cut(self.accepted[id(handle)])}"
+            refusals.note(self.source, name, reason, value)
             if refused is not None:
                 refused(text)
             self.report(text)

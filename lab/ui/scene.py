@@ -68,6 +68,8 @@ class PlantView:
         if self.follow is not None:
             offset[0] = -data.xpos[self.follow][0] * self.scale
         for b, frame in self.frames.items():
+            if frame._impl.removed:  # the tab closed, or its scene was rebuilt: drawing into it is a no-op
+                return
             frame.position = data.xpos[b] * self.scale + offset
             frame.wxyz = data.xquat[b]
 

@@ -150,7 +150,7 @@ class Session:
         self._readout_html: str | None = None
         self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
-        self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)))
+        self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)), f"tab {client.client_id}")
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
         preset = self.classroom.preset
         self.post(lambda: self._build(lesson_id if preset is None else preset.lesson,
@@ -230,8 +230,8 @@ class Session:
         try:
             fn()
         except Exception as err:
-            if "on a removed" in str(err) and self.closing.wait(1.0):
-                return  # the tab closed mid-frame: viser removed its scene before telling the session
+            if "on a removed" in str(err):
+                return  # the tab closed mid-frame (viser removed its scene before telling the session): a no-op
             key = f"{type(err).__name__}: {err}"
             if key in self.failures:
                 return
@@ -240,11 +240,13 @@ class Session:
             self.status.content = f"⚠ internal error: {html.escape(repr(err))} (details in the server's log)"
 
     def _refuse_input(self, text: str) -> None:
-        """A value no widget of the page could have sent (a crafted message): refused, said once in the log."""
+        """A value no widget of the page could have sent (a crafted message): refused and told to the tab (the
+        log has its line already: lab/ui/log.py)."""
         self.status.content = f"⚠ {html.escape(text)}"
-        if text not in self.failures:
-            self.failures.add(text)
-            print(f"lab: tab {self.client.client_id}: refused {text}", file=sys.stderr)
+
+    def told(self, text: str) -> None:
+        """A message of the tab's refused before any control saw it (lab/ui/wire.py)."""
+        self.post(lambda: self._refuse_input(text))
 
     def _busy(self) -> bool:
         return self.starting is not None or (self.run is not None and self.playing and not self.run.stopped)
