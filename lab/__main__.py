@@ -80,7 +80,7 @@ def cmd_run(args) -> int:
     import numpy as np
 
     from lab.algorithms.errors import AlgorithmError
-    from lab.config import parse_sets
+    from lab.config import parse_sets, reads
     from lab.files import OutputError, prepare_output, remove_if_empty
     from lab.lessons import resolve
     from lab.runner import Interrupted, default_out_dir, run_lesson
@@ -93,7 +93,9 @@ def cmd_run(args) -> int:
     config = lesson.experiment_config(overrides)
     out = prepare_output(args.out if args.out is not None else default_out_dir(lesson.id), force=args.force)
     try:
-        result = run_lesson(lesson.id, config, out, show_progress=not args.quiet)
+        with reads() as read:
+            result = run_lesson(lesson.id, config, out, show_progress=not args.quiet)
+        _ran(args, lesson, overrides, read, result, out)
     except Interrupted as stop:
         s = stop.summary
         if not s:
@@ -103,6 +105,9 @@ def cmd_run(args) -> int:
                 "nothing written")
         print(f"lab: {stop.reason} {done}", file=sys.stderr)
         return stop.code
+    except KeyboardInterrupt as stop:  # once run_lesson had returned: its files are complete
+        print(f"lab: interrupted after the run had ended; the complete run is in {out}", file=sys.stderr)
+        return signals.exit_code(stop)
     except OutputError as err:
         kept = (out / "summary.json").exists()
         print(f"lab: {err}{'; partial run in ' + str(out) if kept else ''}", file=sys.stderr)
@@ -115,17 +120,21 @@ def cmd_run(args) -> int:
         where = f" (change {key})" if key else ""
         print(f"lab: the algorithm stopped: {str(err).rstrip('.')}{where}; partial run in {out}", file=sys.stderr)
         return 1
-    try:
-        if not args.quiet:
-            s = result.summary
-            brief = {k: s[k] for k in ("lesson", "algorithm", "iterations", "converged", "evaluation", "wall_time_s")}
-            print(json.dumps(brief, indent=2))
-            print(f"summary:   {out / 'summary.json'}\nrecording: {s['recording']}  (open it with: rerun "
-                  f"{s['recording']})")
-    except KeyboardInterrupt as stop:
-        print(f"lab: interrupted after the run had ended; the complete run is in {out}", file=sys.stderr)
-        return signals.exit_code(stop)
     return 0
+
+
+def _ran(args, lesson, overrides: dict, read: set[str], result, out) -> None:
+    """What `lab run` says of a complete run: the settings it never read, then (unless --quiet) its summary."""
+    unused = sorted(k for k in overrides if k not in read and k != "seed")
+    if unused:  # said even with --quiet: a setting that did nothing is a mistake the teacher wants to see
+        print(f"lab: note: {', '.join(unused)} did nothing in this run of {lesson.id} (its run never read "
+              f"{'it' if len(unused) == 1 else 'them'}); the run is complete in {out}", file=sys.stderr)
+    if not args.quiet:
+        s = result.summary
+        brief = {k: s[k] for k in ("lesson", "algorithm", "iterations", "converged", "evaluation", "wall_time_s")}
+        print(json.dumps(brief, indent=2))
+        print(f"summary:   {out / 'summary.json'}\nrecording: {s['recording']}  (open it with: rerun "
+              f"{s['recording']})")
 
 
 def cmd_grade(args) -> int:
@@ -210,22 +219,37 @@ def cmd_sweep(args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     signals.install()
+    codes: list[int] = []
     try:
-        code = _main(argv)
-    except KeyboardInterrupt as err:  # before a command's own handling began (imports, parsing)
-        print("lab: interrupted before the run started; nothing written", file=sys.stderr)
-        code = signals.exit_code(err)
-    except BrokenPipeError:  # `lab lessons | head`
-        code = 0
-    finally:
-        signals.hold()  # a signal from here on cannot cut the exit short (its code is said below)
+        codes.append(_stopped_or_done(argv))
+    except KeyboardInterrupt:  # landed as a command's own handling of a stop ended: `requested` has it
+        pass
+    while True:  # from here on a stop signal is only noted: it cannot cut the exit short
+        try:
+            signals.hold()
+            break
+        except KeyboardInterrupt:  # it landed as hold() was called
+            pass
+    if argv is None:  # the process itself (not a test calling main): it ends with this code
+        signals.ignore()
+    code = codes[0] if codes else None
     if signals.requested is not None and code not in (130, 143):
-        # noted where nothing raised it (a library swallowed it, or it came while the process was ending)
+        # noted where nothing raised it (a library swallowed it, or it came while the command was ending)
         print("lab: interrupted as the command ended; what it wrote is complete", file=sys.stderr)
         code = signals.code_of(signals.requested)
     if signals.requested is not None:
         signals.clear_unhandled_mark()
-    return code
+    return code if code is not None else 0
+
+
+def _stopped_or_done(argv: list[str] | None) -> int:
+    try:
+        return _main(argv)
+    except KeyboardInterrupt as err:  # before a command's own handling began (imports, parsing)
+        print("lab: interrupted before the run started; nothing written", file=sys.stderr)
+        return signals.exit_code(err)
+    except BrokenPipeError:  # `lab lessons | head`
+        return 0
 
 
 def _main(argv: list[str] | None) -> int:

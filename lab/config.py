@@ -4,6 +4,7 @@ The CLI's `--set` keys are the dotted paths of these fields; the page builds its
 and tooltips from the same `Field(description=..., ge=..., le=...)` declarations.
 """
 
+import contextlib
 import difflib
 import json
 import math
@@ -43,10 +44,34 @@ def approximator_types() -> dict:
     return {**BASES, **REGRESSORS}
 
 
+_read: set[tuple[type, str]] | None = None  # while `reads()` is active: (section class, field) of every read
+
+
 class Strict(BaseModel):
     """No unknown keys, no NaN or ±inf anywhere (lists included), no silent coercion (true is not 1, "3" is not 3)."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, strict=True, allow_inf_nan=False)
+
+    def __getattribute__(self, name: str):
+        if _read is not None and name[:1] != "_" and name in type(self).__pydantic_fields__:
+            _read.add((type(self), name))
+        return super().__getattribute__(name)
+
+
+@contextlib.contextmanager
+def reads():
+    """The dotted keys of the settings read while the block runs (a run's reads: what it applied). A `--set` key
+    that its run never read did nothing in that lesson: the CLI says so."""
+    global _read
+    outer, _read = _read, set()
+    keys: set[str] = set()
+    try:
+        yield keys
+    finally:
+        sections = {info.annotation: name + "." for name, info in ExperimentConfig.model_fields.items()
+                    if isinstance(info.annotation, type) and issubclass(info.annotation, BaseModel)}
+        keys |= {("" if cls is ExperimentConfig else sections.get(cls, "?.")) + field for cls, field in _read}
+        _read = outer
 
 
 class AlgorithmConfig(Strict):

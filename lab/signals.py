@@ -77,6 +77,14 @@ def hold() -> None:
             signal.signal(s, note)
 
 
+def ignore() -> None:
+    """The process has its exit code: ignore stop signals from here on. Python's finalization puts every handler
+    the program set back to the default (which ends the process by the signal: exit -2, no word) but leaves an
+    ignored signal ignored."""
+    for s in STOP_SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+
+
 def clear_unhandled_mark() -> None:
     """CPython marks a KeyboardInterrupt that leaves code run by PyRun_String (extension modules run Python source
     that way while they import) as unhandled, and then ends the process by SIGINT at exit even when the lab caught

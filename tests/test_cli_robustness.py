@@ -244,7 +244,169 @@ def test_a_disk_that_fills_during_the_run_leaves_no_corrupt_files(small_disk):
     run = Run("pendulum-fuzzy-q-iteration", config, small_disk / "run")
     fill(small_disk)
     with pytest.raises(OutputError, match="No space left|no space left"):
-        while run.step() is not None:
-            pass
-        run.finish()
+        try:
+            while run.step() is not None:
+                pass
+        finally:
+            run.finish(interrupted=True)  # what run_lesson does with a run that stopped
     assert sorted(p.name for p in (small_disk / "run").iterdir()) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_inside_a_compiled_episode_ends_with_one_line(tmp_path, sig, code):
+    """numba's dispatcher turns the handler's KeyboardInterrupt into `SystemError: CPUDispatcher(...) returned a
+    result with an exception set`: that is still the stop, with its exit code and its partial run."""
+    out = tmp_path / "run"
+    proc = start_lab("run", "pendulum-q-learning", "--set", "algorithm.max_iter=20000", "--out", str(out))
+    wait_for_progress(proc, iterations=200)  # compiled episodes, run back to back
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == code and "Traceback" not in err and "SystemError" not in err, err
+    assert err.strip().splitlines()[-1].startswith("lab: ") and "partial run" in err
+    assert complete_run(out)["interrupted"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code", [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
+def test_a_signal_after_the_run_ended_keeps_the_complete_run(tmp_path, sig, code):
+    """A signal once the run's files are written (while it prints, or exits) still exits 130/143, says that the
+    run is complete, and leaves it complete: never "nothing written", never killed by the signal."""
+    out = tmp_path / "run"
+    proc = start_lab("run", "scalar-lqr-discount", "--out", str(out))
+    deadline = time.monotonic() + 120
+    while not (out / "summary.json").exists() and time.monotonic() < deadline:
+        time.sleep(0.001)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:  # it had exited before the signal arrived
+        return
+    assert proc.returncode == code and "Traceback" not in err, (proc.returncode, err)
+    assert "complete" in err.strip().splitlines()[-1] and "nothing written" not in err, err
+    assert not complete_run(out)["interrupted"]
+
+
+@pytest.mark.slow
+def test_a_disk_that_fills_mid_run_stops_the_run_at_once_with_one_line(small_disk):
+    out = small_disk / "run"
+    proc = start_lab(*LONG_RUN, "--set", "approximator.grid=[101,51]", "--out", str(out))
+    wait_for_progress(proc)
+    fill(small_disk, leave=2 << 20)  # another program fills the disk
+    filled = time.monotonic()
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - filled < 5, "it stopped at once, not after more computing"
+    assert proc.returncode == 1 and "Traceback" not in err, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("lab: ") and "no space left" in last.lower(), err
+    names = sorted(p.name for p in out.iterdir())
+    assert names in ([], ["params.npz", "run.rrd", "summary.json"]), names
+    if names:
+        assert complete_run(out)["interrupted"] and "partial run" in last
+
+
+def test_a_sweep_whose_runs_have_no_return_prints_its_table(tmp_path, capfd):
+    out = tmp_path / "sweep"
+    code = main(["sweep", "aircraft-q-learning", "--set", "lqr.noise=0,0.1", "--out", str(out)])
+    captured = capfd.readouterr()
+    assert "Traceback" not in captured.err and code == 0, captured.err
+    assert "lqr.noise=0 " in captured.out and "return          –" in captured.out and "not persistently" in \
+        captured.out
+
+
+def test_a_sweep_with_a_run_that_could_not_run_says_so_even_quietly(tmp_path, capfd, monkeypatch):
+    import lab.sweep
+
+    rows = [{"samples": 5, "iterations": 30, "return": -1.0}, {"samples": 6, "iterations": None, "return": None,
+                                                                "stopped": "the worker died"}]
+    monkeypatch.setattr(lab.sweep, "run_sweep", lambda *args, **kwargs: rows)
+    assert main(["sweep", "pendulum-lspi", "--set", "samples=5,6", "--out", str(tmp_path / "s"), "--quiet"]) == 1
+    captured = capfd.readouterr()
+    assert captured.out == "" and captured.err.count("\n") == 1, captured
+    assert "1 of 2 runs did not run (first: the worker died)" in captured.err
+
+
+def test_a_setting_the_lesson_never_reads_is_said_to_do_nothing(tmp_path, capfd):
+    out = tmp_path / "run"
+    assert main(["run", "scalar-lqr-discount", "--set", "online.epsilon=0.2", "--set", "gamma=0.9", "--out",
+                 str(out), "--quiet"]) == 0
+    err = capfd.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "online.epsilon did nothing" in err[0] and "gamma" not in err[0], err
+    assert strict_load(out / "summary.json")["config"]["gamma"] == 0.9
+    assert main(["run", "scalar-lqr-discount", "--set", "gamma=0.9", "--out", str(tmp_path / "two"), "--quiet"]) == 0
+    assert capfd.readouterr().err == "", "a setting the run reads is not mentioned"
+
+
+@pytest.mark.parametrize("value, says", [
+    ("[" * 20000 + "]" * 20000, "at most 10000"),
+    ("[" * 4000 + "]" * 4000, "nested 4000 deep"),
+    ("1" * 5001, "more digits than this lab reads"),
+    ("x" * 400_000, "at most 10000"),
+])
+def test_values_too_large_to_read_get_one_short_line(tmp_path, capfd, value, says):
+    assert main(["run", "scalar-lqr-discount", "--set", f"gamma={value}", "--out", str(tmp_path / "o")]) == 2
+    err = capfd.readouterr().err
+    assert says in err and len(err) < 400 and err.count("\n") == 1 and "Traceback" not in err, err[:500]
+
+
+def _lesson_copy(tmp_path, name="06-scalar-lqr-discount") -> Path:
+    folder = tmp_path / "lessons"
+    folder.mkdir(exist_ok=True)
+    for ext in (".toml", ".md"):
+        (folder / f"{name}{ext}").write_bytes((ROOT / "lab" / "lessons" / f"{name}{ext}").read_bytes())
+    return folder / f"{name}.toml"
+
+
+@pytest.mark.parametrize("spoil, says", [
+    (lambda p: p.write_bytes(p.read_bytes() + b"\n# \xff\xfe\n"), "not UTF-8"),
+    (lambda p: (p.with_suffix(".md").unlink(), p.with_suffix(".md").mkdir()), "is a folder"),
+    (lambda p: p.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n"), "nested too deeply"),
+    (lambda p: (p.unlink(), p.symlink_to("/dev/zero")), "not a regular file"),
+    (lambda p: p.write_text(p.read_text().replace('key = "gamma"\nmin = 0.05\nmax = 1.0',
+                                                  'key = "gamma"\nmin = 0.9\nmax = 0.5', 1)), "must not exceed max"),
+])
+def test_lesson_files_that_cannot_be_read_get_one_line(tmp_path, capfd, spoil, says):
+    path = _lesson_copy(tmp_path)
+    spoil(path)
+    assert main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capfd.readouterr().err
+    assert says in err and err.count("\n") == 1 and len(err) < 400 and "Traceback" not in err, err[:500]
+
+
+raw_texts = st.one_of(
+    st.text(max_size=40), st.binary(max_size=40).map(lambda b: b.decode("latin-1")),
+    st.integers(1, 30000).map(lambda n: "[" * n + "]" * n), st.integers(1, 30000).map(lambda n: "[" * n),
+    st.integers(4000, 20000).map(lambda n: "9" * n), st.integers(1, 500).map(lambda n: '{"a":' * n + "1" + "}" * n),
+)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(key=st.sampled_from(["gamma", "actions", "approximator.grid", "reward.q", "lqr.k", "nonsense"]), text=raw_texts)
+def test_any_text_after_set_gives_a_run_or_one_line(tmp_path_factory, capfd, key, text):
+    out = tmp_path_factory.mktemp("raw") / "out"
+    code = main(["run", "scalar-lqr-discount", "--out", str(out), "--quiet", "--set", "algorithm.max_iter=2",
+                 "--set", f"{key}={text}"])
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and code in (0, 1, 2), (code, err[:500])
+    if code != 0:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("lab: ") and len(lines[0]) < 2000, err[:500]
+
+
+@settings(max_examples=50, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@given(edits=st.lists(st.tuples(st.floats(0, 1), st.integers(0, 3), st.binary(min_size=0, max_size=6)), min_size=1,
+                      max_size=4))
+def test_a_lesson_file_spoiled_anywhere_gives_a_run_or_one_line(tmp_path_factory, capfd, edits):
+    """Bytes cut, doubled or inserted anywhere in a real lesson file: its run, or exit 2 with one line."""
+    path = _lesson_copy(tmp_path_factory.mktemp("spoiled"))
+    data = bytearray(path.read_bytes())
+    for where, cut, insert in edits:
+        i = int(where * len(data))
+        data[i:i + cut] = insert
+    path.write_bytes(bytes(data))
+    out = path.parent / "out"
+    code = main(["run", str(path), "--out", str(out), "--quiet", "--set", "algorithm.max_iter=2"])
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and code in (0, 1, 2), (code, err[:500])
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("lab: ") and len(lines[0]) < 2000, err[:500]

@@ -72,16 +72,16 @@ def _compiled_episodes(env: Environment, basis):
     """The compiled episode with this plant and basis bound, or None if they have no compiled form."""
     if env.compiled is None:
         return None
-    from lab.compiled import online
+    from lab.compiled import call, online
 
     plan = online.plan(env, basis)
     if plan is None:
         return None
 
     def episode(env, basis, theta, vartheta, x, gamma, a_c, a_a, sigma, rng):
-        return online.actor_critic_episode(theta, vartheta, np.asarray(x, float), env.steps, gamma, a_c, a_a, sigma,
-                                           env.u_low, env.u_high, rng, plan.plant, plan.hold, plan.reward_q,
-                                           plan.reward_r, plan.basis, plan.active)
+        return call(online.actor_critic_episode, theta, vartheta, np.asarray(x, float), env.steps, gamma, a_c, a_a,
+                    sigma, env.u_low, env.u_high, rng, plan.plant, plan.hold, plan.reward_q, plan.reward_r, plan.basis,
+                    plan.active)
 
     return episode
 

@@ -117,13 +117,13 @@ def grid_structure(basis, x_next: np.ndarray) -> tuple[np.ndarray, np.ndarray, n
 def compiled_sweeps(theta_t: np.ndarray, structure: tuple, R_t: np.ndarray, gamma: float,
                     tol: float) -> Iterator[Iterate]:
     """`run`'s sweeps on an interpolation basis, a block of sweeps per compiled call."""
-    from lab.compiled import dp
+    from lab.compiled import call, dp
 
     sweeps: Callable[..., int] = dp.sweeps
     size, k = max(1, BLOCK_BYTES // R_t.nbytes), 0
     while True:
         block, deltas = np.empty((size, *R_t.shape)), np.empty(size)
-        done = sweeps(theta_t, *structure, R_t, gamma, tol, block, deltas)
+        done = call(sweeps, theta_t, *structure, R_t, gamma, tol, block, deltas)
         for theta_next, delta in zip(block[:done], deltas[:done].tolist()):
             k += 1
             yield Iterate(k=k, delta=delta, theta=theta_next.T)

@@ -98,7 +98,7 @@ def _compiled_episodes(env: Environment, basis, m: int, replay_batch: int, capac
     """The compiled episode with this plant, basis and replay memory bound, or None if they have no compiled form."""
     if env.compiled is None:
         return None
-    from lab.compiled import online
+    from lab.compiled import call, online
 
     plan = online.plan(env, basis)
     if plan is None:
@@ -109,9 +109,9 @@ def _compiled_episodes(env: Environment, basis, m: int, replay_batch: int, capac
     buffer_state = np.zeros(2, np.int64)  # head, size
 
     def episode(theta, x, u_values, gamma, a_k, eps, on_policy, rng):
-        return online.td_episode(theta, np.asarray(x, float), env.steps, u_values, gamma, a_k, eps, on_policy, rng,
-                                 plan.plant, plan.hold, plan.reward_q, plan.reward_r, plan.basis, plan.active,
-                                 replay_batch, buffer, buffer_state)
+        return call(online.td_episode, theta, np.asarray(x, float), env.steps, u_values, gamma, a_k, eps, on_policy,
+                    rng, plan.plant, plan.hold, plan.reward_q, plan.reward_r, plan.basis, plan.active, replay_batch,
+                    buffer, buffer_state)
 
     return episode
 

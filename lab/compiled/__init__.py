@@ -13,6 +13,8 @@ per installation, not per process. Importing a module of this package imports nu
 
 import sys
 
+from lab.signals import deferred_signals
+
 PLANTS = ("pendulum",)  # plants with a compiled step for the online learners
 ROLLOUT_PLANTS = ("pendulum", "acrobot")  # plants with compiled greedy rollouts (lab/compiled/rollouts.py)
 BASES = ("interpolation", "tiles", "rbf")  # bases with compiled features
@@ -25,3 +27,12 @@ def pays(saved_s: float) -> bool:
     up when it starts: lab/worker.py), or the work ahead saves more than STARTUP_S (a lone `lab run`). The compiled and
     the readable paths give the same results, so the choice changes only the time."""
     return "numba" in sys.modules or saved_s > STARTUP_S
+
+
+def call(kernel, *args):
+    """A compiled kernel called from Python with Ctrl-C and SIGTERM held until it returns. A stop signal's handler
+    that raises while numba's dispatcher runs leaves it returning with an exception set (`SystemError:
+    CPUDispatcher(...)`) or crashes the process (SIGSEGV); held, the signal is raised as soon as the call returns,
+    a few milliseconds later."""
+    with deferred_signals():
+        return kernel(*args)

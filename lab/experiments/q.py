@@ -129,7 +129,7 @@ class QExperiment(Experiment):
             compiled = pays(steps * per_step)
         if not compiled or self.rollout_plan is None:
             return super().evaluate_iterates(its, x0)
-        from lab.compiled import rollouts
+        from lab.compiled import call, rollouts
         from lab.evaluation import judge
 
         plan = self.rollout_plan
@@ -137,8 +137,8 @@ class QExperiment(Experiment):
         S, d = starts.shape
         x, u = np.empty((S, steps + 1, d)), np.empty((S, steps, 1))
         thetas = np.ascontiguousarray(np.stack([it.theta for it in its]))  # iterates are often transposed views
-        rollouts.greedy_rollouts(thetas, starts, steps, self.problem.actions[:, 0], plan.plant_kind, plan.plant,
-                                 plan.hold, plan.basis, plan.active, x, u[:, :, 0])
+        call(rollouts.greedy_rollouts, thetas, starts, steps, self.problem.actions[:, 0], plan.plant_kind, plan.plant,
+             plan.hold, plan.basis, plan.active, x, u[:, :, 0])
         r = self.reward(x[:, :-1].reshape(S * steps, d), u.reshape(S * steps, 1), x[:, 1:].reshape(S * steps, d))
         return judge(np.arange(steps + 1) * self.system.dt, x, u, r.reshape(S, steps), self.config.gamma,
                      self.goal, e.hold_s)
