@@ -302,16 +302,16 @@ def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True
             progress.update(it.k, it.delta)
             check_signals()
     except BaseException as err:
-        stop = stop_behind(err)
+        signal_ = stop_behind(err)
         progress.close()
-        if stop is None:
+        if signal_ is None:
             run.finish(interrupted=True)
             raise
         try:
             summary = run.finish(interrupted=True)
         except KeyboardInterrupt:  # a second Ctrl-C while writing: the files are complete all the same
             summary = run.summary
-        raise Interrupted(summary, stop) from None
+        raise Interrupted(summary, signal_) from None
     progress.close()
     try:
         run.finish()

@@ -93,7 +93,7 @@ def clear_unhandled_mark() -> None:
 
 
 def code_of(signum: int) -> int:
-    return EXIT_CODES[signum]
+    return EXIT_CODES[signal.Signals(signum)]
 
 
 def exit_code(err: KeyboardInterrupt) -> int:

@@ -165,3 +165,29 @@ def test_drawing_into_a_removed_scene_is_a_no_op():
         assert np.all(np.isfinite(data.xpos))
     finally:
         server.stop()
+
+
+@pytest.mark.parametrize("text, says", [
+    ("gamma=" + "9" * 100_000, "at most 10000"),
+    ("gamma=" + "[" * 5000 + "]" * 5000, "nested 5000 deep"),
+    ("gamma=" + "1" * 5001, "more digits than this lab reads"),
+    ("gamma=0.3", "gamma"),
+])
+def test_a_preset_the_page_would_refuse_is_refused_in_the_console(text, says):
+    """The teacher sees the refusal beside the push button, in one short line; nothing is pushed."""
+    from types import SimpleNamespace
+
+    from lab.lessons import resolve
+    from lab.ui.console import TeacherConsole
+    from lab.ui.limits import Limits
+
+    lesson = resolve("pendulum-fuzzy-q-iteration")
+    pushed = []
+    console = object.__new__(TeacherConsole)
+    console.app = SimpleNamespace(lessons={lesson.id: lesson}, limits=Limits(), live_sessions=lambda: [])
+    console.classroom = SimpleNamespace(push=lambda *a: pushed.append(a))
+    w = {"lesson": SimpleNamespace(value=lesson.id), "params": SimpleNamespace(value=text), "locks": {},
+         "lock_lesson": SimpleNamespace(value=False), "said": SimpleNamespace(content="")}
+    console._push(w)
+    assert w["said"].content.startswith("⚠ not pushed") and says in w["said"].content, w["said"].content[:300]
+    assert len(w["said"].content) < 400 and not pushed

@@ -261,7 +261,7 @@ def _audit(folders: tuple[str, ...]):
     return hook
 
 
-def said(text: str) -> str:
+def said(text: object) -> str:
     """A student's text as the grader may show it: one line, printable, at most MAX_SAID characters."""
     line = " ".join("".join(c if c.isprintable() else " " for c in str(text)).split())
     return line if len(line) <= MAX_SAID else line[:MAX_SAID - 1] + "…"
@@ -317,7 +317,7 @@ def main(argv: list[str]) -> None:
             fail(f"the sandbox could not confine itself ({err}); the grader's machine needs fixing")
         work, folders = WORK, (WORK, "/tmp")
     else:
-        work, folders = root, (root,)
+        work, folders = root, (root, root)
         with open(os.path.join(root, file), "wb") as f:
             f.write(source)
     _limit(float(cpu_s), int(memory_mb), confined)

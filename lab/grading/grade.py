@@ -35,8 +35,8 @@ from lab.grading import handed_in
 from lab.grading.assignment import Assignment, Task
 from lab.grading.confined import said
 from lab.grading.copies import same_code
-from lab.grading.handed_in import NotHandedIn
 from lab.grading.evidence import Evidence
+from lab.grading.handed_in import NotHandedIn
 from lab.grading.plugins import PLUGINS, WrongAnswer
 from lab.grading.rubric import CHECKS, describe
 from lab.grading.sandbox import Limits, Sandbox, SandboxFault, isolation

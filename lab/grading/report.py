@@ -11,7 +11,6 @@ import numpy as np
 from lab.config import make_config
 from lab.grading.evidence import Evidence
 
-
 MAX_WHY = 600  # characters of one reason shown
 
 
@@ -121,7 +120,7 @@ def _same_code(copies: list[dict]) -> str:
             f"look at them.</p><ul>{rows}</ul></section>")
 
 
-def report(assignment, results, out: Path, copies: list[dict] = ()) -> str:
+def report(assignment, results, out: Path, copies: tuple[dict, ...] | list[dict] = ()) -> str:
     """The teacher's page: the class's distribution per task, the table of grades, the groups of students who
     handed in the same code, then each student's section (the one saved beside their feedback when they were
     graded, else rendered now)."""

@@ -24,7 +24,6 @@ and 5 only, in `folder/work`, and `Sandbox.isolation` says so; the grades record
 
 import os
 import pickle
-import resource
 import shutil
 import signal
 import struct

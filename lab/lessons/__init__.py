@@ -13,7 +13,6 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from lab import LESSONS_DIR
-from lab.text import TextFileError, read_text_file
 from lab.config import (
     ConfigError,
     ExperimentConfig,
@@ -22,6 +21,7 @@ from lab.config import (
     field_paths,
     make_config,
 )
+from lab.text import TextFileError, read_text_file
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
 DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"

@@ -5,6 +5,7 @@ requested one is busy; the lab refuses instead, so that the printed URL is the s
 """
 
 import errno
+import functools
 import secrets
 import socket
 import threading
@@ -21,9 +22,8 @@ from lab.ui.classroom import Classroom
 from lab.ui.console import TeacherConsole
 from lab.ui.limits import Limits
 from lab.ui.session import Session
-from lab.ui.wire import closed, guard_messages, quiet_loop_errors
 from lab.ui.views import VIEWS, view_name
-
+from lab.ui.wire import closed, guard_messages, quiet_loop_errors
 
 GONE_KEPT_S = 600.0  # how long a tab that left before its session was made is remembered
 
@@ -123,7 +123,7 @@ class LabApp:
         second of opening may be gone (its disconnect run) before its Session is made, or while it is, and viser
         may even register a tab whose connection has closed (no disconnect follows). The session of a tab that
         has gone is closed here, so that no session outlives its tab."""
-        guard_messages(client.gui, lambda text, c=client.client_id: self._tell(c, text))
+        guard_messages(client.gui, functools.partial(self._tell, client.client_id))
         with self._lock:
             if self._gone.pop(client.client_id, None) is not None or closed(client):
                 return

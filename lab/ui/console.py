@@ -15,9 +15,12 @@ import numpy as np
 import viser
 
 from lab.config import ConfigError, parse_sets
+from lab.text import cut
 from lab.ui.classroom import LESSON, Classroom
+from lab.ui.log import refusals
 from lab.ui.panels.controls import LABELS
 from lab.ui.svg import Chart, Marker
+from lab.ui.wire import guard_messages, quiet_loop_errors
 
 REFRESH_S = 1.0
 WRONG_TOKEN_DELAY_S = 1.0  # each wrong token costs a second: guessing is slow
@@ -53,6 +56,8 @@ class TeacherConsole:
         self.lock = threading.Lock()
         self.closing = threading.Event()
         self.server.gui.configure_theme(titlebar_content=None, control_width="large", dark_mode=False)
+        guard_messages(self.server.gui)
+        quiet_loop_errors(self.server._event_loop)
         self.server.on_client_connect(self._connect)
         self.server.on_client_disconnect(lambda c: self._forget(c.client_id))
         self.thread = threading.Thread(target=self._refresh_loop, name="lab-teacher-console", daemon=True)
@@ -70,6 +75,7 @@ class TeacherConsole:
     # -- the token ------------------------------------------------------------------------------
     def _connect(self, client) -> None:
         gui = client.gui
+        guard_messages(gui)
         prompt = gui.add_markdown("**Teacher's console.** Type the token the server printed when it started.")
         box = gui.add_text("token", "", hint="printed by server.py --teacher")
         enter = gui.add_button("open the console")
@@ -125,7 +131,11 @@ class TeacherConsole:
         try:
             overrides = validate_preset(lesson, w["params"].value, self.app.limits)
         except ConfigError as err:
-            w["said"].content = f"⚠ not pushed: {html.escape(str(err))}"
+            w["said"].content = f"⚠ not pushed: {html.escape(cut(str(err), 300))}"
+            return
+        except Exception as err:  # a bug of the lab's: said, logged in one line, the console goes on
+            refusals.note("teacher's console", "preset", f"{type(err).__name__}: {cut(str(err), 120)}")
+            w["said"].content = f"⚠ not pushed: the lab could not read it ({html.escape(type(err).__name__)})"
             return
         locked = {key for key, box in w["locks"].items() if box.value} | ({LESSON} if w["lock_lesson"].value else set())
         preset = self.classroom.push(lesson.id, overrides, frozenset(locked))

@@ -51,7 +51,8 @@ def _cast(current, value):
         return tuple(type(current[0])(v) for v in value) if current else tuple(value)
     if isinstance(current, (bool, str)) and not isinstance(value, type(current)):
         raise TypeError(f"must be a {type(current).__name__}")
-    if isinstance(current, (int, float)) and (isinstance(value, bool) or not isinstance(value, (int, float))):
+    if not isinstance(current, bool) and isinstance(current, (int, float)) and (
+            isinstance(value, bool) or not isinstance(value, (int, float))):
         raise TypeError("must be a number")
     return type(current)(value)
 
