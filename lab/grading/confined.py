@@ -24,6 +24,7 @@ text (an exception's message) goes back cut to MAX_SAID characters.
 """
 
 import ctypes
+import glob
 import os
 import pickle
 import platform
@@ -88,6 +89,9 @@ def _view(packages: list[str]) -> tuple[list[str], list[str], list[str]]:
     bound = _outermost(python + system)
     sites = {os.path.realpath(p) for p in sys.path if p and p.rstrip("/").endswith(("site-packages", "dist-packages"))}
     sites |= {os.path.dirname(p) for p in packages}
+    for folder in bound:  # the base interpreter's and the system's, on sys.path or not (a venv's base, Debian's)
+        for pattern in ("site-packages", "dist-packages", "python3*/site-packages", "python3*/dist-packages"):
+            sites |= {os.path.realpath(p) for p in glob.glob(os.path.join(folder, pattern)) if os.path.isdir(p)}
     hidden = _outermost(s for s in sites if any(_inside(s, b) for b in bound))
     return bound, hidden, [os.path.realpath(p) for p in packages if os.path.exists(p)]
 
