@@ -221,3 +221,31 @@ def test_copies_are_found_by_the_code_s_shape():
     assert normalized(original) == normalized(renamed)
     assert normalized(original) != normalized(other_op) != normalized(other_constant)
     assert normalized(b"def f(:\n") is None and normalized(b"(" * 10000 + b")" * 10000) is None
+
+
+def test_the_page_s_submit_writes_through_no_link_a_student_planted(tmp_path):
+    """The server writes settings.toml and the check's recording into the class folder, where students may write
+    too: a link planted at either name (or at the temporary names) is replaced, never written through."""
+    from lab.grading.assignment import resolve_assignment
+    from lab.ui.panels.assignment import write_submission
+
+    a = resolve_assignment("fuzzy-q-iteration")
+    task = next(t for t in a.tasks if t.kind == "settings")
+    canary = tmp_path / "canary"
+    canary.write_bytes(b"secret" * 1000)
+    before = hashlib.sha256(canary.read_bytes()).hexdigest()
+    folder = tmp_path / "class" / "ann"
+    folder.mkdir(parents=True)
+    for name in (task.file, f"{task.id}.rrd", "settings.part"):
+        (folder / name).symlink_to(canary)
+    recording = tmp_path / "run.rrd"
+    recording.write_bytes(b"rrd bytes")
+    path = write_submission(folder, task, {"gamma": 0.9}, recording)
+    assert hashlib.sha256(canary.read_bytes()).hexdigest() == before
+    assert not path.is_symlink() and "gamma" in path.read_text()
+    assert (folder / f"{task.id}.rrd").read_bytes() == b"rrd bytes" and not (folder / f"{task.id}.rrd").is_symlink()
+    (tmp_path / "class" / "bob").symlink_to(tmp_path / "elsewhere", target_is_directory=True)
+    (tmp_path / "elsewhere").mkdir()
+    with pytest.raises(OSError, match="not a folder"):
+        write_submission(tmp_path / "class" / "bob", task, {"gamma": 0.9}, None)
+    assert not any((tmp_path / "elsewhere").iterdir())

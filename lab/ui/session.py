@@ -31,6 +31,7 @@ from lab.registry import GRID_BASES, estimate
 from lab.retention import RunStore
 from lab.runner import default_out_dir
 from lab.systems import PLANTS
+from lab.text import cut
 from lab.ui import scene as sc
 from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
@@ -531,7 +532,11 @@ class Session:
             self.status.content = "⚠ Submit: check your work first (the check records the run you submit)"
             return
         run_dir = self.checked[3]
-        path = write_submission(self.submissions / name, task, values, run_dir / "run.rrd" if run_dir else None)
+        try:
+            path = write_submission(self.submissions / name, task, values, run_dir / "run.rrd" if run_dir else None)
+        except OSError as err:  # a full disk, or a folder a student replaced by a link
+            self.status.content = f"⚠ Submit: not written ({html.escape(cut(str(err), 200))}); ask the teacher"
+            return
         self.status.content = f"submitted {task.id} for {html.escape(name)}: {html.escape(str(path))}"
 
     # -- runs ------------------------------------------------------------------------------

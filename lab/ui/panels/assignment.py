@@ -7,12 +7,15 @@ A code task cannot be done in the page: the panel names the file to hand in.
 
 import html
 import json
-import shutil
+import os
+import stat
 import tomllib
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
 
+from lab.files import write_atomic
+from lab.grading import handed_in
 from lab.grading.assignment import Assignment, Task, all_assignments
 from lab.grading.grade import STUDENT, Result
 
@@ -67,18 +70,28 @@ def toml_value(v) -> str:
 
 
 def write_submission(folder: Path, task: Task, values: dict, recording: Path | None) -> Path:
-    """Add the task's table to folder/settings.toml (the other tasks' tables kept) and its recording beside."""
+    """Add the task's table to folder/settings.toml (the other tasks' tables kept) and its recording beside.
+
+    Students may write in the class folder too: nothing there is followed or written through. The student's
+    folder must be a real folder (not a link), the settings are read without following a link
+    (lab/grading/handed_in.py), and each file is written to a fresh temporary name (O_EXCL) and renamed over
+    its place, which replaces a planted link instead of writing where it points."""
     folder.mkdir(parents=True, exist_ok=True)
+    if not stat.S_ISDIR(os.lstat(folder).st_mode):
+        raise OSError(f"{folder} is not a folder (a link?): not written")
     path = folder / task.file
-    tables = tomllib.loads(path.read_text()) if path.exists() else {}
+    try:
+        tables = tomllib.loads(handed_in.read(folder.parent, folder.name, task.file).decode())
+    except handed_in.NotHandedIn:
+        tables = {}
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, RecursionError):
+        tables = {}  # a settings file that is not TOML is replaced
     tables[task.id] = values
     text = "".join(f"[{tid}]\n" + "".join(f'"{k}" = {toml_value(v)}\n' for k, v in table.items()) + "\n"
                    for tid, table in tables.items())
-    tmp = path.with_suffix(".part")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_atomic(path, text.encode())
     if recording is not None and recording.exists():
-        shutil.copyfile(recording, folder / f"{task.id}.rrd")
+        write_atomic(folder / f"{task.id}.rrd", recording.read_bytes())
     return path
 
 
