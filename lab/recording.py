@@ -32,6 +32,8 @@ from rerun.recording_stream import RecordingStream
 from lab.colors import action_colors, image_of, to_uint8, viridis
 
 FLUSH_EVERY_S = 0.25
+FULL_DISK_CLOSE_S = 3.0  # the SDK's time to finish a recording on a disk the run found full
+FAILED_RELEASE_S = 5.0  # after a failed flush (a full disk), the SDK's disconnect can wait for ever: not the run
 CLOSE_TIMEOUT_S = 120.0  # the SDK's flush waits forever by default; a stuck file writer must not hang the run
 LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
@@ -372,22 +374,23 @@ class RunRecorder:
         self.scalar("convergence/return", k, rollout.discounted_return)
 
     # -- lifetime -------------------------------------------------------------------
-    def close(self) -> None:
+    def close(self, timeout: float = CLOSE_TIMEOUT_S) -> None:
         """Flush, finalize and rename the file; release the stream's threads. Raises RecordingError if the
-        file could not be written (its partial file is removed). Idempotent."""
+        file could not be written (its partial file is removed). Idempotent. `timeout`: how long the SDK may take
+        (short once the disk is known to be full: its file writer may have died, and then it never answers)."""
         if self.closed:
             return
         self.closed = True
         error = None
         try:
             self.flush()
-            self.rec.flush(timeout_sec=CLOSE_TIMEOUT_S)
+            self.rec.flush(timeout_sec=timeout)
         except Exception as err:  # the SDK's file writer died, e.g. "File-writer thread shut down prematurely"
             error = err
         finally:
-            self.rec.disconnect()
-            self.rec = None
-            rerun_bindings.flush_and_cleanup_orphaned_recordings()
+            rec, self.rec = self.rec, None
+            if not _released(rec, timeout if error is None else min(timeout, FAILED_RELEASE_S)):
+                error = error or TimeoutError("the recording's file writer did not stop")
         try:
             if error is None and rerun_bindings.check_for_rrd_footer(str(self.part)):
                 self.part.replace(self.path)
@@ -458,3 +461,26 @@ def read_tensors(path: Path, entity: str, timeline: str = "iteration") -> dict[i
             shape = [int(n) for n in tensor["shape"].as_py()]
             out[k] = np.asarray(tensor["buffer"].value.values.to_numpy(zero_copy_only=False)).reshape(shape)
     return out
+
+
+def _released(rec, timeout: float) -> bool:
+    """Disconnect a stream and release the SDK's orphaned recordings, within `timeout` seconds. A file writer
+    that died mid-write (ENOSPC) leaves the SDK's flush and disconnect waiting for ever: then this thread is left
+    behind (one, blocked in the SDK), the run goes on, and the SDK's own flush at exit is taken off, so that the
+    process can still end (every recording of the lab is closed by the lab before that)."""
+    done = threading.Event()
+
+    def release() -> None:
+        try:
+            rec.disconnect()
+            rerun_bindings.flush_and_cleanup_orphaned_recordings()
+        except Exception:
+            pass
+        finally:
+            done.set()
+
+    threading.Thread(target=release, name="lab-recording-release", daemon=True).start()
+    if done.wait(timeout):
+        return True
+    rr.unregister_shutdown()
+    return False

@@ -4,6 +4,7 @@
 browser session (paced, paused, stepped) drive the same code. `run_lesson` is the headless loop.
 """
 
+import errno
 import platform
 import shutil
 import time
@@ -28,7 +29,7 @@ from lab.files import (
     write_atomic,
 )
 from lab.progress import Progress
-from lab.recording import RunRecorder
+from lab.recording import CLOSE_TIMEOUT_S, FULL_DISK_CLOSE_S, RunRecorder
 from lab.signals import check as check_signals
 from lab.signals import deferred_signals, exit_code, stop_behind
 
@@ -108,6 +109,7 @@ class Run:
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
         self._next_disk_check = 0.0
+        self.disk_full = False  # found full: the recording is given little time to finish (lab/recording.py)
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
                                         versions=versions(), layout=self.exp.layout, plant=config.system,
@@ -158,6 +160,9 @@ class Run:
             self.settle()
         return it
 
+    def _close_timeout(self) -> float:
+        return FULL_DISK_CLOSE_S if self.disk_full else CLOSE_TIMEOUT_S
+
     def _check_disk(self) -> None:
         """Stop at the first sign of a full disk (checked every DISK_CHECK_S), while the run's summary and
         parameters still fit: the recording's writer cannot say that its writes fail."""
@@ -167,6 +172,7 @@ class Run:
         self._next_disk_check = now + DISK_CHECK_S
         free = shutil.disk_usage(self.out_dir).free
         if free < DISK_RESERVE_BYTES:
+            self.disk_full = True
             raise DiskFull(f"no space left on the disk of {self.out_dir} ({free / 2**20:.1f} MiB free): the run "
                            f"stopped at iteration {self.last.k if self.last else 0}")
 
@@ -240,7 +246,7 @@ class Run:
                 evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
             t1 = time.perf_counter()
             write_atomic(self.out_dir / "params.npz", npz_bytes(exp.params(last)))
-            self.recorder.close()
+            self.recorder.close(self._close_timeout())
             t2 = time.perf_counter()
             self.timing["recording_s"] += t1 - t0
             self.timing["writing_s"] += t2 - t1
@@ -262,12 +268,18 @@ class Run:
             }
             write_atomic(self.out_dir / "summary.json", strict_json(self.summary).encode())
         except OSError as err:
+            if err.errno == errno.ENOSPC:
+                self.disk_full = True
+            try:
+                self.recorder.close(self._close_timeout())
+            except OSError:
+                pass  # reported below
             for name in ("summary.json", "params.npz", "run.rrd"):
                 (self.out_dir / name).unlink(missing_ok=True)
             raise OutputError(f"could not write the run into {self.out_dir}: {err.strerror or err}") from None
         finally:
             try:
-                self.recorder.close()
+                self.recorder.close(self._close_timeout())
             except OSError:
                 pass  # reported above
         return self.summary
