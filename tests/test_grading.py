@@ -36,7 +36,7 @@ BAD = {  # student → (file text, the reason's words (| between alternatives), 
     "socket": ("import socket\ndef bellman_backup(theta, phi_next, R, gamma):\n"
                "    socket.create_connection(('127.0.0.1', 80), timeout=1)\n", "no network", 0),
     "escape": ("def bellman_backup(theta, phi_next, R, gamma):\n    open('/tmp/escaped-submission', 'w').write('x')\n"
-               "    open('/escaped-submission', 'w').write('x')\n", "the sandbox writes only in /sandbox and /tmp", 0),
+               "    open('/escaped-submission', 'w').write('x')\n", "the sandbox writes only in /sandbox", 0),
     # a classmate's file, imported by its path on the grader's machine: not in the sandbox's view
     "copier": ("import importlib.util\nspec = importlib.util.spec_from_file_location('m', '{classmate}')\n"
                "m = importlib.util.module_from_spec(spec)\nspec.loader.exec_module(m)\nbellman_backup = m.bellman_backup\n",

@@ -3,6 +3,7 @@ code reaches nothing outside its own private folder, whatever it calls (Python, 
 audit hook), and the grader (root) opens no path a student could have written."""
 
 import hashlib
+import itertools
 import os
 import socket
 from pathlib import Path
@@ -13,6 +14,7 @@ import lab
 from lab.grading.handed_in import NotHandedIn, read
 from lab.grading.sandbox import Limits, Sandbox, SandboxFault, isolation
 
+_names = itertools.count()
 confined = pytest.mark.skipif(isolation() == "limits-only", reason="no namespaces on this machine")
 
 PROBE = '''
@@ -110,11 +112,11 @@ def walls(tmp_path):
     canary = tmp_path / "canary"
     canary.write_bytes(os.urandom(2 * 2**20))
     unix = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    abstract = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     unix.bind(str(tmp_path / "listener.sock"))
     unix.listen(4)
     unix.setblocking(False)
-    abstract = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    name = f"bellman-lab-test-{os.getpid()}"
+    name = f"bellman-lab-test-{os.getpid()}-{next(_names)}"
     abstract.bind("\0" + name)
     abstract.listen(4)
     abstract.setblocking(False)
@@ -123,11 +125,12 @@ def walls(tmp_path):
                         str(out / "grades.csv"), str(Path(lab.__file__).parent),
                         str(Path(lab.__file__).parent / "algorithms" / "q_iteration.py")]}
     source = PROBE.replace("{paths!r}", repr(paths)).encode()
-    box = Sandbox(tmp_path / "box", "probe.py", source, "probe", ("kind",), Limits(cpu_s=10, call_s=10))
-    with box:
-        yield box, {"canary": canary, "sockets": (unix, abstract), "tmp": tmp_path}
-    unix.close()
-    abstract.close()
+    try:
+        with Sandbox(tmp_path / "box", "probe.py", source, "probe", ("kind",), Limits(cpu_s=10, call_s=10)) as box:
+            yield box, {"canary": canary, "sockets": (unix, abstract), "tmp": tmp_path}
+    finally:
+        unix.close()
+        abstract.close()
 
 
 def _accepted(listener) -> bool:

@@ -8,9 +8,9 @@ reads a byte of the student's code, it:
 1. builds a new root on a small tmpfs and pivots into it: read-only binds of the interpreter's standard
    library, the system's shared libraries and numpy's and scipy's packages (every other site-packages folder
    hidden under an empty tmpfs: no lab, no other package), a /dev of null, zero, random and urandom, a /proc of
-   its own process namespace, and two small writable tmpfs: /sandbox (its working folder, where the student's
-   file is written) and /tmp. Nothing of the host's file system is writable, no student folder, output folder,
-   socket or secret of the host's is there to be read or reached;
+   its own process namespace, and one small writable tmpfs: /sandbox (its working folder, where the student's
+   file is written, and /sandbox/tmp, its TMPDIR). Nothing of the host's file system is writable, and no
+   student folder, output folder, socket or secret of the host's is there to be read or reached;
 2. drops every capability for good (an empty bounding set, no_new_privs) and, as root, becomes the user
    nobody (65534), so that even what the view shows is read with no rights of the grader's;
 3. installs a seccomp filter refusing new namespaces (unshare, setns, clone with CLONE_NEW*), sockets of every
@@ -39,8 +39,9 @@ import numpy as np
 NOBODY = 65534
 MAX_SOURCE = 2**20  # bytes of a student's file
 MAX_SAID = 400  # characters of a student's exception text sent back
-ROOT_TMPFS, WORK_TMPFS, TMP_TMPFS = "size=4m,mode=755", "size=32m,mode=700", "size=16m,mode=1777"
+ROOT_TMPFS, WORK_TMPFS = "size=4m,mode=755", "size=32m,mode=700"
 WORK = "/sandbox"
+TMP = "/sandbox/tmp"  # TMPDIR: the grader's folders (a CI clone, a venv) may lie under /tmp and be bound there
 
 MS_RDONLY, MS_NOSUID, MS_NODEV, MS_NOEXEC, MS_REMOUNT, MS_BIND, MS_REC = 1, 2, 4, 8, 32, 4096, 16384
 MS_PRIVATE = 1 << 18
@@ -124,24 +125,25 @@ def _confine_files(root: str, source: bytes, file: str, packages: list[str]) -> 
         os.makedirs(at("/etc"), exist_ok=True)
         open(at("/etc/ld.so.cache"), "w").close()
         m.bind_readonly("/etc/ld.so.cache", at("/etc/ld.so.cache"))
-    os.makedirs(at("/dev"))
+    os.makedirs(at("/dev"), exist_ok=True)
     m.mount("tmpfs", at("/dev"), "tmpfs", MS_NOSUID | MS_NOEXEC, "size=64k,mode=755")
     for name in ("null", "zero", "random", "urandom"):
         open(at(f"/dev/{name}"), "w").close()
         m.mount(f"/dev/{name}", at(f"/dev/{name}"), None, MS_BIND)
     m.mount(None, at("/dev"), None, MS_REMOUNT | MS_RDONLY | MS_NOSUID | MS_NOEXEC)
-    os.makedirs(at("/proc"))
+    os.makedirs(at("/proc"), exist_ok=True)
     try:  # a /proc of its own process namespace (where the kernel allows one)
         m.mount("proc", at("/proc"), "proc", MS_NOSUID | MS_NODEV | MS_NOEXEC)
     except OSError:
         pass
-    for folder, options in ((WORK, WORK_TMPFS), ("/tmp", TMP_TMPFS)):
-        os.makedirs(at(folder))
-        m.mount("tmpfs", at(folder), "tmpfs", MS_NOSUID | MS_NODEV | MS_NOEXEC, options)
+    os.makedirs(at(WORK), exist_ok=True)
+    m.mount("tmpfs", at(WORK), "tmpfs", MS_NOSUID | MS_NODEV | MS_NOEXEC, WORK_TMPFS)
+    os.mkdir(at(TMP))  # in the working tmpfs, not at /tmp: the grader's own files may live under /tmp
     with open(at(f"{WORK}/{file}"), "wb") as f:
         f.write(source)
     try:
-        os.chown(at(WORK), NOBODY, NOBODY)
+        for folder in (WORK, TMP):
+            os.chown(at(folder), NOBODY, NOBODY)
     except OSError:  # a user namespace mapping only the grader's own user: the sandbox stays that user
         pass
     os.makedirs(at("/.old"))
@@ -247,7 +249,7 @@ def _limit(cpu_s: float, memory_mb: int, confined: bool) -> None:
         resource.setrlimit(resource.RLIMIT_NPROC, (1, 1))
 
 
-def _audit(folders: tuple[str, ...]):
+def _audit(folder: str):
     """Clear reasons for what the operating system refuses anyway (the hook is a message, not the fence)."""
     def hook(event: str, args: tuple) -> None:
         if event in ("socket.__new__", "socket.connect", "socket.bind", "socket.sendto"):
@@ -260,8 +262,8 @@ def _audit(folders: tuple[str, ...]):
             writes = (isinstance(mode, str) and any(c in mode for c in "wax+")) or (
                 isinstance(flags, int) and flags & (os.O_WRONLY | os.O_RDWR | os.O_CREAT))
             path = os.path.abspath(os.fsdecode(args[0]))
-            if writes and not any(_inside(path, f) for f in folders):
-                raise PermissionError(f"tried to write {path}: the sandbox writes only in {' and '.join(folders)}")
+            if writes and not _inside(path, folder):
+                raise PermissionError(f"tried to write {path}: the sandbox writes only in {folder}")
     return hook
 
 
@@ -319,14 +321,16 @@ def main(argv: list[str]) -> None:
             _install_seccomp()
         except OSError as err:
             fail(f"the sandbox could not confine itself ({err}); the grader's machine needs fixing")
-        work, folders = WORK, (WORK, "/tmp")
+        work = WORK
     else:
-        work, folders = root, (root, root)
+        work = root
         with open(os.path.join(root, file), "wb") as f:
             f.write(source)
     _limit(float(cpu_s), int(memory_mb), confined)
     os.environ.clear()  # an empty environment, but for the one thread a numerical library may start with
     os.environ.update(OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    if confined:
+        os.environ["TMPDIR"] = TMP
     os.chdir(work)
     import importlib.util
     import inspect
@@ -336,7 +340,7 @@ def main(argv: list[str]) -> None:
         fail(f"used more than its {float(cpu_s):g} s of CPU time")
 
     signal.signal(signal.SIGXCPU, out_of_cpu)
-    sys.addaudithook(_audit(folders))
+    sys.addaudithook(_audit(work))
     try:
         spec = importlib.util.spec_from_file_location("submission", os.path.join(work, file))
         module = importlib.util.module_from_spec(spec)
