@@ -33,7 +33,6 @@ from lab.colors import action_colors, image_of, to_uint8, viridis
 
 FLUSH_EVERY_S = 0.25
 FULL_DISK_CLOSE_S = 3.0  # the SDK's time to finish a recording on a disk the run found full
-FAILED_RELEASE_S = 5.0  # after a failed flush (a full disk), the SDK's disconnect can wait for ever: not the run
 CLOSE_TIMEOUT_S = 120.0  # the SDK's flush waits forever by default; a stuck file writer must not hang the run
 LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
@@ -389,8 +388,13 @@ class RunRecorder:
             error = err
         finally:
             rec, self.rec = self.rec, None
-            if not _released(rec, timeout if error is None else min(timeout, FAILED_RELEASE_S)):
-                error = error or TimeoutError("the recording's file writer did not stop")
+            if error is not None:
+                # Its file writer died (ENOSPC): the SDK's disconnect would wait for ever, holding a lock of the
+                # SDK's that every later recording of the process waits for. The stream is dropped instead.
+                del rec
+                rr.unregister_shutdown()
+            elif not _released(rec, timeout):
+                error = TimeoutError("the recording's file writer did not stop")
         try:
             if error is None and rerun_bindings.check_for_rrd_footer(str(self.part)):
                 self.part.replace(self.path)

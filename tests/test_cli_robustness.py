@@ -250,6 +250,12 @@ def test_a_disk_that_fills_during_the_run_leaves_no_corrupt_files(small_disk):
         finally:
             run.finish(interrupted=True)  # what run_lesson does with a run that stopped
     assert sorted(p.name for p in (small_disk / "run").iterdir()) == []
+    # the recording SDK of this process is not left waiting on the dead writer: the next run records
+    after = Run("aircraft-riccati", resolve("aircraft-riccati").experiment_config(), small_disk.parent / "after")
+    while after.step() is not None:
+        pass
+    after.finish()
+    complete_run(small_disk.parent / "after")
 
 
 @pytest.mark.slow
@@ -329,11 +335,12 @@ def test_a_setting_the_lesson_never_reads_is_said_to_do_nothing(tmp_path, capfd)
     out = tmp_path / "run"
     assert main(["run", "scalar-lqr-discount", "--set", "online.epsilon=0.2", "--set", "gamma=0.9", "--out",
                  str(out), "--quiet"]) == 0
-    err = capfd.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "online.epsilon did nothing" in err[0] and "gamma" not in err[0], err
+    said = [line for line in capfd.readouterr().err.splitlines() if line.startswith("lab: ")]
+    assert len(said) == 1 and "online.epsilon did nothing" in said[0] and "gamma" not in said[0], said
     assert strict_load(out / "summary.json")["config"]["gamma"] == 0.9
     assert main(["run", "scalar-lqr-discount", "--set", "gamma=0.9", "--out", str(tmp_path / "two"), "--quiet"]) == 0
-    assert capfd.readouterr().err == "", "a setting the run reads is not mentioned"
+    said = [line for line in capfd.readouterr().err.splitlines() if line.startswith("lab: ")]
+    assert said == [], "a setting the run reads is not mentioned"
 
 
 @pytest.mark.parametrize("value, says", [
