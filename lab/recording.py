@@ -389,9 +389,11 @@ class RunRecorder:
         finally:
             rec, self.rec = self.rec, None
             if error is not None:
-                # Its file writer died (ENOSPC): the SDK's disconnect would wait for ever, holding a lock of the
-                # SDK's that every later recording of the process waits for. The stream is dropped instead.
-                del rec
+                # Its file writer died (ENOSPC): the SDK's disconnect, and its sweep of orphaned streams when this
+                # one is freed, would wait for ever, holding a lock that every later recording of the process
+                # waits for. The stream is kept, never disconnected nor finalized, and the SDK's exit flush off.
+                rec.__class__ = _DeadStream
+                _dead_streams.append(rec)
                 rr.unregister_shutdown()
             elif not _released(rec, timeout):
                 error = TimeoutError("the recording's file writer did not stop")
@@ -465,6 +467,16 @@ def read_tensors(path: Path, entity: str, timeline: str = "iteration") -> dict[i
             shape = [int(n) for n in tensor["shape"].as_py()]
             out[k] = np.asarray(tensor["buffer"].value.values.to_numpy(zero_copy_only=False)).reshape(shape)
     return out
+
+
+class _DeadStream(RecordingStream):
+    """A stream whose file writer died: finalizing it would sweep the SDK's orphaned streams, which waits for it."""
+
+    def __del__(self) -> None:
+        pass
+
+
+_dead_streams: list = []  # kept for the life of the process (one per full disk met)
 
 
 def _released(rec, timeout: float) -> bool:
