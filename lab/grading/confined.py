@@ -156,18 +156,16 @@ def _confine_files(root: str, source: bytes, file: str, packages: list[str]) -> 
 
 
 # -- 2. no capability, no rights -------------------------------------------------------------------------------
-def _drop_privileges() -> str:
-    """No capability left, none to be had again; as root of the namespaces, the user nobody. Returns the user."""
+def _drop_privileges() -> None:
+    """No capability left, none to be had again; as root of the namespaces, the user nobody."""
     libc = ctypes.CDLL(None, use_errno=True)
     for cap in range(64):
         libc.prctl(24, cap, 0, 0, 0)  # PR_CAPBSET_DROP
     libc.prctl(38, 1, 0, 0, 0)  # PR_SET_NO_NEW_PRIVS
-    user = "root of its namespaces"
     try:  # the user namespace of a grader that is not root maps only its own user: it stays that one
         os.setgroups([])
         os.setresgid(NOBODY, NOBODY, NOBODY)
         os.setresuid(NOBODY, NOBODY, NOBODY)
-        user = "nobody"
     except OSError:
         pass
     libc.prctl(4, 1, 0, 0, 0)  # PR_SET_DUMPABLE: its own /proc/self stays its own to read
@@ -180,7 +178,6 @@ def _drop_privileges() -> str:
 
     if libc.capset(ctypes.byref(Header(0x20080522, 0)), (Data * 2)()) != 0:
         raise OSError(ctypes.get_errno(), "capset")
-    return user
 
 
 # -- 3. the system calls it may not make -----------------------------------------------------------------------
