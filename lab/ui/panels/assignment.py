@@ -89,9 +89,9 @@ def write_submission(folder: Path, task: Task, values: dict, recording: Path | N
     tables[task.id] = values
     text = "".join(f"[{tid}]\n" + "".join(f'"{k}" = {toml_value(v)}\n' for k, v in table.items()) + "\n"
                    for tid, table in tables.items())
-    write_atomic(path, text.encode())
-    if recording is not None and recording.exists():
+    if recording is not None and recording.exists():  # first: settings.toml is what says a task was handed in
         write_atomic(folder / f"{task.id}.rrd", recording.read_bytes())
+    write_atomic(path, text.encode())
     return path
 
 
