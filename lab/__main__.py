@@ -94,7 +94,7 @@ def cmd_run(args) -> int:
     out = prepare_output(args.out if args.out is not None else default_out_dir(lesson.id), force=args.force)
     try:
         with reads() as read:
-            result = run_lesson(lesson.id, config, out, show_progress=not args.quiet)
+            result = run_lesson(lesson.id, config, out, show_progress=not args.quiet, source=tuple(lesson.source))
         _ran(args, lesson, overrides, read, result, out)
     except Interrupted as stop:
         s = stop.summary

@@ -53,6 +53,7 @@ class RunRequest:
     credit: float = math.inf  # iterates it may compute before the consumer asks for more
     acks: bool = True  # the consumer acknowledges each batch (a page that draws); False: it only collects them
     extras: tuple[str, ...] = ()  # names in lab.experiments.EXTRAS, evaluated once in the worker, sent with the first batch
+    source: tuple = ()  # the lesson's published numbers (lab/sources.py), compared in summary.json's `source`
 
 
 @dataclass

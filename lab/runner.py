@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lab import __version__
+from lab import __version__, sources
 from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
@@ -91,10 +91,13 @@ def default_out_dir(lesson_id: str, runs_dir: Path = Path("runs"), tag: str = ""
 class Run:
     """One run of a lesson's algorithm, recorded to out_dir/run.rrd, finished into summary.json + params.npz."""
 
-    def __init__(self, lesson_id: str, config, out_dir: Path, recall: bool = False):
+    def __init__(self, lesson_id: str, config, out_dir: Path, recall: bool = False, source: tuple = ()):
         """recall: keep the snapshot iterates (and record their θ) for a page's timeline; a headless run has no use
-        for them (they would cost a grading run ~20 % more time and 2.5 × the recording)."""
-        self.lesson_id, self.config, self.recall = lesson_id, config, recall
+        for them (they would cost a grading run ~20 % more time and 2.5 × the recording).
+        source: the lesson's published numbers (lab/sources.py), set beside the run's in summary.json's `source`."""
+        self.lesson_id, self.config, self.recall, self.source = lesson_id, config, recall, tuple(source)
+        self._wanted_iterates = sources.wanted_iterates(self.source)
+        self.kept_iterates: dict[int, Iterate] = {}  # the iterates the source entries read
         self.exp = make_experiment(config)
         self.out_dir = prepare_output(Path(out_dir), force=True)
         self.history: list[dict] = []
@@ -145,6 +148,8 @@ class Run:
             self.stopped = self.converged = True  # the algorithm ran to its own end
             return None
         self.last = it
+        if it.k in self._wanted_iterates:
+            self.kept_iterates[it.k] = it
         entry = {"k": it.k, "delta": it.delta, **it.diagnostics}
         if it.label:
             entry["label"] = it.label
@@ -266,6 +271,10 @@ class Run:
                 "recording": str(self.recording),
                 **extra,
             }
+            if self.kept_iterates:
+                self.summary["iterates"] = {str(k): exp.named_parameters(it) for k, it in self.kept_iterates.items()}
+            if self.source:
+                self.summary["source"] = sources.compare(self.source, self.summary)
             write_atomic(self.out_dir / "summary.json", strict_json(self.summary).encode())
         except OSError as err:
             if err.errno == errno.ENOSPC:
@@ -301,10 +310,10 @@ class Interrupted(Exception):
         self.reason = "terminated (SIGTERM)" if self.code == 143 else "interrupted"
 
 
-def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True) -> Run:
+def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True, source: tuple = ()) -> Run:
     """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C and SIGTERM."""
     try:
-        run = Run(lesson_id, config, out_dir)
+        run = Run(lesson_id, config, out_dir, source=source)
     except KeyboardInterrupt as stop:
         raise Interrupted(None, stop) from None
     progress = Progress(lesson_id, enabled=show_progress)

@@ -108,7 +108,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
             if stopping.is_set():
                 return
             try:
-                handles.append(pool.submit(RunRequest(lesson.id, config, folder, acks=False), on_event))
+                handles.append(pool.submit(RunRequest(lesson.id, config, folder, acks=False, source=tuple(lesson.source)), on_event))
             except Exception as err:  # the executor went away: the run is reported, the sweep ends
                 rows[i]["stopped"] = f"could not be submitted: {err}"
                 done.release()

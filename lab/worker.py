@@ -124,7 +124,8 @@ class Scheduler:
         r = slot.request
         t0 = time.perf_counter()
         try:
-            slot.run = Run(r.lesson_id, r.config, r.out_dir, recall=r.acks)  # a page draws, and may recall
+            # recall: a page draws, and may recall
+            slot.run = Run(r.lesson_id, r.config, r.out_dir, recall=r.acks, source=r.source)
         except Exception as err:
             self._fail(slot, "start", err)
             self.drop(slot)

@@ -41,6 +41,12 @@ def symmetric_from_weights(w: np.ndarray, d: int) -> np.ndarray:
     return (H + H.T) / 2
 
 
+def weights_from_symmetric(H: np.ndarray) -> np.ndarray:
+    """The w with φ(z)ᵀw = zᵀHz (the inverse of `symmetric_from_weights`): w_ii = H_ii, w_ij = 2 H_ij."""
+    i, j = np.triu_indices(H.shape[0])
+    return np.where(i == j, 1.0, 2.0) * H[i, j]
+
+
 def condition(M: np.ndarray) -> float:
     s = np.linalg.svd(M, compute_uv=False)
     return float(s[0] / s[-1]) if M.shape[0] >= M.shape[1] and s[-1] > 0 else np.inf

@@ -77,11 +77,15 @@ def riccati(A, B, Q, R, gamma: float) -> dict:
             "measured": 1}
 
 
+LEWIS_GRID = (14, 5)  # Lewis's quadrotor loops: n = 14 inputs, N = 5 neurons per axis → N^n ≈ 6·10⁹
+
+
 def run(plants: dict, points_per_axis: list[int], max_points: int, extrapolated: tuple[str, Any],
-        lqr_problem: tuple | None = None) -> Iterator[Iterate]:
+        lqr_problem: tuple | None = None, source_grid: tuple[int, int] | None = LEWIS_GRID) -> Iterator[Iterate]:
     """One iterate per (plant, N) row: measured while N^d ≤ max_points, then `extrapolated` (name, plant) computed
     for every N from the measured rate (seconds per stored weight, the slowest measured on the largest grids), then
-    that plant's LQR solution (A, B, Q, R, γ of `lqr_problem`), timed."""
+    the course's own example, `source_grid` (d, N) with the extrapolated plant's actions, computed the same way,
+    then that plant's LQR solution (A, B, Q, R, γ of `lqr_problem`), timed."""
     k, rates = 0, []
     for name, plant in plants.items():
         for n in points_per_axis:
@@ -99,6 +103,11 @@ def run(plants: dict, points_per_axis: list[int], max_points: int, extrapolated:
         k += 1
         row = extrapolate(len(plant.x_low), m, n, seconds_per_weight)
         yield Iterate(k=k, delta=row["sweep_ms"], label=f"{name} {n}^{row['dims']} (computed)", diagnostics=row)
+    if source_grid is not None:
+        d, n = source_grid
+        k += 1
+        row = {**extrapolate(d, m, n, seconds_per_weight), "source": 1}
+        yield Iterate(k=k, delta=row["sweep_ms"], label=f"Lewis's {n}^{d} (computed)", diagnostics=row)
     if lqr_problem is not None:
         row = riccati(*lqr_problem)
         yield Iterate(k=k + 1, delta=row["sweep_ms"], label=f"{name} LQR (Riccati, no grid)", diagnostics=row)

@@ -134,3 +134,9 @@ class Experiment:
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         return {}
+
+    def named_parameters(self, it: Iterate) -> dict[str, list]:
+        """An iterate's parameters by the names the course material gives them, for summary.json's `iterates`
+        (what a lesson's source entries read: lab/sources.py)."""
+        named = {"theta": it.theta, "P": it.P, "K": it.K}
+        return {name: np.asarray(v).tolist() for name, v in named.items() if v is not None}

@@ -13,6 +13,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from lab.algorithms import lqr
+from lab.algorithms.adp_lqr import weights_from_symmetric
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
 from lab.evaluation import Rollout, final_states_inside
@@ -226,12 +227,22 @@ class LQRExperiment(Experiment):
                "gain_scale": self.config.lqr.gain_scale,
                "closed_loop_eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
                "spectral_radius": float(np.abs(eig).max()), "stabilizing": bool(np.abs(eig).max() < 1)}
+        if hasattr(self.system, "stabilizing_discount"):  # the scalar plant: where discounting costs stability
+            out["stabilizing_discount"] = self.system.stabilizing_discount(self.config.reward.q[0], self.config.reward.r)
         if self.has_region_of_attraction:
             inside = self.region_of_attraction(self.policy(it.K))
             rec.log_region_of_attraction(inside)
             out["region_of_attraction"] = {"grid": list(ROA_SHAPE), "fraction": float(inside.mean()),
                                            "state_names": [self.system.state_names[i] for i in self.roa_axes]}
         return {"lqr": out}
+
+    def named_parameters(self, it: Iterate) -> dict[str, list]:
+        """P and K, and Lewis's names for them: the critic's weights W_V on the quadratic monomials
+        (V(x) = W_Vᵀφ(x) = xᵀPx) and the actor's W_u (u = W_uᵀσ(x) = −Kx, σ(x) = x)."""
+        named = super().named_parameters(it)
+        if it.P is not None and it.K is not None:
+            named.update(W_V=weights_from_symmetric(np.asarray(it.P)).tolist(), W_u=(-np.asarray(it.K)).tolist())
+        return named
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         K_star, P_star, _ = self.optimum

@@ -25,6 +25,7 @@ from lab.systems.rewards import quadratic_reward_one
 
 _PLOT_FEATURES: OrderedDict = OrderedDict()  # (plant, basis, plot grid, slice) → φ of the drawn points
 _PLOT_FEATURES_LOCK = threading.Lock()  # the page's tabs share it
+SMALL_TABLE = 64  # Q entries: a table that summary.json holds at every iterate
 
 
 @dataclass(eq=False)
@@ -203,6 +204,17 @@ class QExperiment(Experiment):
         return q.max(axis=2), q.argmax(axis=2)
 
     # -- what the run records ---------------------------------------------------------------
+    @cached_property
+    def tables(self) -> list | None:
+        """Q_0, Q_1, … of a small table (the cleaning robot's 6 × 2), kept for summary.json's `q_tables`."""
+        shape = (self.basis.n_features, len(self.config.actions))
+        small = self.config.approximator.type == "tabular" and shape[0] * shape[1] <= SMALL_TABLE
+        return [np.zeros(shape).tolist()] if small and self.config.algorithm.name == "q_iteration" else None
+
+    def record_iterate(self, rec, it: Iterate) -> None:
+        if self.tables is not None and it.theta is not None:
+            self.tables.append(it.theta.tolist())
+
     def record_snapshot(self, rec, it: Iterate) -> None:
         """V and the greedy policy as images on a 2-D state space (with their axes and a legend), else Q as a table."""
         if self.is_actor_critic:
@@ -241,6 +253,9 @@ class QExperiment(Experiment):
         extra = super().record_final(rec, it, rollout)
         if self.comparison is not None and it is not None:
             extra["reference"] = self.comparison.final(it.theta, rollout)
+        if self.tables is not None:
+            extra["q_tables"] = self.tables
+            extra["v_table"] = np.max(self.tables[-1], axis=1).tolist()  # V_ℓ = max_u Q_ℓ of the last iterate
         return extra
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:

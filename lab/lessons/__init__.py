@@ -21,6 +21,7 @@ from lab.config import (
     field_paths,
     make_config,
 )
+from lab.sources import SourceEntry
 from lab.text import TextFileError, read_text_file
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
@@ -113,6 +114,8 @@ class Lesson(BaseModel):
     page_max_grid_points: int = Field(50_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
     view: str | None = Field(None, description="the page's view of this lesson (lab/ui/views: VIEWS); default: the "
                              "algorithm's (lab/registry.py)")
+    source: list[SourceEntry] = Field(default_factory=list, description="the course material's published numbers "
+                                      "this lesson reproduces ([[source]] tables: lab/sources.py)")
     narrative: str = ""
     path: Path
 

@@ -56,3 +56,15 @@ class Scalar(DiscreteLinear):
         growth = gamma * (self.a - self.b * k) ** 2
         with np.errstate(divide="ignore"):
             return np.where(growth < 1, x0**2 * (q + r * k**2) / (1 - growth), np.inf)
+
+    def stabilizing_discount(self, q: float = 1.0, r: float = 1.0) -> float | None:
+        """The γ below which the discounted-optimal gain k*(γ) no longer stabilizes the plant (None if a stable plant).
+
+        k* = γabP / (r + γb²P) makes a − bk* = a r / (r + b²s) with s = γP; the loop is on the edge, |a − bk*| = 1,
+        at s = r(|a| − 1) / b², where the discounted Riccati equation P = q + γa²P − (γabP)² / (r + γb²P) gives
+        P = q + a²s − |a| b² s² / r, so γ = s / P (5/18 for a = 1.1, b = 0.5, q = r = 1)."""
+        a, b = abs(self.a), self.b
+        if a < 1:
+            return None
+        s = r * (a - 1) / b**2
+        return s / (q + a**2 * s - a * b**2 * s**2 / r)

@@ -36,6 +36,7 @@ from lab.ui import scene as sc
 from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
+from lab.ui.panels import source as source_panel
 from lab.ui.panels.assignment import AssignmentPanel, folder_name, result_html, tasks_of, write_submission
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
@@ -149,6 +150,7 @@ class Session:
         self.started_at = self.changed_at = 0.0
         self.frames = 0
         self._readout_html: str | None = None
+        self._source_html: str | None = None
         self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)), f"tab {client.client_id}")
@@ -265,6 +267,7 @@ class Session:
         self.lab_tab, self.text_tab = tabs.add_tab("Lab"), tabs.add_tab("Lesson")
         with self.text_tab:
             self.narrative = gui.add_html("")
+            self.source_panel = gui.add_html("")
         with self.lab_tab, gui.add_folder("Run", order=ORDER["Run"]):
             self.play_button = gui.add_button("Pause", hint="pause or resume the algorithm")
             self.step_button = gui.add_button("Step", hint="one iterate (pauses)")
@@ -277,6 +280,7 @@ class Session:
             self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
                                               hint="how fast the algorithm runs, so that you can watch it converge")
             self.readout = gui.add_html("")
+            self.source_table = gui.add_html("")
             self.waiting = gui.add_html("")
             self.status = gui.add_markdown("")
         with self.lab_tab:
@@ -381,6 +385,8 @@ class Session:
         self.lesson, self.overrides, self.pending = lesson, dict(overrides or {}), {}
         self.config = lesson.experiment_config(self.overrides)
         self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
+        self.source_panel.content = source_panel.lesson_panel(lesson.source, self.config.model_dump(mode="json"))
+        self._source_html = self.source_table.content = ""
         state_names = self._state_names()
         with self.params_folder:
             rewards = list(self._system().rewards)
@@ -553,7 +559,7 @@ class Session:
         mode = self._mode()
         request = RunRequest(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag),
                              max_run_s=self.limits.max_run_s, every_iterate=self.view.every_iterate,
-                             extras=self.view.extras,
+                             extras=self.view.extras, source=tuple(self.lesson.source),
                              credit=math.inf if mode == "max" else 0)
         run = RemoteRun(request, mode)
         self.store.begin(run.out_dir)
@@ -761,6 +767,10 @@ class Session:
         if content != self._readout_html:
             self._readout_html = content
             self.readout.content = content
+        if self.lesson is not None and self.lesson.source:
+            table = source_panel.run_table(self.lesson.source, s.get("source") if s else None)
+            if table != self._source_html:
+                self._source_html = self.source_table.content = table
         self._publish(run, state)
 
     def _publish(self, run: RemoteRun, state: str) -> None:

@@ -53,8 +53,8 @@ class CurseView(View):
         names = [*PLANT_COLORS, "computed"]
         out: dict[str, list] = {name: [] for name in names}
         for label, d in self.rows:
-            if not d.get("points"):
-                continue  # the LQR row: no grid
+            if not d.get("points") or d.get("source"):
+                continue  # the LQR row (no grid); the source's 14-D example (another plant: in the table only)
             name = label.split(" ")[0] if d["measured"] else "computed"
             out.setdefault(name, []).append((float(np.log10(d["points"])), float(d[key])))
         return [out[name] for name in names]
