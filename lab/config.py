@@ -84,6 +84,8 @@ class AlgorithmConfig(Strict):
         min_length=1,
         description="approximators compared side by side (function_approximation)",
     )
+    draws: int = Field(1, ge=1, le=100, description="random training sets each compared approximator is fitted on "
+                       "(function_approximation): the median and range of their validation errors")
 
     @field_validator("name")
     @classmethod
@@ -108,6 +110,8 @@ class ApproximatorConfig(Strict):
     )
     tilings: int = Field(8, ge=1, le=64, description="offset tilings of tile coding")
     width: float = Field(1.0, gt=0, le=10, description="RBF width σ as a multiple of the grid spacing")
+    normalized: bool = Field(True, description="RBFs divided by their sum (they sum to 1 at every x); false: plain "
+                             "Gaussians")
     k: int = Field(5, ge=1, le=200, description="neighbours of local linear regression")
     hidden: int = Field(10, ge=1, le=200, description="tanh neurons of the MLP's hidden layer")
     epochs: int = Field(500, ge=1, le=100_000, description="MLP training epochs (Levenberg–Marquardt steps)")
@@ -234,6 +238,9 @@ class ComparisonConfig(Strict):
     trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
     trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
     hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
+    feedback_hold_ms: float = Field(0.0, ge=0, le=50, description="LQR's and optSF's feedback in the cost table: 0 "
+                                    "evaluates it continuously (at every RK4 stage, as the source), else recomputed "
+                                    "every this many ms and held (a sampled controller)")
 
 
 class MPCConfig(Strict):

@@ -285,7 +285,7 @@ register(Algorithm("lspi", BATCH, lambda e, rng: lspi.run(e.problem, e.basis, e.
                    doc="least-squares policy iteration (LSTD-Q)"))
 register(Algorithm("function_approximation", APPROXIMATION,
                    lambda e, rng: function_approximation.run(e.system, e.models(), e.training_points(rng),
-                                                             e.validation_points),
+                                                             e.validation_points, e.other_draws(rng)),
                    view="approximation", needs=(TARGET_FUNCTION,), doc="approximators compared on a target function"))
 register(Algorithm("q_learning", ONLINE,
                    lambda e, rng: td_control.q_learning(e.environment, e.basis, e.problem.actions, e.config.gamma,

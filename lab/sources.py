@@ -4,11 +4,13 @@ Each entry names a quantity the source publishes (a number, a vector, a matrix o
 word such as "not stabilized"), where it is published, and where the run has the same quantity: `lab`, a
 path into the run's summary.json. `compare` resolves the paths against a finished run's summary and gives
 summary.json's `source` block (DESIGN.md): per entry `quantity`, `published`, `lab`, `unit`, `note`, and the
-`difference` (lab − published; the largest absolute entry for arrays), whether it lies within `tolerance`,
-and the settings of the run that differ from the source's.
+`difference` (lab − published; the largest absolute entry for arrays, over the entries both have), the entries
+only one of them has (`one_sided`), whether the run agrees (within `tolerance`, no one-sided entry), and the
+settings of the run that differ from the source's.
 
 Paths: dotted names, list indices (`history[-1].delta`), slices (`q_tables[0:6]`) and the first list item
-that satisfies a comparison (`history[delta<=1].k`: the first iterate whose delta is at most 1).
+that satisfies a comparison (`history[delta<=1].k`: the first iterate whose delta is at most 1;
+`history[label=rbf]`: the first whose label is rbf) and every item (`cost_table[*].J_lqr`: a table's column).
 `iterates.50.W_V` reads the parameters the run kept of iterate 50 (Run keeps the iterates such paths name).
 """
 
@@ -20,8 +22,13 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 SEGMENT = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*|\d+)((?:\[[^\]]*\])*)$")
-SELECTOR = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(<=|>=|==|=|<|>)\s*(-?[0-9.eE+-]+)\s*$")
+SELECTOR = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(<=|>=|==|=|<|>)\s*(-?[0-9.eE+-]+|[A-Za-z_][\w -]*)\s*$")
 ITERATE_PATH = re.compile(r"^iterates\.(\d+)\.")
+DOT = re.compile(r"\.(?![^\[]*\])")  # a dot between segments, not one inside [delta<0.1]
+
+
+def segments(path: str) -> list[str]:
+    return DOT.split(path)
 
 
 class SourceEntry(BaseModel):
@@ -47,7 +54,7 @@ class SourceEntry(BaseModel):
     @classmethod
     def _parses(cls, path: str | None) -> str | None:
         if path is not None:
-            for segment in path.split("."):
+            for segment in segments(path):
                 name, selectors = _segment(segment)
                 for s in selectors:
                     _selector(s)
@@ -67,6 +74,8 @@ def _segment(segment: str) -> tuple[str, list[str]]:
 
 def _selector(text: str):
     """An index, a slice, or a (field, comparison, value) test on list items."""
+    if text.strip() == "*":
+        return "*"
     if re.fullmatch(r"\s*-?\d+\s*", text):
         return int(text)
     if re.fullmatch(r"\s*-?\d*\s*:\s*-?\d*\s*", text):
@@ -74,11 +83,19 @@ def _selector(text: str):
         return slice(a, b)
     m = SELECTOR.match(text)
     if not m:
-        raise SourcePathError(f"[{text}] is not an index, a slice a:b or a test such as [delta<=1]")
-    return m.group(1), m.group(2), float(m.group(3))
+        raise SourcePathError(f"[{text}] is not an index, a slice a:b or a test such as [delta<=1] or [label=rbf]")
+    field, op, value = m.groups()
+    try:
+        return field, op, float(value)
+    except ValueError:
+        if op not in ("=", "=="):
+            raise SourcePathError(f"[{text}]: a word is compared with = only") from None
+        return field, op, value.strip()
 
 
-def _holds(value, op: str, bound: float) -> bool:
+def _holds(value, op: str, bound) -> bool:
+    if isinstance(bound, str):
+        return value == bound
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value is None:
         return False
     return {"<=": value <= bound, ">=": value >= bound, "<": value < bound, ">": value > bound,
@@ -87,8 +104,11 @@ def _holds(value, op: str, bound: float) -> bool:
 
 def resolve(summary: dict, path: str):
     """The value at `path` in a summary, or None where the run has none (a missing key, no matching item)."""
-    node: Any = summary
-    for segment in path.split("."):
+    return _walk(summary, segments(path))
+
+
+def _walk(node, rest: list[str]):
+    for n, segment in enumerate(rest):
         name, selectors = _segment(segment)
         if isinstance(node, dict):
             node = node.get(name)
@@ -96,9 +116,13 @@ def resolve(summary: dict, path: str):
             node = node[int(name)]
         else:
             return None
-        for text in selectors:
+        for m, text in enumerate(selectors):
             if not isinstance(node, list):
                 return None
+            if text.strip() == "*":  # each item: the rest of the path on every one of them (a table's column)
+                after = "".join(f"[{t}]" for t in selectors[m + 1:])
+                tail = ([f"{name}{after}"] if after else []) + rest[n + 1:]
+                return [_walk({name: item}, tail) if after else _walk(item, rest[n + 1:]) for item in node]
             s = _selector(text)
             if isinstance(s, int):
                 node = node[s] if -len(node) <= s < len(node) else None
@@ -148,6 +172,15 @@ def difference(published, lab) -> float | None:
     return float(d) if d.ndim == 0 else float(np.abs(d[both]).max())
 
 
+def one_sided(published, lab) -> list[int]:
+    """The (flat) positions of an array where only one of the two has a number (e.g. a condition the source's
+    controller stabilizes and the run's does not): a disagreement that `difference` cannot measure."""
+    p, v = _numbers(published), _numbers(lab)
+    if p is None or v is None or p.shape != v.shape or p.ndim == 0:
+        return []
+    return [int(i) for i in np.flatnonzero(np.isfinite(p.ravel()) != np.isfinite(v.ravel()))]
+
+
 def config_value(config: dict, key: str):
     node: Any = config
     for part in key.split("."):
@@ -176,10 +209,10 @@ def compare(entries, summary: dict) -> list[dict]:
     out = []
     for e in entries:
         lab = resolve(summary, e.lab) if e.lab else None
-        diff = difference(e.published, lab)
+        diff, only = difference(e.published, lab), one_sided(e.published, lab)
         changes = setting_changes(e, summary.get("config", {}))
+        agrees = None if diff is None or e.tolerance is None else abs(diff) <= e.tolerance and not only
         out.append({"quantity": e.quantity, "published": e.published, "lab": lab, "unit": e.unit, "note": e.note,
-                    "cite": e.cite, "difference": diff, "tolerance": e.tolerance,
-                    "agrees": None if diff is None or e.tolerance is None else abs(diff) <= e.tolerance,
-                    "setting_differs": changes})
+                    "cite": e.cite, "difference": diff, "tolerance": e.tolerance, "agrees": agrees,
+                    "one_sided": only, "setting_differs": changes})
     return out

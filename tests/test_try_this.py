@@ -1,12 +1,16 @@
 """The outcomes the lessons' "Try this" lists state, checked (the seed-robustness claims are in test_seeds.py, the
 exact reference's in test_exact.py, the grid study's in test_study.py)."""
 
+import re
+
 import numpy as np
 import pytest
 from conftest import run_to_end
 
+from lab.config import field_paths
 from lab.experiments import make_experiment
-from lab.lessons import resolve
+from lab.grading.assignment import all_assignments
+from lab.lessons import all_lessons, resolve
 
 FUZZY = "pendulum-fuzzy-q-iteration"
 
@@ -42,3 +46,45 @@ def test_fuzzy_q_iteration_gamma_and_grid_as_the_lesson_says():
     deltas = np.array([it.delta for it in default[-200:]])
     slope = np.polyfit(np.arange(len(deltas)), np.log10(deltas), 1)[0]
     assert slope < np.log10(0.98) and slope == pytest.approx(-0.0097, abs=0.0003)
+
+
+# -- every setting a narrative or a hand-out tells the student to change is a control of its page -------------
+MATH = re.compile(r"\$\$.*?\$\$|\$[^$\n]*\$", re.S)
+ITALIC = re.compile(r"(?<![*\w\\])\*((?:[^*\n\\]|\\\*)+)\*(?!\*)")  # *label*, with Q\* inside
+DOTTED_KEY = re.compile(r"`([a-z_]+\.[a-z_.]+)`")
+
+
+def page_names(lesson) -> set[str]:
+    """What the page calls each of the lesson's controls: its label and its key (and the key's last part)."""
+    from lab.ui.panels.controls import LABELS
+
+    names = set()
+    for c in lesson.controls:
+        names |= {c.key, c.key.split(".")[-1], c.label or LABELS.get(c.key, c.key.split(".")[-1])}
+    return names
+
+
+def try_this(text: str) -> str:
+    """A narrative's Try this list, without its math: its italics name controls."""
+    return MATH.sub("", text.split("**Try this**", 1)[1]) if "**Try this**" in text else ""
+
+
+@pytest.mark.parametrize("lesson", all_lessons(), ids=lambda lesson: lesson.id)
+def test_every_setting_a_lessons_try_this_names_is_a_control_of_its_page(lesson):
+    keys = {k for k in DOTTED_KEY.findall(MATH.sub("", lesson.narrative)) if k in field_paths()}
+    named = {n.replace("\\*", "*") for n in ITALIC.findall(try_this(lesson.narrative))} | keys
+    missing = {n for n in named if n.strip() not in page_names(lesson) and n not in VIEW_WORDS}
+    assert not missing, f"{lesson.id}: the narrative names {sorted(missing)}, which its page has no control for"
+
+
+VIEW_WORDS = {"Exact reference", "V̂ coloured by |V̂ − V*|"}  # the page's panels and View choices, not controls
+
+
+@pytest.mark.parametrize("assignment", all_assignments(), ids=lambda a: a.id)
+def test_every_key_an_assignment_lets_the_student_set_is_a_control_of_its_lessons_page(assignment):
+    for task in assignment.tasks:
+        lesson = assignment.lesson_of(task)
+        keys = {c.key for c in lesson.controls}
+        told = set(task.allowed) | {k for k in DOTTED_KEY.findall(assignment.handout) if k in field_paths()}
+        missing = sorted(k for k in told - set(task.set) if k not in keys)
+        assert not missing, f"{assignment.id}/{task.id}: {missing} cannot be set on the lesson's page"

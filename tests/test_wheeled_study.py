@@ -18,8 +18,9 @@ LESSON = "wheeled-pendulum-lqr-optsf-nfq"
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("wheeled")
-    config = resolve(LESSON).experiment_config()
-    result = run_lesson(LESSON, config, out, show_progress=False)
+    lesson = resolve(LESSON)
+    config = lesson.experiment_config()
+    result = run_lesson(LESSON, config, out, show_progress=False, source=tuple(lesson.source))
     return result.summary, out, config
 
 
@@ -32,12 +33,13 @@ def test_the_cost_table_has_the_seven_conditions_and_the_three_controllers(study
 
 
 def test_lqr_balances_six_conditions_reproducibly_and_condition_seven_is_not_stabilized(study):
-    """LQR's costs with t_f = 2 s (1.04, 7.31, 0.58, 3.12, 7.62, 31.9) are the same when computed again, and the
-    ±5 N m limit lets the body fall from θ₀ = π/3."""
+    """LQR's costs with t_f = 2 s, its feedback evaluated continuously, are the source's Table 1 (1.047, 7.329,
+    0.578, 3.122, 7.644, 30.916) within 0.01, the same when computed again, and the ±5 N m limit lets the body fall
+    from θ₀ = π/3 (the source's "—")."""
     summary, _, config = study
     J = [r["J_lqr"] for r in summary["cost_table"]]
     assert J[6] is None and all(j is not None for j in J[:6])
-    np.testing.assert_allclose(J[:6], [1.0387, 7.3124, 0.5777, 3.1179, 7.6207, 31.930], rtol=1e-3)
+    np.testing.assert_allclose(J[:6], [1.047, 7.329, 0.578, 3.122, 7.644, 30.916], atol=0.01)
     again = [r["J_lqr"] for r in WheeledStudyExperiment(config).cost_table(None)]
     assert again[6] is None and again[:6] == pytest.approx(J[:6], rel=0.01)
 
@@ -67,13 +69,13 @@ def test_nfq_with_the_lessons_seed_stabilizes_conditions_three_and_four(study):
 
 def test_a_ten_millisecond_hold_makes_lqr_drop_condition_six(study):
     """What the lesson says of the zero-order hold: held 10 ms, LQR still balances 1-5 at nearly the same cost,
-    but from condition 6 the body falls (continuous time: 31.9)."""
+    but from condition 6 the body falls (continuous time: 30.9)."""
     _, _, config = study
     exp = WheeledStudyExperiment(config)
     policy, _ = exp.controller_policy("LQR")
     starts = np.array([(x0, th0, 0.0, 0.0) for x0, th0 in CONDITIONS[:6]])
     held = exp.closed_loops("LQR", policy, 0.01, starts)
-    continuous = exp.closed_loops("LQR", policy, None, starts)
+    continuous = exp.closed_loops("LQR", policy, 0.0, starts)
     for h, c in zip(held[:5], continuous[:5], strict=True):
         assert h.stabilized and c.stabilized and abs(h.cost - c.cost) < 0.03 * c.cost
     assert continuous[5].stabilized and not held[5].stabilized and held[5].cost > 100 * continuous[5].cost
@@ -93,8 +95,35 @@ def test_the_bvp_closed_loop_and_the_table_use_the_same_cost():
     """J of the table = pontryagin's cost on the closed loop's samples over [0, t_f] (the BVP's own J)."""
     exp = WheeledStudyExperiment(resolve(LESSON).experiment_config())
     policy, _ = exp.controller_policy("LQR")
-    loop = exp.closed_loops("LQR", policy, None, np.array([[0.3, 0.0, 0.0, 0.0]]))[0]
+    loop = exp.closed_loops("LQR", policy, 1e-3, np.array([[0.3, 0.0, 0.0, 0.0]]))[0]
     problem = exp.optimal_problem(2.0)
     w = loop.t <= 2.0 + 1e-9
     assert loop.cost == pytest.approx(problem.cost(loop.t[w], loop.x[w], loop.u[w]))
     assert loop.cost == pytest.approx(pontryagin.closed_loop_cost(problem, policy, loop.x0)[0])
+
+
+def test_each_millisecond_of_hold_costs_condition_six_about_one(study):
+    """The lesson's source-table note: the feedback held over each 1 ms step (comparison.feedback_hold_ms = 1)
+    instead of evaluated continuously adds about 1.0 to J₆ per millisecond; conditions 1–5 move by under 1 %."""
+    _, _, config = study
+    exp = WheeledStudyExperiment(config)
+    policy, hold = exp.controller_policy("LQR")
+    assert hold == 0.0  # the lesson's default: continuous
+    starts = np.array([(x0, th0, 0.0, 0.0) for x0, th0 in CONDITIONS[:6]])
+    J = {ms: [loop.cost for loop in exp.closed_loops("LQR", policy, ms / 1e3, starts)] for ms in (0, 1, 2)}
+    assert J[1][5] - J[0][5] == pytest.approx(1.0, abs=0.1) and J[2][5] - J[1][5] == pytest.approx(1.2, abs=0.2)
+    for c, h in zip(J[0][:5], J[1][:5], strict=True):
+        assert abs(h - c) < 0.01 * c
+
+
+def test_the_source_block_holds_table_one_and_says_where_the_lab_differs(study):
+    summary, _, _ = study
+    rows = {r["quantity"].split(" for ")[0] + (" 7" if "condition 7" in r["quantity"] else ""): r
+            for r in summary["source"]}
+    lqr, optsf, seven, nfq = (rows["Table 1, J_LQR"], rows["Table 1, J_optSF"], rows["Table 1, J_optSF 7"],
+                              rows["Table 1, J_NFQ"])
+    assert lqr["agrees"] and lqr["one_sided"] == [] and lqr["difference"] < 0.01  # "—" on both sides for 7
+    assert optsf["agrees"] and optsf["difference"] < 0.1
+    assert seven["lab"] is not None and 0.8 * 44.886 < seven["lab"] < 44.886  # stabilized, cheaper: the clipped BVP
+    assert nfq["tolerance"] is None and nfq["agrees"] is None and "Not reproduced" in nfq["note"]
+    assert all(r["setting_differs"] == [] for r in summary["source"])

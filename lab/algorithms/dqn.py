@@ -7,8 +7,10 @@ mini-batch B drawn uniformly from it:
     y = r + γ (1 − ended) max_b Q(x′, b; w⁻),        w ← w − α ∇_w  mean_B huber(Q(x, u; w) − y),
 
 where w⁻ is the target network, copied from w every `target_every` steps (the clipped error term of the source is
-the Huber loss). An episode cut at max_steps is not an end (its last target still bootstraps). Source:
-V. Mnih et al., "Human-level control through deep reinforcement learning", Nature 518, 2015.
+the Huber loss). An episode cut at max_steps is not an end (its last target still bootstraps). Sources:
+V. Mnih et al., "Playing Atari with deep reinforcement learning", NIPS Deep Learning Workshop, 2013 (the replay
+memory); V. Mnih et al., "Human-level control through deep reinforcement learning", Nature 518, 2015 (the target
+network and the clipped error).
 """
 
 from collections.abc import Iterator

@@ -153,11 +153,14 @@ def closed_loop_cost(problem: OptimalProblem, policy, x0, dt: float = 1e-3, hold
 def closed_loops(problem: OptimalProblem, policy, x0: np.ndarray, dt: float = 1e-3, hold: float | None = None,
                  steps: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """A state feedback u = policy(x) (rows → (rows, 1)) in closed loop from each row of x₀ over [0, t_f] (or
-    `steps` steps of dt), all at once, integrated by RK4 steps of dt: recomputed every step (continuous-time
-    control), or every `hold` seconds and held (a sampled controller, zero-order hold); u clipped to ±ū. Returns
-    the costs over [0, t_f] (as the BVP's), the times, the states (S, T, n) and the inputs (S, T)."""
+    `steps` steps of dt), all at once, integrated by RK4 steps of dt. hold = 0: continuous-time control, u(x)
+    evaluated at every RK4 stage (ẋ = f(x, u(x)) integrated as one vector field); hold = None: recomputed at the
+    start of every step and held over it; hold > 0: recomputed every `hold` seconds and held (a sampled
+    controller, zero-order hold). u is clipped to ±ū. Returns the costs over [0, t_f] (as the BVP's), the times,
+    the states (S, T, n) and the inputs (S, T) at the steps' starts."""
     steps = int(round(problem.t_f / dt)) if steps is None else steps
-    every = 1 if hold is None else max(1, int(round(hold / dt)))
+    every = 1 if not hold else max(1, int(round(hold / dt)))
+    continuous = hold == 0
     S, n = x0.shape
     x = np.empty((S, steps + 1, n))
     u = np.empty((S, steps + 1))
@@ -170,10 +173,14 @@ def closed_loops(problem: OptimalProblem, policy, x0: np.ndarray, dt: float = 1e
             if k == steps:
                 break
             uk = u[:, k : k + 1]
+
+            def u_at(x_stage):
+                return np.clip(policy(x_stage), -problem.u_max, problem.u_max) if continuous else uk
+
             k1 = f(xk, uk)
-            k2 = f(xk + dt / 2 * k1, uk)
-            k3 = f(xk + dt / 2 * k2, uk)
-            k4 = f(xk + dt * k3, uk)
+            k2 = f(xk + dt / 2 * k1, u_at(xk + dt / 2 * k1))
+            k3 = f(xk + dt / 2 * k2, u_at(xk + dt / 2 * k2))
+            k4 = f(xk + dt * k3, u_at(xk + dt * k3))
             x[:, k + 1] = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     t = np.arange(steps + 1) * dt
     w = t <= problem.t_f + dt / 2

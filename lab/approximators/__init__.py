@@ -20,7 +20,7 @@ from lab.approximators.tiles import TileCoding
 BASES = {
     "tabular": lambda low, high, a: Tabular(Grid(low, high, tuple(a.grid))),
     "interpolation": lambda low, high, a: Interpolation(Grid(low, high, tuple(a.grid))),
-    "rbf": lambda low, high, a: RBF(Grid(low, high, tuple(a.grid)), a.width),
+    "rbf": lambda low, high, a: RBF(Grid(low, high, tuple(a.grid)), a.width, a.normalized),
     "tiles": lambda low, high, a: TileCoding(low, high, tuple(a.grid), a.tilings),
 }
 REGRESSORS = {

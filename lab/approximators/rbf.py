@@ -1,7 +1,8 @@
 """Normalized Gaussian radial basis functions on a grid of centers.
 
 φ_i(x) = exp(−Σ_d (x_d − c_{i,d})² / σ_d²) / Σ_j exp(−Σ_d (x_d − c_{j,d})² / σ_d²),
-σ_d = width · Δ_d (Δ_d the grid spacing). Normalized RBFs sum to 1 at every x.
+σ_d = width · Δ_d (Δ_d the grid spacing). Normalized RBFs sum to 1 at every x; with normalized=False the
+features are the plain Gaussians (the numerator), as the notes' Rosenbrock example has them.
 Source: Buşoniu et al. (2010), Sec. 3.3 and the LSPI pendulum example, Sec. 5.6.
 """
 
@@ -13,9 +14,9 @@ from lab.approximators.grid import Grid, GridBasis
 class RBF(GridBasis):
     kind = "rbf"
 
-    def __init__(self, grid: Grid, width: float = 1.0):
+    def __init__(self, grid: Grid, width: float = 1.0, normalized: bool = True):
         super().__init__(grid)
-        self.width = float(width)
+        self.width, self.normalized = float(width), bool(normalized)
         self.sigma = self.width * grid.spacing
         self._all_columns = np.arange(self.n_features)
 
@@ -26,7 +27,7 @@ class RBF(GridBasis):
         for d, c in enumerate(self.grid.axes):
             g = np.exp(-(((x[:, d : d + 1] - c[None, :]) / self.sigma[d]) ** 2))
             phi = (phi[:, :, None] * g[:, None, :]).reshape(x.shape[0], -1)
-        return phi / phi.sum(axis=1, keepdims=True)
+        return phi / phi.sum(axis=1, keepdims=True) if self.normalized else phi
 
     def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
         return self.features(x) @ theta
@@ -40,7 +41,7 @@ class RBF(GridBasis):
         phi = np.ones(1)
         for xd, c, s in zip(x, self.grid.axes, self.sigma):
             phi = np.multiply.outer(phi, np.exp(-(((xd - c) / s) ** 2))).ravel()
-        return phi / phi.sum()
+        return phi / phi.sum() if self.normalized else phi
 
     def weights_one(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Every feature is active: (all columns, φ(x)), so that the online learners treat RBFs like a local basis."""

@@ -51,7 +51,7 @@ def basis_record(basis) -> tuple | None:
         strides = np.array([int(np.prod(dims[k + 1:])) for k in range(len(dims))], np.int64)
         return (TILES, np.stack([basis.low, basis.high, basis.width]), np.stack([dims, strides]), NONE_I,
                 np.asarray(basis.offsets, float), np.array([basis.tilings, basis.per_tiling], np.int64))
-    if kind == "rbf":
+    if kind == "rbf" and basis.normalized:  # the compiled features are normalized RBFs
         axes = basis.grid.axes
         centers = np.zeros((len(axes), max(len(a) for a in axes)))
         for d, a in enumerate(axes):

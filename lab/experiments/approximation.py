@@ -30,6 +30,10 @@ class ApproximationExperiment(Experiment):
         s = self.system
         return rng.uniform(s.x_low, s.x_high, size=(self.config.samples, len(s.x_low)))
 
+    def other_draws(self, rng: np.random.Generator) -> list[np.ndarray]:
+        """The training sets after the first, for the spread over algorithm.draws random draws."""
+        return [self.training_points(rng) for _ in range(self.config.algorithm.draws - 1)]
+
     @cached_property
     def validation_points(self) -> np.ndarray:
         return self.system.validation_grid(self.validation_shape[0])

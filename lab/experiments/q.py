@@ -207,9 +207,10 @@ class QExperiment(Experiment):
     @cached_property
     def tables(self) -> list | None:
         """Q_0, Q_1, … of a small table (the cleaning robot's 6 × 2), kept for summary.json's `q_tables`."""
+        if self.config.approximator.type != "tabular" or self.config.algorithm.name != "q_iteration":
+            return None
         shape = (self.basis.n_features, len(self.config.actions))
-        small = self.config.approximator.type == "tabular" and shape[0] * shape[1] <= SMALL_TABLE
-        return [np.zeros(shape).tolist()] if small and self.config.algorithm.name == "q_iteration" else None
+        return [np.zeros(shape).tolist()] if shape[0] * shape[1] <= SMALL_TABLE else None
 
     def record_iterate(self, rec, it: Iterate) -> None:
         if self.tables is not None and it.theta is not None:

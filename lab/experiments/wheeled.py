@@ -3,8 +3,9 @@
 The run's iterates are NFQ's episodes (lab/algorithms/nfq.py); LQR (on the continuous linearization) and optSF
 (optimal trajectories regressed into a state feedback, lab/algorithms/optsf.py) depend only on the plant and the
 weights, so they are computed once per setting and kept on disk (lab/cache.py). Each controller is judged in
-closed loop from each condition: LQR and optSF act in continuous time (recomputed every 1 ms), NFQ every 10 ms
-(its control period, a zero-order hold). The table's J = x(t_f)ᵀ S x(t_f) + ∫₀^{t_f} (xᵀQx + R u²) dt; a
+closed loop from each condition: LQR and optSF act in continuous time (the feedback evaluated at every stage of
+the 1 ms RK4 steps, as the source evaluates them; `comparison.feedback_hold_ms` samples and holds them instead),
+NFQ every 10 ms (its control period, a zero-order hold). The table's J = x(t_f)ᵀ S x(t_f) + ∫₀^{t_f} (xᵀQx + R u²) dt; a
 controller "stabilizes" a condition when its body never falls (|θ| < π/2) and its closed loop, continued SETTLE_S
 past t_f, spends the last second inside X⁺ = {|x| ≤ 0.05 m, |θ| ≤ 0.03 rad}.
 """
@@ -138,12 +139,13 @@ class WheeledStudyExperiment(NetworkExperiment):
                           feedback: Feedback | None = None) -> tuple[Callable, float | None]:
         """A controller as (x ↦ u (rows, 1), its hold): LQR; optSF (given, else from the cache or computed); NFQ
         with the network's weights."""
+        hold = self.config.comparison.feedback_hold_ms / 1e3  # 0: continuous
         if controller == "LQR":
             K, _ = self.lqr_solution
-            return (lambda x: -x @ K.T), None
+            return (lambda x: -x @ K.T), hold
         if controller == "optSF":
             model = (feedback or self.optsf(wait=False)).model
-            return (lambda x: model(x)[:, None]), None
+            return (lambda x: model(x)[:, None]), hold
         if controller == "NFQ" and nfq_theta is not None:
             return self.q_function(nfq_theta).policy, NFQ_HOLD
         raise ValueError(f"controller: one of {', '.join(CONTROLLERS)} (NFQ with its network), not {controller!r}")

@@ -17,7 +17,9 @@ State
 References
 ----------
 L. Buşoniu, lecture notes on approximate RL, Part II (function approximation).
-The domain is not stated there; this one reproduces the notes' error sizes.
+The notes state neither the domain nor the RBFs' width. On this domain, with plain Gaussian RBFs as wide as
+the centre spacing, the median validation error over 20 random training draws is within about 5 % of the
+notes' (5399 for RBFs, 4175 for interpolation) and in their order (tests/test_sources.py).
 """
 
 from dataclasses import dataclass

@@ -84,12 +84,14 @@ def lesson_panel(entries: list[SourceEntry], config: dict) -> str:
 
 def _difference(row: dict) -> str:
     d = row.get("difference")
+    only = row.get("one_sided") or []
+    missing = (f"; entries {', '.join(str(i + 1) for i in only)}: a value on one side only" if only else "")
     if d is None:
-        return "—"
+        return "—" + missing
     verdict = "" if row.get("agrees") is None else " ✓" if row["agrees"] else " ✗"
     tol = "" if row.get("tolerance") is None else f" (tolerance {number(row['tolerance'], 2)})"
     prefix = "max |Δ| = " if isinstance(row.get("lab"), list) else "Δ = "
-    return f"{prefix}{number(d, 3)}{verdict}{tol}"
+    return f"{prefix}{number(d, 3)}{verdict}{tol}{missing}"
 
 
 def run_table(entries: list[SourceEntry], rows: list[dict] | None) -> str:

@@ -52,11 +52,24 @@ class ApproximationView(View):
     def on_iterate(self, it) -> None:
         exp = self.run.exp
         self._add_surface(it.k, it.label, it.values.reshape(exp.validation_shape), it.delta)
-        self.rows.append((it.label, it.delta, it.diagnostics["training_mse"]))
+        self.rows.append((it.label, it.delta, it.diagnostics["training_mse"], it.diagnostics))
         self._draw_table()
         self.drawn = f"run {self.run.recording.parent.name.rsplit('-', 1)[-1]} · {len(self.rows)} fitted"
 
     def _draw_table(self) -> None:
-        rows = "".join(f"<tr><td>{html.escape(n)}</td><td>{v:.4g}</td><td>{t:.4g}</td></tr>" for n, v, t in self.rows)
+        draws = max([d.get("draws", 1) for *_, d in self.rows] or [1])
+
+        def spread(d: dict) -> str:
+            if "median_validation_mse" not in d:
+                return ""
+            return (f"<td>{svg.number(d['median_validation_mse'], 4)}</td><td>{svg.number(d['min_validation_mse'], 4)}"
+                    f" … {svg.number(d['max_validation_mse'], 4)}</td>")
+
+        rows = "".join(f"<tr><td>{html.escape(n)}</td><td>{svg.number(v, 4)}</td><td>{svg.number(t, 4)}</td>{spread(d)}"
+                       "</tr>" for n, v, t, d in self.rows)
+        extra = f"<th>median over {draws} draws</th><th>range over the draws</th>" if draws > 1 else ""
         self.table.content = ('<table id="mse-table" style="font-size:12px"><tr><th>approximator</th>'
-                              f'<th>validation MSE</th><th>training MSE</th></tr>{rows}</table>')
+                              f'<th>validation MSE (this draw)</th><th>training MSE</th>{extra}</tr>{rows}</table>'
+                              + ('<div style="font-size:11px;color:#555">each approximator fitted on '
+                                 f'{draws} random training sets of the same size; the first is the one drawn above'
+                                 '</div>' if draws > 1 else ""))
