@@ -45,7 +45,7 @@ def test_wheeled_study_fills_the_cost_table_and_overlays_the_controllers(own_tab
     choose(page, "controller", "LQR")
     page.get_by_role("button", name=re.compile(r"^6: x₀ = 0.5 m")).click()
     wait_until(lambda: re.fullmatch(r"\d+\.\d\d", cell(page, "LQR", 6)), timeout=120, what="LQR's cost from 6")
-    assert float(cell(page, "LQR", 6)) == pytest.approx(31.93, abs=0.01)
+    assert float(cell(page, "LQR", 6)) == pytest.approx(30.91, abs=0.01)  # continuous feedback, as Table 1
     choose(page, "controller", "optSF")
     page.get_by_role("button", name=re.compile(r"^6: x₀ = 0.5 m")).click()
     wait_until(lambda: re.fullmatch(r"\d+\.\d\d", cell(page, "optSF", 6)), timeout=120, what="optSF's cost from 6")

@@ -66,7 +66,7 @@ def study_problem(t_f: float = 2.0):
 def test_the_optimal_trajectories_meet_pontryagins_conditions_and_beat_lqr_where_the_source_says():
     """From the seven starts, t_f = 2 s: every BVP solution meets the conditions (∂H/∂u = 0 where unsaturated, the
     state and costate equations to solve_bvp's 1e-6 and step by step between the samples, both boundary conditions);
-    its cost is within 1 % of LQR's on starts 1-5, well below it on start 6 (17.2 vs 31.9: LQR saturates) and
+    its cost is within 1 % of LQR's on starts 1-5, well below it on start 6 (17.2 vs 31.9 with u held over each 1 ms step: LQR saturates) and
     finite on start 7, where LQR falls (continuation from ½ x₀ finds it). The LQR costs are the same run to run."""
     from lab.algorithms import pontryagin
 

@@ -35,7 +35,7 @@ def compact(value) -> str:
     if not isinstance(value, list):
         return _scalar(value)
     if not _is_table(value) and len(value) <= INLINE_ENTRIES:
-        return "[" + ", ".join(_scalar(v, 4) for v in value) + "]"
+        return "[" + ", ".join(_scalar(v, 6) for v in value) + "]"
     shape = np.shape(np.array(value, dtype=object)) if _is_table(value) else (len(value),)
     return {1: "vector of {}", 2: "{} × {} matrix"}.get(len(shape), " × ".join(["{}"] * len(shape)) + " table") \
         .format(*shape)
