@@ -238,6 +238,9 @@ class ComparisonConfig(Strict):
     trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
     trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
     hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
+    bvp_input_limit: bool = Field(False, description="optSF's optimal trajectories: u bounded by ±ū inside the "
+                                  "boundary-value problem (Pontryagin's minimum principle); false: the unconstrained "
+                                  "stationarity condition u* = −R⁻¹gᵀλ/2, as the source (the plant still saturates)")
     feedback_hold_ms: float = Field(0.0, ge=0, le=50, description="LQR's and optSF's feedback in the cost table: 0 "
                                     "evaluates it continuously (at every RK4 stage, as the source), else recomputed "
                                     "every this many ms and held (a sampled controller)")

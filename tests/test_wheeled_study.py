@@ -123,7 +123,18 @@ def test_the_source_block_holds_table_one_and_says_where_the_lab_differs(study):
     lqr, optsf, seven, nfq = (rows["Table 1, J_LQR"], rows["Table 1, J_optSF"], rows["Table 1, J_optSF 7"],
                               rows["Table 1, J_NFQ"])
     assert lqr["agrees"] and lqr["one_sided"] == [] and lqr["difference"] < 0.01  # "—" on both sides for 7
-    assert optsf["agrees"] and optsf["difference"] < 0.1
-    assert seven["lab"] is not None and 0.8 * 44.886 < seven["lab"] < 44.886  # stabilized, cheaper: the clipped BVP
+    assert optsf["agrees"] and optsf["difference"] < 0.15
+    assert seven["agrees"] and 42 < seven["lab"] < 44.886  # caught by the unconstrained plans, as the source's
     assert nfq["tolerance"] is None and nfq["agrees"] is None and "Not reproduced" in nfq["note"]
     assert all(r["setting_differs"] == [] for r in summary["source"])
+
+
+def test_with_the_input_limit_inside_the_bvp_optsf_catches_condition_seven_cheaper(study):
+    """The option the lesson keeps beside the source's: trajectories planned with |u| ≤ ū (Pontryagin's minimum
+    principle) make a feedback that catches condition 7 for about 40, against about 43 for the source's plans."""
+    summary, _, config = study
+    limited = config.model_copy(update={"comparison": config.comparison.model_copy(update={"bvp_input_limit": True})})
+    exp = WheeledStudyExperiment(limited)
+    policy, hold = exp.controller_policy("optSF")
+    loop = exp.closed_loops("optSF", policy, hold, np.array([[0.0, np.pi / 3, 0.0, 0.0]]))[0]
+    assert loop.stabilized and 38 < loop.cost < summary["cost_table"][6]["J_optsf"] - 1

@@ -11,7 +11,7 @@ past t_f, spends the last second inside X⁺ = {|x| ≤ 0.05 m, |θ| ≤ 0.03 ra
 """
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -89,8 +89,15 @@ class WheeledStudyExperiment(NetworkExperiment):
         return K, P
 
     def optimal_problem(self, t_f: float) -> pontryagin.OptimalProblem:
+        """The cost table's problem: the plant with its torque limit ±ū."""
         Q, R, S = self.weights
         return pontryagin.OptimalProblem(self.system, Q, R, S, float(self.system.max_torque), t_f)
+
+    def trajectory_problem(self, t_f: float) -> pontryagin.OptimalProblem:
+        """The problem optSF's optimal trajectories solve: with the limit inside the BVP (comparison.bvp_input_limit),
+        else unconstrained, u* = −R⁻¹gᵀλ/2 as the source has it (constraints are its future work)."""
+        problem = self.optimal_problem(t_f)
+        return problem if self.config.comparison.bvp_input_limit else replace(problem, u_max=np.inf)
 
     @cached_property
     def optsf_starts(self) -> np.ndarray:
@@ -109,7 +116,7 @@ class WheeledStudyExperiment(NetworkExperiment):
         fitted to them (by `fit(data)`, default `fitted_optsf` here). `wait=False` (a run's worker): compute it here
         rather than wait while the page's jobs compute it (they may need this very worker)."""
         c = self.config.comparison
-        problem = self.optimal_problem(c.trajectory_s)
+        problem = self.trajectory_problem(c.trajectory_s)
 
         def compute() -> dict[str, np.ndarray]:
             data = (solve or optsf.optimal_dataset)(problem, self.optsf_starts, *self.lqr_solution)
