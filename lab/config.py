@@ -277,6 +277,11 @@ class RLMPCConfig(Strict):
     trials: int = Field(20, ge=1, le=500, description="fixed starts every controller is scored from (mean return)")
     refit_all: bool = Field(True, description="fit V_θ to every episode so far (off: to the last fit's episodes "
                             "only, the plain policy iteration)")
+    fidelity_points: int = Field(0, ge=0, le=12, description="the combined picture: RL + MPC and the nominal MPCs "
+                                 "again on this many models from the true one to 1.25 × the lesson's model error (0: "
+                                 "off)")
+    relabel: int = Field(0, ge=0, le=8, description="hindsight relabeling: goals per transition drawn from the states "
+                         "its episode reached later (0: off); V_θ(x, g) is then goal-conditioned, used at g = 0")
 
 
 class NMPCConfig(Strict):

@@ -58,7 +58,15 @@ def test_rl_mpc_page_draws_the_fits_the_nominal_lines_the_value_surface_and_the_
     assert returns["RL + MPC N = 1"] > returns["MPC N = 1, its model"]  # the learned value pays
     assert returns["MPC N = 10, true model"] > returns["MPC N = 10, its model"]  # the wrong model costs
     assert {"/surface", "/policy/map"} <= set(session.view.nodes)
+    wait_until(lambda: page.locator("#rl-mpc-combined-chart").count() > 0, timeout=120,
+               what="the combined picture (six models), once the fits end")
+    combined = {"RL + MPC": LEARNED_COLOR, "N = 10": NOMINAL_COLORS[0], "N = 1": NOMINAL_COLORS[1],
+                "good model": NOMINAL_COLORS[2]}
+    wait_until(lambda: not missing_series(page, "rl-mpc-combined-chart", combined), what="the combined picture's lines")
+    text = page.locator("#rl-mpc-combined").inner_text()
+    assert "model error" in text and "baseline: N = 10, bad model" in text
     ARTIFACTS.mkdir(exist_ok=True)
+    page.locator("#rl-mpc-combined-chart").scroll_into_view_if_needed()
     page.screenshot(path=str(ARTIFACTS / "page-rl-mpc.png"))
     page.get_by_text("animate plant").click()  # the test server starts with animation off
     wait_until(lambda: session.view.replay is not None and session.view.replay_at > 0,

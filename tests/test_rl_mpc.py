@@ -96,7 +96,7 @@ def test_with_horizon_one_the_learned_value_beats_the_nominal_terminal_cost_on_t
         assert row["constraint_violations"] == 0 and row["infeasible_steps"] == 0
         assert row["max_abs_u"] <= 0.5 + 1e-9 and row["cost"] > 0
     assert block["constraint_violations"] == 0 and block["horizon"] == 1
-    assert block["model"] == {"stiffness": 0.6, "mass": 1.4}
+    assert block["model"] == {"stiffness": 2.0, "mass": 2.0}
     assert len(summary["history"]) == 10
 
 
@@ -104,3 +104,76 @@ def test_the_same_seed_gives_the_same_fits(runs):
     first, again = runs
     assert [h["greedy_return"] for h in first["history"]] == [h["greedy_return"] for h in again["history"]]
     assert first["mpc"]["comparison"] == again["mpc"]["comparison"]
+
+
+def test_on_the_bad_model_rl_mpc_with_horizon_one_passes_nominal_mpc_with_horizon_ten_for_every_seed():
+    """The source's headline on the lesson's default model: nominal N = 10 is poor there, and RL + MPC N = 1 with
+    V_θ learned on the true plant reaches or passes it, at each of seeds 0–4 (measured −31.0 … −32.0 against
+    −41.05); with the true model, nominal N = 10 is the better of the two (the good-model baseline)."""
+    from lab.experiments import make_experiment
+
+    lesson = resolve(LESSON)
+    for seed in range(5):
+        exp = make_experiment(lesson.experiment_config({"seed": seed, "rl_mpc.fidelity_points": 0}))
+        its = list(exp.iterates())
+        learned = exp.scores(exp.controller(its[-1]))[0]
+        nominal = exp.baselines["MPC N = 10, its model"]["mean_return"]
+        assert learned >= nominal + 5, (seed, learned, nominal)
+        assert exp.baselines["MPC N = 10, true model"]["mean_return"] > learned
+
+
+def test_the_combined_picture_runs_every_model_from_the_true_one_to_beyond_the_lessons(runs):
+    summary, _ = runs
+    rows = summary["mpc"]["fidelity"]
+    assert [r["model_error"] for r in rows] == pytest.approx([0, 0.25, 0.5, 0.75, 1.0, 1.25])
+    assert rows[0]["model_stiffness"] == rows[0]["model_mass"] == 1 and rows[4]["model_mass"] == 2
+    comparison = {r["controller"]: r["mean_return"] for r in summary["mpc"]["comparison"]}
+    assert rows[4]["RL + MPC N = 1"] == comparison["RL + MPC N = 1"]  # the lesson's own model: the run itself
+    assert rows[4]["MPC N = 10, its model"] == comparison["MPC N = 10, its model"]
+    assert rows[0]["MPC N = 10, its model"] == pytest.approx(comparison["MPC N = 10, true model"], abs=0.2)
+    good, bad = rows[0], rows[4]
+    assert good["MPC N = 10, its model"] > good["RL + MPC N = 1"]  # a good model: nominal N = 10 is better
+    assert bad["RL + MPC N = 1"] > bad["MPC N = 10, its model"]  # a bad one: RL + MPC compensates
+    learned = [r["RL + MPC N = 1"] for r in rows]
+    assert all(b <= a + 0.5 for a, b in zip(learned, learned[1:]))  # RL + MPC degrades gently with the error
+    assert all(r["MPC N = 1, its model"] <= -45 for r in rows)
+
+
+def test_hindsight_relabeling_stores_each_transition_again_with_later_states_as_goals():
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(2, 6, 4))  # two episodes of five transitions
+    xs, xn, g, c = rl_mpc.hindsight(x, 3, 0.1, rng)
+    assert len(xs) == len(xn) == len(g) == len(c) == 2 * 5 * 4
+    rows = xs.reshape(2, 5, 4, 4)
+    goals = g.reshape(2, 5, 4, 4)
+    np.testing.assert_array_equal(rows[:, :, 0], x[:, :-1])  # the transition itself, first, with the goal 0
+    np.testing.assert_array_equal(goals[:, :, 0], 0)
+    for e in range(2):
+        for t in range(5):
+            for k in range(1, 4):
+                later = [i for i in range(t + 1, 6) if np.array_equal(x[e, i], goals[e, t, k])]
+                assert later, (e, t, k)  # a state the same episode reached after t
+    np.testing.assert_array_equal(c, (np.abs(xs - g).max(axis=1) > 0.1).astype(float))
+    np.testing.assert_array_equal(goals[:, 4, 1:], np.repeat(x[:, 5:6], 3, axis=1))  # the last: only x_T is later
+    theta = np.zeros(8 * 9 // 2 + 1)
+    assert rl_mpc.is_goal_conditioned(theta, 4) and rl_mpc.value(theta, x[0]).shape == (6,)
+
+
+@pytest.mark.slow
+def test_relabeling_helps_when_the_data_are_scarce():
+    """The lesson's measurement: 10 episodes per fit, four hindsight goals per transition, mean over seeds 0–4
+    rises from about −31.1 to −29.6."""
+    from lab.experiments import make_experiment
+
+    lesson = resolve(LESSON)
+
+    def mean_return(relabel: int) -> float:
+        finals = []
+        for seed in range(5):
+            exp = make_experiment(lesson.experiment_config({"seed": seed, "rl_mpc.episodes": 10, "rl_mpc.relabel": relabel,
+                                                            "rl_mpc.fidelity_points": 0}))
+            finals.append(exp.scores(exp.controller(list(exp.iterates())[-1]))[0])
+        return float(np.mean(finals))
+
+    without, with_goals = mean_return(0), mean_return(4)
+    assert without == pytest.approx(-31.1, abs=0.3) and with_goals == pytest.approx(-29.6, abs=0.3)

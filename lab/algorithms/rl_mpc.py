@@ -45,6 +45,7 @@ class RLMPCSettings:
     gamma: float = 0.95
     R: float = 0.01  # the input weight of the one-step problem
     refit_all: bool = True  # LSTD's sums over every episode so far (else over the last batch)
+    relabel: int = 0  # hindsight goals per transition (0: none); V_θ(x, g) is then goal-conditioned
 
 
 def sparse_cost(x: np.ndarray, epsilon: float) -> np.ndarray:
@@ -57,20 +58,58 @@ def value_features(x: np.ndarray) -> np.ndarray:
     return np.column_stack([quadratic_features(x), np.ones(len(x))])
 
 
+def goal_features(x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """φ(x, g) = φ([x; g]): the goal-conditioned value's features (hindsight relabeling)."""
+    return value_features(np.column_stack([x, g]))
+
+
+def is_goal_conditioned(theta: np.ndarray, n: int) -> bool:
+    return len(theta) == (2 * n) * (2 * n + 1) // 2 + 1
+
+
 def value(theta: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """V_θ(x) for rows of states."""
+    """V_θ(x) for rows of states (of the goal 0 for a goal-conditioned θ)."""
+    x = np.atleast_2d(x)
+    if is_goal_conditioned(theta, x.shape[1]):
+        return goal_features(x, np.zeros_like(x)) @ theta
     return value_features(x) @ theta
 
 
 def terminal_weight(theta: np.ndarray, n: int) -> np.ndarray:
-    """P_θ of V_θ(x) = xᵀPx + c, with its negative eigenvalues set to 0 (the one-step problem stays convex)."""
-    w, V = np.linalg.eigh(symmetric_from_weights(theta[:-1], n))
+    """P_θ of V_θ(x) = xᵀPx + c (for the goal 0: the x-block of a goal-conditioned θ), with its negative
+    eigenvalues set to 0 (the one-step problem stays convex)."""
+    d = 2 * n if is_goal_conditioned(theta, n) else n
+    w, V = np.linalg.eigh(symmetric_from_weights(theta[:-1], d)[:n, :n])
     return (V * np.maximum(w, 0.0)) @ V.T
 
 
-def lstd_sums(x: np.ndarray, x_next: np.ndarray, cost: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
-    """LSTD(0)'s sums over transitions (rows): M = Σ φ(x)(φ(x) − γφ(x′))ᵀ and b = Σ φ(x) c."""
-    phi, phi_next = value_features(x), value_features(x_next)
+def hindsight(x: np.ndarray, goals: int, epsilon: float, rng: np.random.Generator):
+    """Hindsight relabeling (Andrychowicz et al. 2017, the "future" strategy): each transition (x_t, x_{t+1}) of
+    each episode (E, T + 1, n) again with `goals` goals g drawn from the states the same episode reached after
+    it, and the cost of that goal, c = [‖x_t − g‖∞ > ε]. The plant does not depend on the goal, so every copy is
+    a true transition of the goal-conditioned problem; reached goals make the sparse cost's zeros common.
+    Returns (x, x_next, g, c) as rows, the original transitions first, with g = 0."""
+    E, T1, n = x.shape
+    T = T1 - 1
+    t = np.arange(T)
+    later = rng.integers(t[None, :, None] + 1, T1, size=(E, T, goals))  # an index after t, per copy
+    g = np.take_along_axis(x[:, :, None, :], later[..., None], axis=1) if goals else np.zeros((E, T, 0, n))
+    x_t, x_next = x[:, :-1], x[:, 1:]
+    xs = np.concatenate([x_t[:, :, None], np.repeat(x_t[:, :, None], goals, axis=2)], axis=2)
+    xn = np.concatenate([x_next[:, :, None], np.repeat(x_next[:, :, None], goals, axis=2)], axis=2)
+    gs = np.concatenate([np.zeros((E, T, 1, n)), g], axis=2)
+    c = (np.abs(xs - gs).max(axis=-1) > epsilon).astype(float)
+    return xs.reshape(-1, n), xn.reshape(-1, n), gs.reshape(-1, n), c.ravel()
+
+
+def lstd_sums(x: np.ndarray, x_next: np.ndarray, cost: np.ndarray, gamma: float,
+              g: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """LSTD(0)'s sums over transitions (rows): M = Σ φ(x)(φ(x) − γφ(x′))ᵀ and b = Σ φ(x) c (with goals g: the
+    features φ(x, g), φ(x′, g))."""
+    if g is None:
+        phi, phi_next = value_features(x), value_features(x_next)
+    else:
+        phi, phi_next = goal_features(x, g), goal_features(x_next, g)
     return phi.T @ (phi - gamma * phi_next), phi.T @ cost
 
 
@@ -111,13 +150,17 @@ def run(step: Step, A_hat: np.ndarray, B_hat: np.ndarray, u_low, u_high, first_p
     """Iterate j: θ_j fitted to the episodes of the controller before it (the nominal MPC's for j = 1), its P_θ,
     the mean training return (with noise) and the mean return of its one-step MPC from `trial_starts`."""
     s, n = settings, A_hat.shape[0]
-    d = n * (n + 1) // 2 + 1
+    d = (2 * n) * (2 * n + 1) // 2 + 1 if s.relabel else n * (n + 1) // 2 + 1
     policy, theta, M, b = first_policy, np.zeros(d), np.zeros((d, d)), np.zeros(d)
     for j in range(1, s.iterations + 1):
         starts = rng.uniform(-s.start_width, s.start_width, (s.episodes, n))
         x, _ = episodes(step, policy, starts, s.episode_steps, u_low, u_high, s.noise, rng)
-        M_batch, b_batch = lstd_sums(x[:, :-1].reshape(-1, n), x[:, 1:].reshape(-1, n),
-                                     sparse_cost(x[:, :-1], s.epsilon).ravel(), s.gamma)
+        if s.relabel:
+            xs, xn, g, c = hindsight(x, s.relabel, s.epsilon, rng)
+            M_batch, b_batch = lstd_sums(xs, xn, c, s.gamma, g)
+        else:
+            M_batch, b_batch = lstd_sums(x[:, :-1].reshape(-1, n), x[:, 1:].reshape(-1, n),
+                                         sparse_cost(x[:, :-1], s.epsilon).ravel(), s.gamma)
         M, b = (M + M_batch, b + b_batch) if s.refit_all else (M_batch, b_batch)
         theta_next = lstd_value(M, b)
         P = terminal_weight(theta_next, n)
@@ -127,3 +170,4 @@ def run(step: Step, A_hat: np.ndarray, B_hat: np.ndarray, u_low, u_high, first_p
         yield Iterate(k=j, delta=delta, theta=theta, P=P,
                       diagnostics={"episode_return": float(returns(x, s.epsilon).mean()),
                                    "greedy_return": float(returns(trial, s.epsilon).mean())})
+

@@ -47,7 +47,7 @@ class RLMPCExperiment(Experiment):
         return rl_mpc.RLMPCSettings(iterations=c.iterations, episodes=c.episodes, episode_steps=c.episode_steps,
                                     noise=c.noise, start_width=c.start_width, epsilon=c.epsilon,
                                     gamma=self.config.gamma, R=self.weights[1],
-                                    refit_all=c.refit_all)
+                                    refit_all=c.refit_all, relabel=c.relabel)
 
     @cached_property
     def trial_starts(self) -> np.ndarray:
@@ -128,6 +128,32 @@ class RLMPCExperiment(Experiment):
         x[:, 0], x[:, 2] = p1.ravel(), p2.ravel()
         return g, rl_mpc.value(it.theta, x).reshape(SLICE_SHAPE)
 
+    def with_model(self, t: float) -> "RLMPCExperiment":
+        """The same experiment planning with a model t of the way from the true one (t = 0) to the lesson's (t = 1)."""
+        c = self.config.rl_mpc
+        scaled = c.model_copy(update={"model_stiffness": 1 + t * (c.model_stiffness - 1),
+                                      "model_mass": 1 + t * (c.model_mass - 1), "fidelity_points": 0})
+        return RLMPCExperiment(self.config.model_copy(update={"rl_mpc": scaled}))
+
+    def fidelity(self) -> list[dict]:
+        """The source's combined picture, a continuum of model fidelities: for models from the true one (model error
+        0) to 1.25 × the lesson's (1: the lesson's model), the mean return of RL + MPC N = 1 after its fits (the
+        run's seed) and of the nominal MPCs N and 1 on that model. The true model's N-step MPC is the good-model
+        baseline; the lesson's model's, the bad-model one."""
+        N, rows = self.config.rl_mpc.horizon, []
+        for t in np.linspace(0, 1.25, self.config.rl_mpc.fidelity_points):
+            exp = self.with_model(float(t))
+            last = None
+            for last in exp.iterates():
+                if exp.done(last):
+                    break
+            row = {"model_error": float(t), "model_stiffness": exp.config.rl_mpc.model_stiffness,
+                   "model_mass": exp.config.rl_mpc.model_mass, LEARNED: exp.scores(exp.controller(last))[0]}
+            for name in (f"MPC N = {N}, its model", "MPC N = 1, its model"):
+                row[name] = exp.scores(rows_policy(exp.nominal_controllers()[name]))[0]
+            rows.append(row)
+        return rows
+
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
         mean_return, x, u = self.scores(self.controller(it))
         learned = self.figures(x, u, 0, mean_return)
@@ -137,9 +163,12 @@ class RLMPCExperiment(Experiment):
         c = self.config.rl_mpc
         rec.log_document("mpc/comparison", it.k, "\n".join(f"{r['controller']}: mean return {r['mean_return']:.2f}"
                                                           for r in rows))
-        return {"mpc": {**learned, "horizon": 1, "terminal": "learned V_θ", "epsilon": c.epsilon,
-                        "model": {"stiffness": c.model_stiffness, "mass": c.model_mass},
-                        "comparison": rows}}
+        out = {"mpc": {**learned, "horizon": 1, "terminal": "learned V_θ", "epsilon": c.epsilon,
+                       "model": {"stiffness": c.model_stiffness, "mass": c.model_mass}, "relabel": c.relabel,
+                       "comparison": rows}}
+        if c.fidelity_points:
+            out["mpc"]["fidelity"] = self.fidelity()
+        return out
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
         A, B = self.model

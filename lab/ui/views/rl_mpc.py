@@ -32,11 +32,12 @@ class RLMPCView(AnimatedPlantView):
             self.curve = gui.add_html("")
             self.loops = gui.add_html("")
             self.table = gui.add_html("")
+            self.combined = gui.add_html("")
         self.caption("/captions/surface", "learned V_θ(x)", (sc.SURFACE_ORIGIN[0],
                                                                                        CAPTION_Y, 0))
         self.caption("/captions/policy", "RL + MPC N = 1: u(x)", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
         self.baselines_of, self.replay, self.replay_at, self.replay_key = None, None, 0, None
-        self.curve_key = None
+        self.curve_key = self.combined_of = None
         self.loop_cache: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
     @staticmethod
@@ -92,6 +93,7 @@ class RLMPCView(AnimatedPlantView):
             self.baselines_of = run
             self._draw_tables(run)
         self._draw_curve(run)
+        self._draw_combined(run)
 
     def _draw_curve(self, run) -> None:
         """The mean return per fit (without and with noise) and the nominal MPCs' as dashed lines."""
@@ -116,6 +118,41 @@ class RLMPCView(AnimatedPlantView):
         self.curve.content = svg.Chart(x_span, (lo - 0.1 * room, hi + 1.2 * room),
                                        "mean return from the fixed starts, per fit of V_θ", "fit", "return",
                                        lines=lines, id="rl-mpc-curve", x_integer=True, empty_text="no fit yet").svg()
+
+    def _draw_combined(self, run) -> None:
+        """The source's combined picture, once the run has it (summary.json's mpc.fidelity): mean return against
+        model error for RL + MPC N = 1 and the nominal MPCs on each model, with the good- and bad-model
+        baselines (nominal N on the true model, and on the lesson's)."""
+        if self.combined_of is run:
+            return
+        rows = ((run.summary or {}).get("mpc") or {}).get("fidelity")
+        if not rows:
+            text = ("" if run.config.rl_mpc.fidelity_points == 0 or run.summary is not None else
+                    '<div id="rl-mpc-combined" style="font-size:12px">the combined picture (every model from the true '
+                    "one to 1.25 × the lesson's): computed when the fits end…</div>")
+            if self.combined.content != text:
+                self.combined.content = text
+            return
+        self.combined_of = run
+        N = run.config.rl_mpc.horizon
+        t = np.array([r["model_error"] for r in rows])
+        lines = [svg.Line(t, np.array([r[name] for r in rows]), color, name, width=2.4 if name == LEARNED else 1.6)
+                 for name, color in ((LEARNED, LEARNED_COLOR), (f"MPC N = {N}, its model", NOMINAL_COLORS[0]),
+                                     ("MPC N = 1, its model", NOMINAL_COLORS[1]))]
+        good, bad = rows[0][f"MPC N = {N}, its model"], next((r[f"MPC N = {N}, its model"] for r in rows
+                                                              if abs(r["model_error"] - 1) < 1e-9), None)
+        span = np.array([0.0, float(t[-1])])
+        lines.append(svg.Line(span, np.full(2, good), NOMINAL_COLORS[2], f"baseline: N = {N}, good model", "6 4"))
+        if bad is not None:
+            lines.append(svg.Line(span, np.full(2, bad), "#888888", f"baseline: N = {N}, bad model", "6 4"))
+        values = np.concatenate([ln.y for ln in lines])
+        lo, hi = float(values.min()), float(values.max())
+        room = max(hi - lo, 1.0)
+        c = run.config.rl_mpc
+        chart = svg.Chart((0, float(t[-1])), (lo - 0.1 * room, hi + 1.4 * room), "mean return against model error",
+                          f"model error (0: true model, 1: springs × {c.model_stiffness:g}, masses × {c.model_mass:g})",
+                          "mean return", lines=lines, vlines=[(1.0, "#555555", "the lesson's model")], id="rl-mpc-combined-chart")
+        self.combined.content = f'<div id="rl-mpc-combined">{chart.svg()}</div>'
 
     def _draw_surfaces(self, run) -> None:
         exp, shown = run.exp, self.shown_iterate(run)
