@@ -398,7 +398,7 @@ def test_actor_critic_page_shows_the_critic_and_the_actor_within_the_bounds(app,
     lo, hi = (float(v) for v in actor.inner_text().split(":")[1].replace("V", "").split("…"))
     assert -3.0 <= lo <= hi <= 3.0
     assert "/surface" in session.view.nodes and "/policy/map" in session.view.nodes
-    assert readout(page, "rates") == "1, 0.02, 1"
+    assert readout(page, "rates") == "1, 0.02, 3"
 
 
 def test_reinforce_page_shows_the_learned_gain_beside_the_lqr_gain(app, open_tab):

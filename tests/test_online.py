@@ -111,26 +111,29 @@ def test_recording_holds_the_episodes_on_an_episode_timeline(tmp_path):
     assert "/surfaces/V" in data and "/rollout/signals/alpha" in data
 
 
-def actor_critic_runs(seeds) -> dict:
-    """400 episodes of the actor-critic lesson per seed: (experiment, iterates, greedy rollout), computed once."""
+STALLING = {"gamma": 0.97, "online.decision_steps": 6, "online.sigma": 1.0}  # the lesson's "try this", 400 episodes
+
+
+def actor_critic_runs(seeds, episodes: int, **overrides) -> dict:
+    """The actor-critic lesson per seed: (experiment, iterates, greedy rollout), computed once."""
     lesson = resolve("pendulum-actor-critic")
     out = {}
     for seed in seeds:
-        exp, its = iterates(lesson, 400, seed=seed)
+        exp, its = iterates(lesson, episodes, seed=seed, **overrides)
         out[seed] = exp, its, exp.evaluate(its[-1].theta)
     return out
 
 
 @pytest.fixture(scope="module")
 def actor_critic_seeds():
-    return actor_critic_runs(range(10))
+    return actor_critic_runs(range(10), 1000)
 
 
 @pytest.mark.slow
 def test_actor_critic_improves_on_every_seed_and_respects_the_input_bounds(actor_critic_seeds, rng):
     for seed, (exp, its, rollout) in actor_critic_seeds.items():
         r = np.array([it.diagnostics["episode_return"] for it in its])
-        assert r[-100:].mean() > r[:50].mean() + 1000, seed  # e.g. seed 0: −4286 → −958
+        assert r[-100:].mean() > r[:50].mean() + 2000, seed  # e.g. seed 0: −6958 → −2669 (with σ = 3 noise)
         x = rng.uniform(exp.system.x_low, exp.system.x_high, size=(2000, 2))
         u = exp.policy(its[-1].theta)(x)
         assert u.shape == (2000, 1) and np.abs(u).max() <= 3.0
@@ -138,12 +141,20 @@ def test_actor_critic_improves_on_every_seed_and_respects_the_input_bounds(actor
 
 
 @pytest.mark.slow
-def test_some_seeds_of_0_to_9_swing_up_and_hold_and_the_others_find_the_local_optimum(actor_critic_seeds):
-    """The lesson's claim, on any machine: which seeds swing up depends on the last bits of the arithmetic (this
-    machine, compiled episodes: 6 and 8; readable ones: 0 and 2; an AVX-512 machine: 5), that some do and that
-    most others hold ≈ 2.2 rad does not."""
+def test_the_lessons_settings_swing_up_for_at_least_eight_of_seeds_0_to_9(actor_critic_seeds):
+    """The lesson's default (γ = 0.99, 15 ms holds, σ = 3, 1000 episodes): measured 10 of 10 here, 20 of 20 on
+    seeds 10–29; the issue's bar, 8 of 10, leaves room for another machine's last bits."""
     up = [seed for seed, (_, _, ro) in actor_critic_seeds.items() if ro.success]
-    held = [seed for seed, (_, _, ro) in actor_critic_seeds.items()
+    assert len(up) >= 8, up
+
+
+@pytest.mark.slow
+def test_the_stalling_settings_mostly_find_the_local_optimum_at_about_2_3_rad():
+    """The lesson's "try this": γ = 0.97, 30 ms holds, σ = 1, 400 episodes. Which seeds swing up depends on the last
+    bits of the arithmetic (this machine: 6 and 8); that few do and that most others hold ≈ 2.2–2.4 rad does not."""
+    runs = actor_critic_runs(range(10), 400, **STALLING)
+    up = [seed for seed, (_, _, ro) in runs.items() if ro.success]
+    held = [seed for seed, (_, _, ro) in runs.items()
             if not ro.success and abs(abs(ro.x[-1, 0]) - 2.39) < 0.2 and abs(ro.x[-1, 1]) < 0.5]
     assert 1 <= len(up) <= 5, up
     assert len(held) >= 4, held
