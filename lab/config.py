@@ -163,7 +163,8 @@ class OnlineConfig(Strict):
     epsilon: float = Field(1.0, ge=0, le=1, description="exploration rate ε of the first episode")
     epsilon_decay: float = Field(0.99, gt=0, le=1, description="ε_k = max(ε_min, ε · decay^k)")
     epsilon_min: float = Field(0.05, ge=0, le=1, description="floor of the exploration rate")
-    replay: bool = Field(False, description="experience replay (Q-learning): a mini-batch of old transitions per step")
+    replay: bool = Field(False, description="experience replay (Q-learning, SARSA): a mini-batch of old transitions "
+                         "per step")
     replay_batch: int = Field(32, ge=1, le=4096, description="transitions replayed after each step")
     sigma: float = Field(0.5, gt=0, le=100, description="Gaussian exploration noise σ of the action "
                          "(actor-critic, REINFORCE)")

@@ -241,12 +241,6 @@ PID_FAMILY = Family("pid", "pid", False, cost=budget.pid_cost, controls=False)  
 NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode")
 
 
-def _no_replay(config, plant) -> None:
-    if config.online.replay:
-        raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
-                         "policy's Q-function (use Q-learning for replay)")
-
-
 def _td_schedules(exp) -> dict:
     o = exp.config.online
     return {"alpha": Schedule(o.alpha, o.alpha_decay), "epsilon": Schedule(o.epsilon, o.epsilon_decay, o.epsilon_min)}
@@ -294,8 +288,9 @@ register(Algorithm("q_learning", ONLINE,
                    view="online", bases=ONLINE_BASES, plants=("pendulum",), doc="approximate Q-learning"))
 register(Algorithm("sarsa", ONLINE,
                    lambda e, rng: td_control.sarsa(e.environment, e.basis, e.problem.actions, e.config.gamma,
-                                                   rng=rng, **_td_schedules(e)),
-                   view="online", bases=ONLINE_BASES, plants=("pendulum",), check=_no_replay,
+                                                   rng=rng, replay_batch=e.config.online.replay_batch
+                                                   if e.config.online.replay else 0, **_td_schedules(e)),
+                   view="online", bases=ONLINE_BASES, plants=("pendulum",),
                    doc="approximate SARSA"))
 register(Algorithm("actor_critic", ONLINE,
                    lambda e, rng: actor_critic.run(e.environment, e.basis, e.config.gamma,

@@ -107,6 +107,7 @@ def _episodes(lesson_id, overrides, compiled: bool, n: int):
     ("pendulum-q-learning", {"online.replay": False, "approximator.type": "rbf", "approximator.grid": [9, 7]}),
     ("pendulum-sarsa", {}),
     ("pendulum-sarsa", {"approximator.type": "tiles"}),
+    ("pendulum-sarsa", {"online.replay": True}),                     # replayed (x, u, r, x', u')
     # RBFs, 30-ms decisions (a held input); σ = 1: the default's σ = 3 explores chaotically enough that the two
     # orders of summation part by 1e-10 within six episodes (the same updates: see the lesson on last bits)
     ("pendulum-actor-critic", {"online.sigma": 1.0, "online.decision_steps": 6, "gamma": 0.97}),

@@ -71,11 +71,47 @@ def test_same_seed_same_learning_curve_and_another_seed_another():
     assert curves[0] == curves[1] and curves[0] != curves[2]
 
 
-def test_replay_is_refused_for_sarsa():
-    with pytest.raises(ConfigError, match="online.replay: SARSA is on-policy"):
-        resolve("pendulum-sarsa").experiment_config({"online.replay": True})
+def test_an_online_learner_on_a_basis_it_cannot_use_is_refused():
     with pytest.raises(ConfigError, match="q_learning needs interpolation, rbf or tiles"):
         QL.experiment_config({"approximator.type": "mlp"})
+
+
+def test_sarsas_replay_targets_use_the_stored_next_action_and_q_learnings_the_best():
+    """Replayed SARSA: δ = r + γ Q̂(x', u'_stored) − Q̂(x, u), the u' the policy of then chose; Q-learning: max."""
+    from lab.algorithms.online import ReplayBuffer
+    from lab.algorithms.td_control import _replay
+
+    rng = np.random.default_rng(0)
+    theta = rng.normal(size=(4, 3))
+    b = ReplayBuffer(8, 2)
+    b.add([0, 1], [0.25, 0.75], 2, -1.0, [2, 3], [0.5, 0.5], 0)  # u' = 0 stored, though action 1 is best there
+    q_next_all = 0.5 * theta[2] + 0.5 * theta[3]
+    q = 0.25 * theta[0, 2] + 0.75 * theta[1, 2]
+    for on_policy, q_next in ((True, q_next_all[0]), (False, q_next_all.max())):
+        t = theta.copy()
+        _replay(t, b, np.array([0]), 0.9, 0.1, on_policy)
+        delta = -1.0 + 0.9 * q_next - q
+        np.testing.assert_allclose(t[[0, 1], 2] - theta[[0, 1], 2], 0.1 * delta * np.array([0.25, 0.75]))
+    assert q_next_all[0] != q_next_all.max()  # the two targets differ on this transition
+
+
+@pytest.mark.slow
+def test_replay_helps_sarsa_from_uniform_starts_and_hurts_it_from_the_bottom():
+    """What the SARSA lesson says of replay (seeds 0–4): from uniform starts no seed swings up without it and four
+    do with it; from the bottom, where every seed swings up without replay (9 of 0–9), none does with it: its
+    replayed targets are those of the near-random policies of the first episodes."""
+    lesson = resolve("pendulum-sarsa")
+
+    def swings_up(**overrides) -> int:
+        count = 0
+        for seed in range(5):
+            exp, its = iterates(lesson, 1000, seed=seed, **overrides)
+            count += bool(exp.evaluate(its[-1].theta).success)
+        return count
+
+    assert swings_up(**{"online.start": "uniform", "online.replay": True}) >= 3
+    assert swings_up(**{"online.start": "uniform"}) == 0
+    assert swings_up(**{"online.replay": True}) <= 1
 
 
 def test_q_learning_runs_on_every_linear_basis_and_the_rbf_path_is_the_batched_one(rng):

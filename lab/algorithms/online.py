@@ -43,7 +43,8 @@ def epsilon_greedy(q: np.ndarray, epsilon: float, rng: np.random.Generator) -> i
 
 
 class ReplayBuffer:
-    """Transitions of a local basis (active columns and weights of x and x'), sampled uniformly in mini-batches."""
+    """Transitions of a local basis (active columns and weights of x and x', the action taken in x and, for SARSA,
+    the one chosen then in x'), sampled uniformly in mini-batches."""
 
     def __init__(self, capacity: int, active: int):
         self.cols = np.zeros((capacity, active), np.int64)
@@ -52,11 +53,13 @@ class ReplayBuffer:
         self.r = np.zeros(capacity)
         self.cols_next = np.zeros((capacity, active), np.int64)
         self.w_next = np.zeros((capacity, active))
+        self.u_next = np.zeros(capacity, np.int64)
         self.capacity, self.size, self.head = capacity, 0, 0
 
-    def add(self, cols, w, u: int, r: float, cols_next, w_next) -> None:
+    def add(self, cols, w, u: int, r: float, cols_next, w_next, u_next: int = 0) -> None:
         i = self.head
         self.cols[i], self.w[i], self.u[i], self.r[i], self.cols_next[i], self.w_next[i] = cols, w, u, r, cols_next, w_next
+        self.u_next[i] = u_next
         self.head = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 

@@ -7,8 +7,11 @@
 
 with ε_k and α_k decaying per episode. Each step starts from θ_{k+1}: Q̂(x_{k+1}, ·) is re-read after
 the update, and Q-learning picks its next action ε-greedily in it (SARSA's u_{k+1}, being part of its
-target, is picked in θ_k, as in Sutton & Barto's Algorithm 6.1). Q-learning may also replay: after each step, a
-mini-batch of stored transitions gets the same update, all at once (np.add.at). Source:
+target, is picked in θ_k, as in Sutton & Barto's Algorithm 6.1). Both may also replay: after each step, a
+mini-batch of stored transitions gets the same update, all at once (np.add.at). SARSA replays its stored
+quintuples (x, u, r, x', u'): the target r + γ Q̂(x', u') uses the action u' that the policy of *then* chose,
+not the current one's, so a replayed SARSA learns a mixture of its past policies' Q-functions (the goalkeeper
+robot of the course's SARSA demo replays all the same; S. Adam et al., IEEE SMC-C 42(2), 2012). Source:
 L. Buşoniu et al., *Reinforcement Learning and Dynamic Programming Using Function
 Approximators*, CRC 2010, Sec. 3.5 and 4.4 (approximate Q-learning and SARSA); C. Watkins 1989;
 G. Rummery, M. Niranjan 1994; L.-J. Lin 1992 (experience replay).
@@ -32,9 +35,6 @@ def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Sched
     Each episode runs compiled (lab/compiled/online.py: the same updates, operation for operation) when the plant
     and the basis have a compiled form, `compiled` is not turned off and the TD step is the lab's own; else the
     readable `_episode` below."""
-    if on_policy and replay_batch:
-        raise ValueError("online.replay: SARSA is on-policy; replaying old transitions would learn another "
-                         "policy's Q-function (use Q-learning for replay)")
     u_values = [a[0] if len(a) == 1 else a for a in np.asarray(actions, float)]
     theta = np.zeros((basis.n_features, len(u_values)))
     fast = _compiled_episodes(env, basis, len(u_values), replay_batch, replay_capacity) \
@@ -82,8 +82,8 @@ def _episode(env: Environment, basis, theta: np.ndarray, x, u_values, gamma: flo
             step = q_learning_step(q, u, r, q_next, gamma, a_k)
         theta[cols, u] += step * w
         if buffer is not None:
-            buffer.add(cols, w, u, r, cols_next, w_next)
-            _replay(theta, buffer, buffer.sample(replay_batch, rng), gamma, a_k)
+            buffer.add(cols, w, u, r, cols_next, w_next, u_next if on_policy else 0)
+            _replay(theta, buffer, buffer.sample(replay_batch, rng), gamma, a_k, on_policy)
         ret += gamma**t * r
         td_abs += abs(delta)
         td_max = max(td_max, abs(delta))
@@ -105,7 +105,8 @@ def _compiled_episodes(env: Environment, basis, m: int, replay_batch: int, capac
         return None
     rows = capacity if replay_batch else 1
     buffer = (np.zeros((rows, plan.active), np.int64), np.zeros((rows, plan.active)), np.zeros(rows, np.int64),
-              np.zeros(rows), np.zeros((rows, plan.active), np.int64), np.zeros((rows, plan.active)))
+              np.zeros(rows), np.zeros((rows, plan.active), np.int64), np.zeros((rows, plan.active)),
+              np.zeros(rows, np.int64))
     buffer_state = np.zeros(2, np.int64)  # head, size
 
     def episode(theta, x, u_values, gamma, a_k, eps, on_policy, rng):
@@ -122,10 +123,13 @@ def q_learning_step(q: np.ndarray, u: int, r: float, q_next: np.ndarray, gamma: 
     return alpha * (r + gamma * q_next.max() - q[u])
 
 
-def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alpha: float) -> None:
-    """The Q-learning update for a mini-batch of stored transitions at once (repeated indices add up)."""
+def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alpha: float,
+            on_policy: bool = False) -> None:
+    """The Q-learning (or, on_policy, the SARSA) update for a mini-batch of stored transitions at once (repeated
+    indices add up): the target's next value is max_u' Q̂(x', u'), or Q̂(x', u') of the stored u'."""
     q = np.einsum("nc,nc->n", b.w[i], theta[b.cols[i], b.u[i][:, None]])
-    q_next = np.einsum("nc,ncm->nm", b.w_next[i], theta[b.cols_next[i]]).max(axis=1)
+    q_all = np.einsum("nc,ncm->nm", b.w_next[i], theta[b.cols_next[i]])
+    q_next = q_all[np.arange(len(i)), b.u_next[i]] if on_policy else q_all.max(axis=1)
     delta = b.r[i] + gamma * q_next - q
     np.add.at(theta, (b.cols[i], b.u[i][:, None]), alpha * delta[:, None] * b.w[i])
 
@@ -134,5 +138,5 @@ def q_learning(env, basis, actions, gamma, alpha, epsilon, rng, replay_batch: in
     return run(env, basis, actions, gamma, alpha, epsilon, rng, on_policy=False, replay_batch=replay_batch)
 
 
-def sarsa(env, basis, actions, gamma, alpha, epsilon, rng) -> Iterator[Iterate]:
-    return run(env, basis, actions, gamma, alpha, epsilon, rng, on_policy=True)
+def sarsa(env, basis, actions, gamma, alpha, epsilon, rng, replay_batch: int = 0) -> Iterator[Iterate]:
+    return run(env, basis, actions, gamma, alpha, epsilon, rng, on_policy=True, replay_batch=replay_batch)

@@ -168,7 +168,7 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
                basis, active, replay_batch, buffer, buffer_state):
     """One episode of lab.algorithms.td_control.run (Q-learning, or SARSA with on_policy), θ updated in place.
 
-    buffer = (cols, w, u, r, cols_next, w_next) arrays of the replay memory, buffer_state = [head, size];
+    buffer = (cols, w, u, r, cols_next, w_next, u_next) arrays of the replay memory, buffer_state = [head, size];
     returns (discounted return, Σ|δ|, max |δ|) and fills the visited states into a (steps + 1, d) array."""
     d, m = x0.shape[0], theta.shape[1]
     states = np.empty((steps + 1, d))
@@ -177,7 +177,7 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
     cols_next, w_next = np.empty(active, np.int64), np.empty(active)
     q, q_next = np.empty(m), np.empty(m)
     scratch = np.empty(d)
-    b_cols, b_w, b_u, b_r, b_cols_next, b_w_next = buffer
+    b_cols, b_w, b_u, b_r, b_cols_next, b_w_next, b_u_next = buffer
     q_r, q_n, deltas = np.empty(replay_batch), np.empty(m), np.empty(replay_batch)
     weights(basis, x, cols, w, scratch)
     q_values(theta, cols, w, q)
@@ -201,7 +201,7 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
         if replay_batch:
             head = buffer_state[0]
             b_cols[head], b_w[head], b_u[head], b_r[head] = cols, w, u, r
-            b_cols_next[head], b_w_next[head] = cols_next, w_next
+            b_cols_next[head], b_w_next[head], b_u_next[head] = cols_next, w_next, u_next
             buffer_state[0] = (head + 1) % b_u.shape[0]
             buffer_state[1] = min(buffer_state[1] + 1, b_u.shape[0])
             picks = rng.integers(0, buffer_state[1], replay_batch)
@@ -212,7 +212,7 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
                     acc += b_w[i, c] * theta[b_cols[i, c], b_u[i]]
                 q_r[n] = acc
                 q_values(theta, b_cols_next[i], b_w_next[i], q_n)
-                deltas[n] = b_r[i] + gamma * q_n.max() - q_r[n]
+                deltas[n] = b_r[i] + gamma * (q_n[b_u_next[i]] if on_policy else q_n.max()) - q_r[n]
             for n in range(replay_batch):
                 i = picks[n]
                 for c in range(active):
