@@ -239,6 +239,8 @@ class ComparisonConfig(Strict):
     trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
     trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
     hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
+    curve_seeds: int = Field(0, ge=0, le=20, description="NFQ's learning curve averaged over this many seeds (seed, "
+                             "seed + 1, …), the source's Fig. 6; computed on the workers and kept on disk (0: off)")
     bvp_input_limit: bool = Field(False, description="optSF's optimal trajectories: u bounded by ±ū inside the "
                                   "boundary-value problem (Pontryagin's minimum principle); false: the unconstrained "
                                   "stationarity condition u* = −R⁻¹gᵀλ/2, as the source (the plant still saturates)")

@@ -60,3 +60,22 @@ def test_wheeled_study_fills_the_cost_table_and_overlays_the_controllers(own_tab
     ARTIFACTS.mkdir(exist_ok=True)
     page.locator("#cost-table").evaluate("e => e.scrollIntoView({block: 'center'})")
     page.screenshot(path=str(ARTIFACTS / "page-wheeled-study.png"))
+
+
+def test_wheeled_page_draws_nfqs_learning_curve_over_seeds(own_tab):
+    """The lab's Fig. 6 on the page: two learners of ten episodes here (the lesson's five of 200 take minutes), the
+    mean in blue, each seed's curve, the failures marked red above."""
+    from lab.ui.classroom import Preset
+    from lab.ui.views.wheeled import FAILED_COLOR, MEAN_COLOR
+
+    page, session = own_tab
+    lesson = "wheeled-pendulum-lqr-optsf-nfq"
+    session.post(lambda: session.apply_preset(Preset(lesson, {"comparison.curve_seeds": 2, "algorithm.max_iter": 10})))
+    wait_until(lambda: page.locator("svg#nfq-curves-chart").count() > 0, timeout=300,
+               what="NFQ's curves over two seeds, computed on the workers")
+    wait_until(lambda: not missing_series(page, "nfq-curves-chart", {"mean": MEAN_COLOR, "failed": FAILED_COLOR}),
+               what="the mean curve and the failure marks")
+    text = page.locator("#nfq-curves").inner_text()
+    assert "mean of 2 seeds" in text and "failed episodes in all" in text
+    page.locator("#nfq-curves").evaluate("e => e.scrollIntoView({block: 'center'})")
+    page.screenshot(path=str(ARTIFACTS / "page-wheeled-nfq-curves.png"))

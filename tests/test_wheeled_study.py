@@ -138,3 +138,25 @@ def test_with_the_input_limit_inside_the_bvp_optsf_catches_condition_seven_cheap
     policy, hold = exp.controller_policy("optSF")
     loop = exp.closed_loops("optSF", policy, hold, np.array([[0.0, np.pi / 3, 0.0, 0.0]]))[0]
     assert loop.stabilized and 38 < loop.cost < summary["cost_table"][6]["J_optsf"] - 1
+
+
+def test_nfqs_curves_over_seeds_are_each_seeds_own_learning_and_their_summary(study):
+    """The lab's Fig. 6 (comparison.curve_seeds): one learner per seed, the same episodes as the lesson's own run
+    with that seed; summary.json's `nfq_curves` gives the mean cost and the failures per episode."""
+    from lab.experiments.wheeled import curve_summary
+
+    summary, _, config = study
+    short = config.model_copy(update={"comparison": config.comparison.model_copy(update={"curve_seeds": 2}),
+                                      "algorithm": config.algorithm.model_copy(update={"max_iter": 10})})
+    exp = WheeledStudyExperiment(short)
+    assert exp.nfq_curves(compute=False) is None or exp.nfq_curves(compute=False)["cost"].shape == (2, 10)
+    curves = exp.nfq_curves()
+    assert curves["cost"].shape == curves["failed"].shape == (2, 10)
+    own = summary["history"][:10]  # seed 1, the lesson's: its first ten episodes
+    np.testing.assert_allclose(curves["cost"][0], [h["episode_cost"] for h in own])
+    np.testing.assert_array_equal(curves["failed"][0], [h["failed"] for h in own])
+    assert exp.nfq_curves(compute=False) is not None  # kept on disk
+    block = curve_summary(curves, [1, 2])
+    assert block["seeds"] == [1, 2] and len(block["mean_cost"]) == 10
+    assert block["failed"] == curves["failed"].sum(axis=0).tolist()
+    assert block["mean_cost"][0] == pytest.approx(curves["cost"][:, 0].mean())

@@ -31,6 +31,7 @@ FINE_DT = 1e-3
 NFQ_HOLD = 0.01
 SETTLE_S = 4.0
 GOAL = (0.05, 0.03)  # X⁺ on (x, θ), NFQ's goal set
+NOT_OPTSF = {"curve_seeds", "feedback_hold_ms"}  # comparison settings optSF's trajectories and fit do not depend on
 JOB_TIMEOUT_S = 900  # a page's optSF jobs that have not come back by then are given up (the thread ends)
 FORMAT = 1  # bump when what a cached optSF holds (or how it is computed) changes
 
@@ -107,7 +108,8 @@ class WheeledStudyExperiment(NetworkExperiment):
     def optsf_settings(self) -> dict:
         cfg, p = self.config, self.system
         return {"format": FORMAT, "plant": [p.m_w, p.m_p, p.g, p.b, p.c, p.r, p.max_torque],
-                "q": list(cfg.reward.q), "r": cfg.reward.r, "comparison": cfg.comparison.model_dump(mode="json"),
+                "q": list(cfg.reward.q), "r": cfg.reward.r,
+                "comparison": cfg.comparison.model_dump(mode="json", exclude=NOT_OPTSF),
                 "seed": cfg.seed}
 
     def optsf(self, solve: Callable | None = None, fit: Callable | None = None, wait: bool = True) -> Feedback:
@@ -128,17 +130,50 @@ class WheeledStudyExperiment(NetworkExperiment):
         solved, failed, samples = (int(v) for v in f["counts"])
         return Feedback(model, float(f["mse"]), solved, failed, samples)
 
+    def curve_settings(self) -> dict:
+        """What NFQ's learning curves depend on (the cache's key): not the cost table's weights, nor optSF."""
+        cfg = self.config
+        return {"format": FORMAT, "seeds": curve_seeds(cfg), "actions": list(cfg.actions), "gamma": cfg.gamma,
+                "episodes": cfg.algorithm.max_iter, "online": cfg.online.model_dump(mode="json"),
+                "network": cfg.network.model_dump(mode="json"), "evaluation": cfg.evaluation.model_dump(mode="json")}
+
+    def nfq_curves(self, executor=None, wait: bool = True, compute: bool = True) -> dict[str, np.ndarray] | None:
+        """NFQ's learning curve over `comparison.curve_seeds` seeds (the source's Fig. 6): each seed's episode costs
+        and failures, (seeds, episodes); from the disk cache, else computed (one job per seed on the executor, or
+        here). compute=False: None when not on disk yet."""
+        if not self.config.comparison.curve_seeds:
+            return None
+        settings = self.curve_settings()
+        if not compute:
+            from lab.cache import cache_dir, key_of, load
+
+            return load(cache_dir() / "nfq_curves" / f"{key_of(settings)}.npz", settings)
+
+        def work() -> dict[str, np.ndarray]:
+            args = [(self.config, seed) for seed in curve_seeds(self.config)]
+            runs = map_jobs(executor, nfq_curve_job, args, JOB_TIMEOUT_S) if executor else [nfq_curve_job(*a)
+                                                                                            for a in args]
+            return {"cost": np.array([r[0] for r in runs]), "failed": np.array([r[1] for r in runs])}
+
+        return cached("nfq_curves", settings, work, wait=wait)
+
     def prepare(self) -> None:
-        """A headless run: optSF's trajectories on a LocalExecutor of one worker per core, unless on disk."""
+        """A headless run: optSF's trajectories and NFQ's curves over seeds on a LocalExecutor of one worker per
+        core, unless on disk."""
         from lab.cache import cache_dir, key_of
 
-        if (cache_dir() / "optsf" / f"{key_of(self.optsf_settings())}.npz").exists():
+        optsf_ready = (cache_dir() / "optsf" / f"{key_of(self.optsf_settings())}.npz").exists()
+        curves_ready = self.nfq_curves(compute=False) is not None or not self.config.comparison.curve_seeds
+        if optsf_ready and curves_ready:
             return
         from lab.executor import LocalExecutor
 
         executor = LocalExecutor()
         try:
-            warm_optsf(self.config, executor)
+            if not optsf_ready:
+                warm_optsf(self.config, executor)
+            if not curves_ready:
+                self.nfq_curves(executor)
         finally:
             executor.close()
 
@@ -193,6 +228,9 @@ class WheeledStudyExperiment(NetworkExperiment):
         extra["optsf"] = {"trajectories": feedback.solved, "failed": feedback.failed, "samples": feedback.samples,
                           "validation_mse": feedback.mse, "weights": int(feedback.model.w.size)}
         extra["lqr_gain"] = [float(k) for k in K.ravel()]
+        if self.config.comparison.curve_seeds:
+            curves = self.nfq_curves(compute=False)  # the page's are computing on the workers meanwhile, or done
+            extra["nfq_curves"] = None if curves is None else curve_summary(curves, curve_seeds(self.config))
         return extra
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
@@ -237,6 +275,29 @@ def fitted_optsf(config, data: optsf.Dataset) -> dict[str, np.ndarray]:
                                           hidden=config.comparison.hidden)
     return {"w": model.w, "y": np.array([model.y_mean, model.y_std]), "mse": np.array(mse),
             "counts": np.array([data.solved, data.failed, len(data.u)])}
+
+
+def curve_seeds(config) -> list[int]:
+    return [config.seed + i for i in range(config.comparison.curve_seeds)]
+
+
+def nfq_curve_job(config, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """One seed's NFQ learning (a worker's job, about 45 s): its episodes' costs and whether each ended in failure."""
+    exp = WheeledStudyExperiment(config.model_copy(update={"seed": seed}))
+    costs, failed = [], []
+    for it in exp.iterates():
+        costs.append(it.diagnostics["episode_cost"])
+        failed.append(it.diagnostics["failed"])
+        if exp.done(it):
+            break
+    return np.array(costs), np.array(failed, bool)
+
+
+def curve_summary(curves: dict[str, np.ndarray], seeds: list[int]) -> dict:
+    """summary.json's `nfq_curves`: the mean episode cost over the seeds and how many of them failed, per episode."""
+    return {"seeds": seeds, "mean_cost": curves["cost"].mean(axis=0).tolist(),
+            "failed": curves["failed"].sum(axis=0).astype(int).tolist(),
+            "last_failure": [int(np.flatnonzero(f)[-1]) + 1 if f.any() else 0 for f in curves["failed"]]}
 
 
 def closed_loop_job(config, controller: str, nfq_theta: np.ndarray | None, start) -> ClosedLoop:

@@ -3,16 +3,26 @@ robot runs it in MuJoCo, its cost fills the table, and its trajectories join the
 NFQ's learning curve and its greedy map come from the network view it extends."""
 
 import html
+import json
 import threading
 
 import numpy as np
 
-from lab.experiments.wheeled import CONDITIONS, CONTROLLERS, ClosedLoop, closed_loop_job, warm_optsf
+from lab.experiments.wheeled import (
+    CONDITIONS,
+    CONTROLLERS,
+    ClosedLoop,
+    WheeledStudyExperiment,
+    closed_loop_job,
+    curve_seeds,
+    warm_optsf,
+)
 from lab.ui import svg
 from lab.ui.views.base import ORDER
 from lab.ui.views.online import NetworkView
 
 COLORS = {"LQR": "#1f4fb0", "optSF": "#d35400", "NFQ": "#27ae60"}
+MEAN_COLOR, SEED_COLOR, FAILED_COLOR = "#1f4fb0", "#b8c8e8", "#c0392b"  # Fig. 6: blue the average, red failures
 NOT_RUN, RUNNING = "–", "running…"
 
 
@@ -35,6 +45,9 @@ class WheeledView(NetworkView):
             self.status = gui.add_html("")
             self.table = gui.add_html("")
             self.charts = gui.add_html("")
+        with gui.add_folder("NFQ over seeds (the source's Fig. 6)", order=ORDER["lesson"] + 610) as folder:
+            self.gui.append(folder)
+            self.curves = gui.add_html("")
         self.loops: dict[tuple[str, int], ClosedLoop] = {}  # (controller, condition) → ClosedLoop, of this view's run
         self.pending: set[tuple[str, int]] = set()
         self.condition = 0  # whose trajectories the charts show
@@ -42,12 +55,66 @@ class WheeledView(NetworkView):
         self.play_at = 0
         self.table_k = None
         self.optsf_state, self.optsf_key = "computing the optimal trajectories on the workers…", None
+        self.curves_key = None
         self._warm(config)
+        self._warm_curves(config)
         self._draw_table()
+
+    # -- NFQ's learning curve over seeds, computed once per setting on the workers ------------------------------
+    def _warm_curves(self, config) -> None:
+        exp = WheeledStudyExperiment(config)
+        key = None if not config.comparison.curve_seeds else json.dumps(exp.curve_settings(), sort_keys=True)
+        if key == self.curves_key:
+            return
+        self.curves_key = key
+        if key is None:
+            self.curves.content = ""
+            return
+        seeds = curve_seeds(config)
+        self.curves.content = (f'<div id="nfq-curves" style="font-size:12px">NFQ learning {len(seeds)} times '
+                               f"(seeds {seeds[0]}–{seeds[-1]}) on the workers, {config.algorithm.max_iter} "
+                               "episodes each, for the average learning curve…</div>")
+        session = self.session
+
+        def work() -> None:  # a thread of its own: it only waits for the workers' jobs
+            try:
+                curves, error = exp.nfq_curves(session.executor), None
+            except Exception as err:  # shown, not raised: the rest of the page works without it
+                curves, error = None, str(err)
+            session.post(lambda: self._curves_done(key, seeds, curves, error))
+
+        threading.Thread(target=work, name="nfq-curves", daemon=True).start()
+
+    def _curves_done(self, key, seeds, curves, error) -> None:
+        if key != self.curves_key:
+            return
+        if curves is None:
+            self.curves.content = (f'<div id="nfq-curves" style="font-size:12px">NFQ\'s curves could not be computed: '
+                                   f"{html.escape(str(error))}</div>")
+            return
+        cost, failed = curves["cost"], curves["failed"]
+        k = np.arange(1, cost.shape[1] + 1)
+        mean, fails = cost.mean(axis=0), failed.sum(axis=0)
+        top = float(max(cost.max(), 1.0))
+        markers = [svg.Marker(float(e), 1.08 * top, FAILED_COLOR, "a learner failed" if i == 0 else "",
+                              hover=f"episode {e}: {fails[e - 1]} of {len(seeds)} failed")
+                   for i, e in enumerate(k[fails > 0])]
+        lines = [svg.Line(k, cost[i], SEED_COLOR, f"seed {s}" if i == 0 else "", width=0.8)
+                 for i, s in enumerate(seeds)]
+        lines.append(svg.Line(k, mean, MEAN_COLOR, f"mean of {len(seeds)} seeds", width=2.4))
+        last = int(k[fails > 0][-1]) if fails.any() else 0
+        chart = svg.Chart((1, float(k[-1])), (0, 1.6 * top), f"episode cost, NFQ over {len(seeds)} seeds",
+                          "episode", "episode cost (Σ c)", lines=lines, markers=markers, x_integer=True,
+                          id="nfq-curves-chart")
+        self.curves.content = (
+            f'<div id="nfq-curves" style="font-size:12px">{chart.svg()}<div>Red marks above: episodes in which at '
+            f"least one of the {len(seeds)} learners failed (its episode ended in X⁻, cost 1); {int(fails.sum())} "
+            f"failed episodes in all, the last at episode {last}. The source's Fig. 6 averages its learning "
+            "processes the same way: failures stop after about 50 episodes there.</div></div>")
 
     # -- optSF, computed once per setting on the executor's workers ------------------------------------------------
     def _warm(self, config) -> None:
-        key = (config.seed, config.reward.model_dump_json(), config.comparison.model_dump_json())
+        key = json.dumps(WheeledStudyExperiment(config).optsf_settings(), sort_keys=True)
         if key == self.optsf_key:
             return
         self.optsf_key, self.optsf_state = key, "computing the optimal trajectories on the workers…"
@@ -73,6 +140,7 @@ class WheeledView(NetworkView):
         super().on_run(run)
         self.loops, self.pending, self.playing = {}, set(), None
         self._warm(run.config)
+        self._warm_curves(run.config)
         self._draw_table()
         self.charts.content = ""
 
