@@ -151,6 +151,7 @@ class Session:
         self.frames = 0
         self._readout_html: str | None = None
         self._source_html: str | None = None
+        self._source_of: tuple | None = None  # (run, has its summary) the source table was drawn for
         self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)), f"tab {client.client_id}")
@@ -387,6 +388,7 @@ class Session:
         self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
         self.source_panel.content = source_panel.lesson_panel(lesson.source, self.config.model_dump(mode="json"))
         self._source_html = self.source_table.content = ""
+        self._source_of = None
         state_names = self._state_names()
         with self.params_folder:
             rewards = list(self._system().rewards)
@@ -767,7 +769,8 @@ class Session:
         if content != self._readout_html:
             self._readout_html = content
             self.readout.content = content
-        if self.lesson is not None and self.lesson.source:
+        if self.lesson is not None and self.lesson.source and self._source_of != (id(run), s is not None):
+            self._source_of = (id(run), s is not None)  # the table changes only when the run's summary arrives
             table = source_panel.run_table(self.lesson.source, s.get("source") if s else None)
             if table != self._source_html:
                 self._source_html = self.source_table.content = table
