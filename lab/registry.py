@@ -93,6 +93,7 @@ class Algorithm:
     remedies: tuple[tuple[type[AlgorithmError], str], ...] = ()  # (error, the config key that can avoid it)
     policy: str = "greedy"  # how an iterate acts: greedy in its Q-function, or "actor" (θ = critic and actor)
     plots: tuple[str, ...] = ()  # the page's extra session charts (e.g. "changes": greedy actions changed)
+    iterative: bool = True  # False: one iterate, solved directly (no per-iteration charts on the page)
 
     def estimate(self, config, plant) -> budget.Estimate:
         """What a run of this config may cost (memory, time), before it starts."""
@@ -298,7 +299,7 @@ register(Algorithm("actor_critic", ONLINE,
                                                    Schedule(e.config.online.alpha_actor), e.config.online.sigma, rng),
                    view="actor_critic", bases=("rbf",), plants=("pendulum",), policy="actor",
                    doc="actor-critic with a Gaussian policy on normalized RBFs"))
-register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,),
+register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,), iterative=False,
                    doc="the discounted Riccati solution"))
 register(Algorithm("riccati_vi", LQR, lambda e, rng: lqr.value_iteration(e.A, e.B, e.Q, e.R, e.config.gamma),
                    view="lqr", needs=(LINEAR_MODEL,), doc="Riccati value iteration"))

@@ -109,6 +109,7 @@ class Run:
         self._snapshot_bytes = 0
         self.timing = dict.fromkeys(("algorithm_s", "evaluation_s", "recording_s", "writing_s"), 0.0)
         self.stopped = self.converged = self.interrupted = False
+        self.stopped_by: tuple[str, str] | None = None  # (state, why): Experiment.stop_reason
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
         self._next_disk_check = 0.0
@@ -146,6 +147,8 @@ class Run:
         self.timing["algorithm_s"] += t1 - t0
         if it is None:
             self.stopped = self.converged = True  # the algorithm ran to its own end
+            if self.last is not None:
+                self.stopped_by = self.exp.stop_reason(self.last, ended=True)
             return None
         self.last = it
         if it.k in self._wanted_iterates:
@@ -159,6 +162,7 @@ class Run:
         if self.exp.done(it):
             self.stopped = True
             self.converged = self.exp.is_control and it.delta <= self.config.algorithm.tol
+            self.stopped_by = self.exp.stop_reason(it)
         self._snapshot(it, force=self.stopped)  # the last iterate too, so that it is rolled out with the others
         self.timing["recording_s"] += time.perf_counter() - t1
         if self._unevaluated_bytes > UNEVALUATED_BYTES:
@@ -249,6 +253,7 @@ class Run:
                 t0 += time.perf_counter() - t_final
             if not exp.is_control and any("validation_mse" in h for h in self.history):  # the approximation lesson
                 evaluation["validation_mse"] = {h["label"]: h["validation_mse"] for h in self.history}
+            stopped_by = None if interrupted or self.stopped_by is None else dict(zip(("state", "why"), self.stopped_by))
             t1 = time.perf_counter()
             write_atomic(self.out_dir / "params.npz", npz_bytes(exp.params(last)))
             self.recorder.close(self._close_timeout())
@@ -263,6 +268,7 @@ class Run:
                 "iterations": last.k if last else 0,
                 "converged": bool(self.converged),
                 "interrupted": interrupted,
+                "stopped_by": stopped_by,
                 "history": self.history,
                 "evaluation": evaluation,
                 "wall_time_s": t2 - self.t0,

@@ -18,9 +18,24 @@ def yticks(chart: svg.Chart) -> list[str]:
     (np.linspace(0, 6e-4, 12), ["0", "2e-4", "4e-4", "6e-4"]),
     (np.linspace(-0.15, 0.15, 12), ["−0.2", "−0.1", "0", "0.1", "0.2"]),
     (np.linspace(1e5, 3e6, 12), ["0", "1M", "2M", "3M"]),
+    (np.linspace(-4e24, -1e24, 12), ["−4e24", "−3e24", "−2e24", "−1e24"]),
 ])
 def test_linear_ticks_keep_signs_and_short_forms(values, expected):
     assert yticks(svg.Chart(lines=[svg.Line(np.arange(12.0), values)])) == expected
+
+
+def test_a_diverged_value_is_marked_off_the_scale_and_the_rest_keeps_the_axis():
+    """The aircraft's Riccati iterates: K₀ = 0 does not stabilize (return −3.6e24), the rest converge to −55.8."""
+    returns = np.array([-3.62e24, -493.5, -163.1, -115.9, -84.6, -68.4, -60.8, -57.2, -56.1, -55.87, -55.83])
+    chart = svg.Chart(lines=[svg.Line(np.arange(11.0), returns, label="return")], ylabel="return")
+    text = chart.svg()
+    assert chart.ylim == (-500.0, 0.0) and yticks(chart)[0] == "−500"
+    assert all(len(t) <= 5 for t in yticks(chart))
+    assert text.count('class="off-scale"') == 1 and "1 value off the scale, down to −3.6e24" in text
+    points = re.search(r"<polyline points=\"([^\"]*)\"", text).group(1).split()
+    assert len(points) == 10  # the line runs through the ten values on the scale only
+    for y in (np.geomspace(1e4, 10.0, 40), np.array([1500, 30, 2, 1, 1, 0, 0, 0.0]), np.full(5, -55.8)):
+        assert 'class="off-scale"' not in svg.Chart(lines=[svg.Line(np.arange(len(y), dtype=float), y)]).svg()
 
 
 def test_a_log_axis_labels_its_decades_and_leaves_out_what_it_cannot_draw():

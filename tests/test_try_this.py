@@ -55,13 +55,23 @@ DOTTED_KEY = re.compile(r"`([a-z_]+\.[a-z_.]+)`")
 
 
 def page_names(lesson) -> set[str]:
-    """What the page calls each of the lesson's controls: its label and its key (and the key's last part)."""
+    """What the page calls each of the lesson's controls: its label, and its key (in the control's help text)."""
+    return {name for c in lesson.controls for name in (c.key, control_label(c))}
+
+
+def control_label(control) -> str:
     from lab.ui.panels.controls import LABELS
 
-    names = set()
-    for c in lesson.controls:
-        names |= {c.key, c.key.split(".")[-1], c.label or LABELS.get(c.key, c.key.split(".")[-1])}
-    return names
+    return control.label or LABELS.get(control.key, control.key.split(".")[-1])
+
+
+@pytest.mark.parametrize("lesson", all_lessons(), ids=lambda lesson: lesson.id)
+def test_every_control_is_labelled_in_words_not_by_its_config_key(lesson):
+    from lab.ui.panels.controls import PLAIN_WORDS
+
+    bare = [(c.key, control_label(c)) for c in lesson.controls
+            if control_label(c) in (c.key, c.key.split(".")[-1]) and control_label(c) not in PLAIN_WORDS]
+    assert not bare, f"{lesson.id}: controls labelled by their config key (label them in words, with a unit): {bare}"
 
 
 def try_this(text: str) -> str:

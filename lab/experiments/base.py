@@ -94,6 +94,20 @@ class Experiment:
         a = self.config.algorithm
         return (self.is_control and it.delta <= a.tol) or it.k >= a.max_iter
 
+    def stop_reason(self, it: Iterate, ended: bool = False) -> tuple[str, str]:
+        """(state, why): the page's word for a run that stopped at `it` and why, in words (`ended`: the algorithm's
+        generator ran out). summary.json's `stopped_by`."""
+        a, spec = self.config.algorithm, self.config.spec
+        if not spec.iterative:
+            return "converged", f"solved directly in one step ({spec.doc}): nothing to iterate"
+        if self.is_control and it.delta <= a.tol:
+            return "converged", f"δ = {it.delta:.3g} ≤ algorithm.tol = {a.tol:g} at iteration {it.k}"
+        if ended:
+            return "converged", f"the algorithm ran to its own end at iteration {it.k}"
+        if it.k >= a.max_iter:
+            return "stopped (max_iter)", f"the iteration limit: algorithm.max_iter = {a.max_iter}"
+        return "done", f"the lesson's stopping rule, at iteration {it.k}"
+
     def controller(self, it: Iterate):
         """The closed-loop policy x ↦ u of an iterate."""
         raise NotImplementedError

@@ -119,6 +119,12 @@ class NetworkExperiment(QExperiment):
             return True
         return not self.is_nfq and it.diagnostics.get("greedy_balanced") == self.settings.check_starts
 
+    def stop_reason(self, it: Iterate, ended: bool = False) -> tuple[str, str]:
+        n = self.settings.check_starts
+        if it.k < self.config.algorithm.max_iter and it.diagnostics.get("greedy_balanced") == n:
+            return "solved", f"at episode {it.k} the greedy network balanced all {n} of the lesson's starts"
+        return super().stop_reason(it, ended)
+
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
         extra = super().record_final(rec, it, rollout)
         if it is not None:

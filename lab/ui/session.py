@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from viser import GuiFolderHandle
 
 from lab.config import ConfigError
 from lab.executor import Batch, Executor, Failure, Finished, RunRequest
@@ -284,8 +285,7 @@ class Session:
             self.source_table = gui.add_html("")
             self.waiting = gui.add_html("")
             self.status = gui.add_markdown("")
-        with self.lab_tab:
-            self.params_folder = gui.add_folder("Parameters", order=ORDER["Parameters"])
+        self.params_folder: GuiFolderHandle | None = None  # made again for each lesson (_load)
         with self.lab_tab, gui.add_folder("Plots", order=ORDER["Plots"]) as self.plots_folder:
             self.delta_plot = Plot(gui, "delta-chart", "δ per iteration (log axis)", "iteration", "δ",
                                    [Series("δ", "#3b6fd4", 2.0), Series("pinned run", PINNED_COLOR, 1.6, "6 4")],
@@ -380,9 +380,11 @@ class Session:
         self.run = self.starting = None
         if self.view is not None:
             self.view.remove()
-        for c in self.controls.values():
-            for h in c.handles + [c.message]:
-                h.remove()
+        if self.params_folder is not None:  # a folder of its own per lesson: a reused one keeps the height
+            self.params_folder.remove()  # its old content had (viser's collapse), hiding the new controls
+        with self.lab_tab:
+            self.params_folder = params_folder = self.client.gui.add_folder("Parameters", order=ORDER["Parameters"])
+        self._clear_readouts()
         self.lesson, self.overrides, self.pending = lesson, dict(overrides or {}), {}
         self.config = lesson.experiment_config(self.overrides)
         self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
@@ -390,7 +392,7 @@ class Session:
         self._source_html = self.source_table.content = ""
         self._source_of = None
         state_names = self._state_names()
-        with self.params_folder:
+        with params_folder:
             rewards = list(self._system().rewards)
             self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed,
                                                 self.guard,
@@ -408,15 +410,31 @@ class Session:
                                                   lambda a, t: self.post(lambda: self._submit(a, t)))
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
-        self.delta_plot.visible = "delta" in self.view.session_plots
-        self.return_plot.visible = "return" in self.view.session_plots
-        self.changes_plot.visible = "changes" in self.view.session_plots
-        self.plots_folder.visible = bool(self.view.session_plots)
+        self._show_plots(self.config)
         self._frame_camera()
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.playing = True
         self._start_run(self.config, dict(self.overrides))
+
+    def _show_plots(self, config) -> None:
+        """The session's charts that mean something for this run: the view's, and its algorithm's own (LSPI's greedy
+        actions changed; not fitted Q-iteration's); none for an algorithm solved in one step (LQR's Riccati
+        solution has no iterations to plot)."""
+        spec = config.spec
+        shown = {*self.view.session_plots, *spec.plots} if spec.iterative else set()
+        self.delta_plot.visible = "delta" in shown
+        self.return_plot.visible = "return" in shown
+        self.changes_plot.visible = "changes" in shown
+        self.plots_folder.visible = bool(shown)
+
+    def _clear_readouts(self) -> None:
+        """Nothing of the previous lesson's run stays on the page: its readouts, messages and curves."""
+        self._readout_html = self.readout.content = ""
+        self.status.content = self.waiting.content = ""
+        self._charts = Redraw()
+        for plot in (self.delta_plot, self.return_plot, self.changes_plot):
+            plot.set(np.zeros(0), *[np.zeros(0)] * len(plot.series))
 
     def _frame_camera(self) -> None:
         """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
@@ -622,6 +640,7 @@ class Session:
         self.credit = 0.0
         self.status.content = ""
         self.waiting.content = ""
+        self._show_plots(run.config)
         iterates = run.apply(first)  # as a view always found it: the first iterate (and the extras) in
         self.view.on_run(run)
         self._show(run, iterates)
@@ -751,21 +770,21 @@ class Session:
         if run is None:
             return
         s = run.summary
-        state = (self.view.finished_word if run.converged else "stopped (error)" if run.interrupted else
-                 self.view.finished_word if run.stopped and self.view.finished_word != "converged" else
-                 "stopped (max_iter)" if run.stopped else "running" if self.playing else "paused")
+        state, why = self._state(run)
         wall = s["wall_time_s"] if s else time.perf_counter() - run.t0
-        rows = [("state", "readout-state", state), *self.view.progress_rows(run)]
+        rows = [("state", "readout-state", state)]
+        rows += [("why it stopped", "readout-stopped-by", html.escape(why))] if why else []
+        rows += self.view.progress_rows(run)
         rows += self.view.evaluation_rows(run, gamma_changed="gamma" in self.overrides)
         rows += self.view.readout_rows()
         rows += [
             ("drawn", "readout-drawn", html.escape(self.view.drawn)),
             ("wall time", "readout-wall", f"{wall:.2f} s"),
-            ("computed on", "readout-worker", self._where(run)),
+            *([("computed on", "readout-worker", where)] if (where := self._where(run)) != "–" else []),
             ("recording", "readout-recording", html.escape(str(run.recording))),
         ]
         content = '<table style="font-size:12px">' + "".join(
-            f'<tr><td>{name}</td><td id="{i}" style="word-break:break-all">{v}</td></tr>' for name, i, v in rows) + "</table>"
+            f'<tr><td>{name}</td><td id="{i}" style="overflow-wrap:anywhere">{v}</td></tr>' for name, i, v in rows) + "</table>"
         if content != self._readout_html:
             self._readout_html = content
             self.readout.content = content
@@ -775,6 +794,18 @@ class Session:
             if table != self._source_html:
                 self._source_html = self.source_table.content = table
         self._publish(run, state)
+
+    def _state(self, run: RemoteRun) -> tuple[str, str | None]:
+        """The run's state in a word, and why it stopped (the summary's `stopped_by`, or the same rule applied to
+        the last iterate until the summary arrives)."""
+        if run.interrupted:
+            return "stopped (error)", None
+        if not run.stopped:
+            return ("running" if self.playing else "paused"), None
+        by = (run.summary or {}).get("stopped_by")
+        state, why = ((by["state"], by["why"]) if by else run.exp.stop_reason(run.last, ended=run.converged)
+                      if run.last is not None else (self.view.finished_word, None))
+        return (state if self.view.finished_word == "converged" else self.view.finished_word), why
 
     def _publish(self, run: RemoteRun, state: str) -> None:
         """The latest run in brief, for the teacher's console."""

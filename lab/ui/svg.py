@@ -3,8 +3,11 @@
 Every chart the page shows is one of these (viser 1.1.1's uPlot draws nothing for a plot created
 empty and filled later, and labels its ticks without minus signs). A chart draws what it holds
 from the first frame: lines, a dot for a lone point, markers, shaded bands; its axes fit the data,
-ticks fall on 1-2-5 steps and keep their signs (−2.0k, 2e-4), and a log axis labels its decades
-(1e-8 … 100). Tick texts carry the classes `xtick` and `ytick`, series the class `series`.
+ticks fall on 1-2-5 steps and keep their signs (−2.0k, 2e-4, −4e24: a few characters whatever the data), and
+a log axis labels its decades (1e-8 … 100). On a linear axis, values that lie OFF_SCALE-fold further from the
+median than the rest (a diverged iterate's return, −4e24 beside −56) do not set the range: each is a triangle on
+the edge it lies beyond, and the chart says how many and how far. Tick texts carry the classes
+`xtick` and `ytick`, series the class `series`, off-scale marks `off-scale`.
 """
 
 import html
@@ -15,6 +18,7 @@ import numpy as np
 W, H = 300, 170
 PAD_L, PAD_R, PAD_T, PAD_B = 44, 8, 18, 30
 MINUS = "\u2212"
+OFF_SCALE = 1e4  # a gap this wide between the values' distances to their median puts the far side off the scale
 
 
 def nice_step(span: float, count: int = 5) -> float:
@@ -37,13 +41,17 @@ def linear_ticks(lo: float, hi: float, count: int = 5, integer: bool = False) ->
 
 
 def format_ticks(ticks: np.ndarray) -> list[str]:
-    """Labels for evenly spaced ticks: signs kept (−), thousands as k and M, values below 10⁻³ as 2e-4."""
+    """Labels for evenly spaced ticks: signs kept (−), thousands as k and M, values from 10⁹ and below 10⁻³ as
+    −4e24 and 2e-4."""
     ticks = np.asarray(ticks, float)
     if len(ticks) == 0:
         return []
     step = float(np.min(np.diff(ticks))) if len(ticks) > 1 else max(abs(float(ticks[0])), 1.0)
     scale = float(np.abs(ticks).max())
-    if scale >= 1e6:
+    if scale >= 1e9:
+        exponent = int(np.floor(np.log10(scale)))
+        unit, suffix = 10.0 ** exponent, f"e{exponent}"
+    elif scale >= 1e6:
         unit, suffix = 1e6, "M"
     elif scale >= 1e3:
         unit, suffix = 1e3, "k"
@@ -132,6 +140,10 @@ class Chart:
         x, y = np.concatenate(xs), np.concatenate(ys)
         ok = np.isfinite(x) & np.isfinite(y) & ((y > 0) if self.log_y else True)
         self.has_data = bool(ok.any())
+        self.in_scale = (-np.inf, np.inf)
+        if self.ylim is None and not self.log_y and ok.sum() >= 3:
+            self.in_scale = on_scale(y[ok])
+        shown = ok & (y >= self.in_scale[0]) & (y <= self.in_scale[1])
         if self.xlim is None:
             self.xlim = _padded(x[ok], integer=self.x_integer)
         if self.ylim is None:
@@ -140,7 +152,8 @@ class Chart:
                 lo, hi = (float(pos.min()), float(pos.max())) if len(pos) else (1e-3, 1.0)
                 self.ylim = (10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi) + (hi == lo)))
             else:
-                self.ylim = _padded(y[ok], nice=True)
+                self.ylim = _padded(y[shown], nice=True)
+        self.off_scale = y[ok & ~shown]
         if self.log_y:
             self._ly = (np.log10(self.ylim[0]), np.log10(self.ylim[1]))
 
@@ -185,10 +198,14 @@ class Chart:
         for line in self.lines:
             g += self._series(line)
         for mk in self.markers:
-            if np.isfinite(mk.y) and (mk.y > 0 or not self.log_y):
+            if not self.in_scale[0] <= mk.y <= self.in_scale[1]:
+                g.append(self._off_scale_mark(mk.x, mk.y, mk.color, mk.hover or mk.label))
+            elif np.isfinite(mk.y) and (mk.y > 0 or not self.log_y):
                 g.append(f'<circle class="marker" cx="{float(self.sx(mk.x)):.1f}" cy="{float(self.sy(mk.y)):.1f}" r="4" '
                          f'fill="{mk.color}"><title>{e(mk.hover or mk.label)}</title></circle>')
         out += g + ["</g>"]
+        if len(self.off_scale):
+            out.append(self._off_scale_note())
         if not self.has_data:
             out.append(f'<text class="empty" x="{(PAD_L + W - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '
                        f'fill="#888">{e(self.empty_text)}</text>')
@@ -198,9 +215,12 @@ class Chart:
     def _series(self, line: Line) -> list[str]:
         x, y = np.asarray(line.x, float), np.asarray(line.y, float)
         ok = np.isfinite(x) & np.isfinite(y) & ((y > 0) if self.log_y else True)
+        off = ok & ((y < self.in_scale[0]) | (y > self.in_scale[1]))
+        ok &= ~off
         px, py = self.sx(x), self.sy(y)
         label = html.escape(line.label)
         out = [f'<g class="series" data-label="{label}">']
+        out += [self._off_scale_mark(a, b, line.color) for a, b in zip(x[off], y[off])]
         dash = f' stroke-dasharray="{line.dash}"' if line.dash else ""
         for seg in np.split(np.arange(len(ok)), np.flatnonzero(np.diff(ok.astype(int))) + 1):
             seg = seg[ok[seg]]
@@ -212,6 +232,30 @@ class Chart:
                 out += [f'<circle cx="{a:.1f}" cy="{b:.1f}" r="{max(2.0, line.width + 0.6):.1f}" fill="{line.color}"/>'
                         for a, b in zip(px[seg], py[seg])]
         return out + ["</g>"]
+
+    def _off_scale_mark(self, x: float, y: float, color: str, hover: str = "") -> str:
+        """A value beyond the scale: a triangle on the edge it lies beyond, pointing to it."""
+        px = float(self.sx(x))
+        if y < self.ylim[0]:
+            tip, base = H - PAD_B - 1, H - PAD_B - 8
+        else:
+            tip, base = PAD_T + 1, PAD_T + 8
+        text = html.escape(hover or f"{number(x)}: {number(y)}, off the scale")
+        return (f'<polygon class="off-scale" points="{px - 4:.1f},{base} {px + 4:.1f},{base} {px:.1f},{tip}" '
+                f'fill="{color}"><title>{text}</title></polygon>')
+
+    def _off_scale_note(self) -> str:
+        """How many values are off the scale, and how far they go, in words under the plot's top edge."""
+        below, above = self.off_scale[self.off_scale < self.ylim[0]], self.off_scale[self.off_scale > self.ylim[1]]
+        parts = [f"{len(v)} {'value' if len(v) == 1 else 'values'} off the scale, {word} {number(float(end), 2)}"
+                 for v, word, end in ((below, "down to", below.min() if len(below) else 0),
+                                      (above, "up to", above.max() if len(above) else 0)) if len(v)]
+        return (f'<text class="off-scale-note" x="{W - PAD_R - 3}" y="{H - PAD_B - 11}" text-anchor="end" '
+                f'fill="#555" paint-order="stroke" stroke="#fff" stroke-width="3">▼▲ {"; ".join(parts)}</text>'
+                if len(below) and len(above) else
+                f'<text class="off-scale-note" x="{W - PAD_R - 3}" y="{H - PAD_B - 11 if len(below) else PAD_T + 18}" '
+                f'text-anchor="end" fill="#555" paint-order="stroke" stroke="#fff" stroke-width="3">'
+                f'{"▼" if len(below) else "▲"} {parts[0]}</text>')
 
     def _axes(self) -> list[str]:
         top, bottom, left, right = PAD_T, H - PAD_B, PAD_L, W - PAD_R
@@ -257,6 +301,23 @@ class Chart:
                        f'stroke-width="3">{html.escape(label)}</text>')
             x += width
         return out
+
+
+def on_scale(y: np.ndarray) -> tuple[float, float]:
+    """The values a linear axis is fitted to: those on the median's side of the widest gap between the values'
+    distances to the median, when that gap is OFF_SCALE-fold or more (everything otherwise). A diverged iterate's
+    −4e24 beside returns near −56 is off the scale; a learning curve that improves a thousandfold step by step,
+    or a count that starts at 1500 and falls to 0, is not."""
+    median = float(np.median(y))
+    d = np.sort(np.abs(y - median))
+    d = d[d > 0]
+    if len(d) < 2:
+        return (-np.inf, np.inf)
+    gaps = d[1:] / d[:-1]
+    i = int(np.argmax(gaps))
+    if gaps[i] < OFF_SCALE:
+        return (-np.inf, np.inf)
+    return (median - float(d[i]), median + float(d[i]))
 
 
 def _padded(v: np.ndarray, integer: bool = False, nice: bool = False) -> tuple[float, float]:

@@ -113,6 +113,7 @@ class AssignmentPanel:
                                          hint="write these settings and the check's recording into the class's "
                                               "submissions folder, under your name" if can_submit else
                                               "the server was started without --submissions DIR")
+            self.why_not = gui.add_html("")  # why Check or Submit is greyed out, in words under them
             self.result = gui.add_html("")
         self.on_check, self.on_submit, self.can_submit = on_check, on_submit, can_submit
         guard.on_update(self.picker, lambda e: self._picked(e.target.value))
@@ -132,6 +133,11 @@ class AssignmentPanel:
         self.result.content = ""
         self.check.disabled = t.kind != "settings"
         self.submit.disabled = not self.can_submit or t.kind != "settings"
+        why = ("this task hands in code: write its file in your folder and the teacher grades it with lab grade"
+               if t.kind != "settings" else
+               "Submit is off: this server was started without a submissions folder (server.py --submissions "
+               "DIR); Check my work still grades your settings" if not self.can_submit else "")
+        self.why_not.content = f'<div id="assignment-why-not" style="font-size:12px;color:#555">{why}</div>' if why else ""
 
     def show(self, text: str) -> None:
         self.result.content = text

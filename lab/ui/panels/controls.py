@@ -39,7 +39,47 @@ LABELS = {
     "swing_up.max_torque": "baseline motor |τ| ≤ (N m)",
     "swing_up.k_e": "energy gain k_e",
     "swing_up.catch": "LQR catch level",
+    "evaluation.initial_state": "start",
+    "online.epsilon_min": "ε floor (exploration)",
+    "online.replay_batch": "transitions replayed per step",
+    "comparison.t_f": "horizon t_f (s)",
+    "mpc.horizon": "horizon N (steps)",
+    "mpc.lqr_after": "LQR after N_c free steps",
+    "mpc.terminal": "terminal ingredient",
+    "mpc.terminal_box": "terminal set half-width",
+    "mpc.u_max": "input bound |u| ≤",
+    "mpc.x_max": "state bound |x_i| ≤",
+    "network.batch": "mini-batch (transitions)",
+    "network.epochs": "epochs per refit",
+    "network.epsilon_steps": "ε decay (steps)",
+    "network.hints": "hint-to-goal patterns",
+    "network.lr": "learning rate",
+    "network.target_every": "target network update (steps)",
+    "nmpc.horizon": "horizon N (control periods)",
+    "nmpc.period": "control period T_c (s)",
+    "nmpc.terminal": "terminal cost",
+    "pid.anti_windup": "anti-windup",
+    "pid.derivative_filter": "derivative filter τ_f (s)",
+    "pid.disturbance": "constant load on the input",
+    "pid.duration_s": "step response length (s)",
+    "pid.kd": "K_d (derivative gain)",
+    "pid.ki": "K_i (integral gain)",
+    "pid.kp": "K_p (proportional gain)",
+    "pid.setpoint": "setpoint",
+    "reward.q": "Q (state weights)",
+    "rl_mpc.episodes": "episodes per fit",
+    "rl_mpc.epsilon": "goal box ε (sparse reward)",
+    "rl_mpc.horizon": "horizon N of nominal MPC",
+    "rl_mpc.iterations": "fits of V_θ",
+    "rl_mpc.model_mass": "model's masses (× true)",
+    "rl_mpc.model_stiffness": "model's springs (× true)",
+    "rl_mpc.noise": "exploration noise σ",
+    "rl_mpc.refit_all": "refit on every episode so far",
+    "rl_mpc.relabel": "hindsight goals per transition",
+    "approximator.grid": "grid",
 }
+# Plain words that may stand as their own label (a key's last part that is already English).
+PLAIN_WORDS = {"actions", "samples", "seed", "grid", "setpoint"}
 
 
 def _is_int(info) -> bool:
@@ -54,7 +94,7 @@ class ControlView:
                  options: list[str] | None = None):
         self.key = control.key
         info = field_paths()[self.key]
-        self.hint = info.description
+        self.hint = f"{info.description} (setting {self.key})"
         self.on_change = on_change
         self.handles = []
         self.muted = False

@@ -27,12 +27,17 @@ def action_swatches(actions: np.ndarray) -> str:
 
 
 def rollout_rows(run, ret, success, ttg, where: str, gamma_changed: bool) -> list[tuple[str, str, str]]:
-    """The greedy rollout's readouts, saying where it starts and that returns under different γ do not compare."""
+    """The greedy rollout's readouts, saying where it starts and that returns under different γ do not compare.
+    A task that is to stay in the goal region for the whole rollout (hold_s ≥ duration_s: balancing) has no time
+    to goal: its success says whether it held."""
+    e = run.config.evaluation
+    hold_task = e.hold_s >= e.duration_s
     return [
         ("rollout from", "readout-start", html.escape(where)),
         (f"return (γ = {run.config.gamma:g})", "readout-return", "–" if ret is None else svg.number(ret, 6)),
-        ("success", "readout-success", "–" if success is None else ("yes" if success else "no")),
-        ("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s"),
+        ("held for the whole rollout" if hold_task else "success", "readout-success",
+         "–" if success is None else ("yes" if success else "no")),
+        *([] if hold_task else [("time to goal", "readout-ttg", "–" if ttg is None else f"{ttg:.2f} s")]),
     ] + ([("", "readout-gamma-note", "γ changed: a return is discounted by its own γ, so returns under different "
            "γ are not comparable; compare success and time to goal")] if gamma_changed else [])
 

@@ -86,6 +86,14 @@ class NetworkView(OnlineView):
         steps = int(round(run.config.online.episode_s / run.exp.system.dt))
         self.reference = steps * (1.0 if run.config.algorithm.name == "dqn" else 0.01)
 
+    def evaluation_rows(self, run, gamma_changed: bool = False) -> list[tuple[str, str, str]]:
+        """The rollout's return counts the lesson's reward; the network learns its own task's: said beside it."""
+        learns = ("Gymnasium's +1 per step balanced" if run.config.algorithm.name == "dqn" else
+                  "NFQ's cost (0 in X⁺, 0.01 a step elsewhere, 1 for a fall)")
+        note = (f"the return counts the lesson's {run.config.reward.type} reward; the network learns {learns}, "
+                "which V on the surface and the learning curve show")
+        return [*super().evaluation_rows(run, gamma_changed), ("", "readout-reward-note", html.escape(note))]
+
     def readout_rows(self) -> list[tuple[str, str, str]]:
         run = self.run
         if run is None or run.last is None:

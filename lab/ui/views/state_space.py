@@ -28,7 +28,6 @@ class StateSpaceView(AnimatedPlantView):
         self.exact = ExactReferencePanel(self.client.gui, ORDER["lesson"] + 700, session.guard,
                                          lambda: self.session.post(self._consistency))
         self.gui.append(self.exact.folder)
-        self.session_plots = (*self.session_plots, *config.spec.plots)  # e.g. LSPI: greedy actions changed
         self._label_surface()
         self.caption("/captions/policy", "greedy policy", (sc.POLICY_ORIGIN[0], CAPTION_Y, 0))
 

@@ -1,0 +1,131 @@
+"""What a learner sees, in Chromium at 1440 × 900: every lesson in one tab, in order, with no control out of reach
+and nothing of the previous lesson left on the page; charts that stay readable whatever their data; no chart
+that means nothing for the run; greyed-out buttons that say why."""
+
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+from browser import choose, free_port, readout, wait_until
+from PIL import Image
+
+from lab.executor import LocalExecutor
+from lab.lessons import all_lessons
+from lab.ui.app import LabApp
+
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
+
+# Panel elements that cut their content: overflow hidden (or clip) and more content than height.
+HIDDEN_CONTENT = """() => [...document.querySelectorAll('div')].filter(el => {
+    const cs = getComputedStyle(el);
+    const cuts = ['hidden', 'clip'].includes(cs.overflowY);
+    return cuts && el.clientHeight > 0 && el.scrollHeight > el.clientHeight + 4 && !el.querySelector('canvas');
+}).map(el => ({text: el.innerText.slice(0, 80), content: el.scrollHeight, shown: el.clientHeight}))"""
+
+# Is the label at its own centre the topmost element there (not covered, not cut off by a folder)?
+REACHABLE = """(el) => {
+    el.scrollIntoView({block: 'center'});
+    const r = el.getBoundingClientRect();
+    const hit = document.elementFromPoint(r.left + Math.min(r.width / 2, 20), r.top + r.height / 2);
+    return r.height > 0 && r.top >= 0 && r.bottom <= window.innerHeight && !!hit && (el.contains(hit) || hit.contains(el)
+        || el.closest('.mantine-Flex-root') === hit.closest('.mantine-Flex-root'));
+}"""
+
+
+@pytest.fixture(scope="module")
+def tab(tmp_path_factory, browser):
+    app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
+                 executor=LocalExecutor(2))
+    context = browser.new_context(viewport={"width": 1440, "height": 900})
+    page = context.new_page()
+    page.goto(app.url)
+    wait_until(lambda: readout(page, "state") == "converged", what="the default run")
+    session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
+    yield page, session
+    context.close()
+    app.stop()
+
+
+def show(page, session, lesson_id: str) -> None:
+    choose(page, "lesson", lesson_id)
+    wait_until(lambda: session.lesson.id == lesson_id, what=f"the lesson {lesson_id}")
+
+
+def labels_of(session) -> list[str]:
+    return [h.label for c in session.controls.values() for h in c.handles]
+
+
+def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_before(tab):
+    page, session = tab
+    before = readout(page, "recording")
+    for lesson in all_lessons():
+        show(page, session, lesson.id)
+        wait_until(lambda: before not in " ".join(page.locator("#readout-recording").all_inner_texts()),
+                   what=f"{lesson.id}: the previous lesson's readouts gone")
+        wait_until(lambda: getattr(session.run, "lesson_id", None) == lesson.id
+                   or "could not start" in page.locator("body").inner_text(), timeout=120,
+                   what=f"{lesson.id}: its run")
+        if session.run is not None:
+            wait_until(lambda: lesson.id in readout(page, "recording"), what=f"{lesson.id}: its readouts")
+            before = readout(page, "recording")
+        labels = labels_of(session)
+        wait_until(lambda: all(page.get_by_text(label, exact=True).count() for label in labels),
+                   what=f"{lesson.id}: its controls on the page")
+        assert page.evaluate(HIDDEN_CONTENT) == [], f"{lesson.id}: a panel hides part of its content"
+        for label in labels:
+            element = page.locator("label").get_by_text(label, exact=True).first
+            if not element.count():
+                element = page.get_by_text(label, exact=True).first
+            assert element.evaluate(REACHABLE), f"{lesson.id}: the control {label!r} cannot be brought into view"
+            assert session.lesson.id == lesson.id
+
+
+def chart_pixels(page, chart_id: str) -> np.ndarray:
+    element = page.locator(f"#{chart_id}")
+    element.scroll_into_view_if_needed()
+    return np.asarray(Image.open(io.BytesIO(element.screenshot())).convert("RGB")).astype(int)
+
+
+def test_a_chart_with_a_diverged_iterate_keeps_short_ticks_and_shows_the_part_that_converges(tab):
+    """aircraft-riccati: K₀ = 0 does not stabilize (return −3.6e24); the converging returns −493 … −55.8 fill the
+    chart, the diverged one is a mark on its lower edge with a line that says so."""
+    page, session = tab
+    show(page, session, "aircraft-riccati")
+    wait_until(lambda: session.run is not None and session.run.summary is not None, timeout=120, what="the run")
+    chart = page.locator("#return-chart")
+    wait_until(lambda: chart.locator(".off-scale").count() == 1, what="the diverged iterate marked")
+    ticks = chart.locator(".ytick").all_text_contents()
+    assert ticks[0] == "−500" and all(len(t) <= 5 for t in ticks), ticks
+    assert "1 value off the scale, down to −3.6e24" in chart.locator(".off-scale-note").text_content()
+    ARTIFACTS.mkdir(exist_ok=True)
+    page.locator("#return-chart").screenshot(path=str(ARTIFACTS / "page-return-chart-aircraft.png"))
+    pixels = chart_pixels(page, "return-chart")
+    red = (pixels[..., 0] > 150) & (pixels[..., 1] < 90) & (pixels[..., 2] < 90)  # the return series, #c0392b
+    rows = np.flatnonzero(red.any(axis=1))
+    assert rows.size and (rows.max() - rows.min()) > 0.4 * pixels.shape[0], "the converging part is a flat line"
+
+
+def test_charts_that_mean_nothing_for_the_run_are_not_shown(tab):
+    page, session = tab
+    show(page, session, "pendulum-lqr-balance")  # the Riccati solution in one step: no iterations to plot
+    wait_until(lambda: session.run is not None and session.run.summary is not None, timeout=60, what="the run")
+    wait_until(lambda: not page.locator("#delta-chart").is_visible(), what="no δ chart for one iterate")
+    assert not page.locator("#return-chart").is_visible()
+    assert "solved directly in one step" in readout(page, "stopped-by")
+    show(page, session, "avi-vs-api")
+    wait_until(lambda: page.locator("#changes-chart").is_visible(), timeout=60, what="LSPI's greedy actions changed")
+    choose(page, "method", "fitted_q_iteration")  # fitted Q-iteration has no policy to change between iterations
+    wait_until(lambda: getattr(session.run, "config", None) is not None
+               and session.run.config.algorithm.name == "fitted_q_iteration", timeout=60, what="the FQI run")
+    wait_until(lambda: not page.locator("#changes-chart").is_visible(), what="the changes chart hidden for FQI")
+    assert page.locator("#delta-chart").is_visible()
+
+
+def test_a_greyed_out_submit_says_why(tab):
+    page, session = tab
+    show(page, session, "pendulum-fuzzy-q-iteration")
+    note = page.locator("#assignment-why-not")
+    wait_until(lambda: note.count() and note.is_visible(), what="the assignment folder's note")
+    assert "started without a submissions folder" in note.inner_text() and "--submissions" in note.inner_text()
