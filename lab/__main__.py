@@ -6,6 +6,7 @@
     lab grade ASSIGNMENT SUBMISSIONS [--out DIR] [--jobs N] [--executor ADDRESS] [--quiet]
     lab assignments
     lab serve [--host 127.0.0.1] [--port 8080] [--lesson ID]
+    lab view RUN [--port 9090] [--grpc-port 9876] [--host 127.0.0.1]
 
 Exit codes: 0 done, 1 the algorithm refused its data or the files could not be written,
 2 invalid input, 130 Ctrl-C, 143 SIGTERM. Heavy modules are imported inside `main`, after the
@@ -62,6 +63,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--force", action="store_true", help="write into --out even if it holds files")
     sweep.add_argument("--quiet", action="store_true", help="no progress line and no table on stdout")
     sub.add_parser("lessons", help="list the lessons")
+    view = sub.add_parser("view", help="open a run's recording in Rerun's web viewer (prints the address)")
+    view.add_argument("run", help="a run folder (with its run.rrd) or an .rrd file")
+    view.add_argument("--host", default="127.0.0.1", help="address the viewer listens on (default 127.0.0.1)")
+    view.add_argument("--port", type=int, default=9090, help="the web viewer's HTTP port (default 9090)")
+    view.add_argument("--grpc-port", type=int, default=9876, help="the port the recording is served on "
+                      "(default 9876)")
     from lab.ui.serve import build_parser as serve_parser
 
     serve_parser(sub.add_parser("serve", help="serve the lab in the browser (same as python server.py)"))
@@ -217,6 +224,54 @@ def cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+def cmd_view(args) -> int:
+    """Serve a recording to Rerun's web viewer and print the address that opens on it; Ctrl-C stops it."""
+    import socket
+    import subprocess
+    import time
+    from pathlib import Path
+
+    from lab.config import ConfigError
+    from lab.recording import web_viewer
+
+    path = Path(args.run)
+    rrd = path / "run.rrd" if path.is_dir() else path
+    if not rrd.is_file() or rrd.suffix != ".rrd":
+        raise ConfigError(f"{args.run}: neither a run folder holding run.rrd nor an .rrd file")
+    for name, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
+        if not 1 <= port <= 65535:
+            raise ConfigError(f"{name}: a port in 1…65535 (got {port})")
+    process, url = web_viewer(rrd, args.port, args.grpc_port, args.host)
+    try:
+        deadline = time.monotonic() + 30
+        while process.poll() is None and time.monotonic() < deadline:
+            try:
+                socket.create_connection((args.host, args.port), timeout=0.5).close()
+                break
+            except OSError:
+                time.sleep(0.1)
+        if process.poll() is not None or time.monotonic() >= deadline:
+            said = (process.stderr.read().decode(errors="replace") if process.poll() is not None else "").strip()
+            last = said.splitlines()[-1][-300:] if said else "it did not answer within 30 s"
+            print(f"lab: the Rerun viewer could not start ({last})", file=sys.stderr)
+            return 1
+        print(f"lab: serving {rrd} to Rerun's web viewer; open this address (Ctrl-C stops it):\n  {url}", flush=True)
+        process.wait()
+        return 0
+    except KeyboardInterrupt as stop:
+        return signals.exit_code(stop)
+    finally:  # the `rerun` script runs the viewer as a child of its own: the whole process group goes
+        import signal as stop_signals
+
+        for sig in (stop_signals.SIGTERM, stop_signals.SIGKILL):
+            try:
+                os.killpg(process.pid, sig)
+                process.wait(5)
+                break
+            except (ProcessLookupError, subprocess.TimeoutExpired):
+                continue
+
+
 def main(argv: list[str] | None = None) -> int:
     signals.install()
     codes: list[int] = []
@@ -269,6 +324,8 @@ def _main(argv: list[str] | None) -> int:
             return cmd_grade(args)
         if args.command == "assignments":
             return cmd_assignments()
+        if args.command == "view":
+            return cmd_view(args)
         return cmd_lessons() if args.command == "lessons" else cmd_run(args)
     except (ConfigError, ExecutorUnavailable) as err:
         print(f"lab: {err}", file=sys.stderr)

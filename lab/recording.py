@@ -19,6 +19,7 @@ The file is written as `run.rrd.part` and renamed to `run.rrd` once finalized, s
 
 import json
 import shutil
+import sys
 import threading
 import time
 from pathlib import Path
@@ -500,3 +501,28 @@ def _released(rec, timeout: float) -> bool:
         return True
     rr.unregister_shutdown()
     return False
+
+
+def rerun_command() -> str:
+    """The `rerun` viewer of the pinned SDK (installed beside this interpreter, else on PATH)."""
+    beside = Path(sys.executable).with_name("rerun")
+    found = str(beside) if beside.exists() else shutil.which("rerun")
+    if found is None:
+        raise FileNotFoundError("the `rerun` command of rerun-sdk is not installed (pip install -e .)")
+    return found
+
+
+def web_viewer(path: Path, web_port: int, grpc_port: int, host: str = "127.0.0.1"):
+    """Serve one recording to Rerun's web viewer: (the process, the address that opens on the recording).
+
+    The viewer's own page opens on its welcome screen; the address names the recording's gRPC proxy in `?url=`,
+    so that a browser opens on the run. Both ports listen on `host` only (Rerun's default is every interface)."""
+    import subprocess
+    from urllib.parse import quote
+
+    command = [rerun_command(), "--serve-web", "--bind", host, "--web-viewer-port", str(web_port),
+               "--port", str(grpc_port), "--hide-welcome-screen", str(path)]
+    process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, start_new_session=True)
+    url = f"http://{host}:{web_port}/?url={quote(f'rerun+http://{host}:{grpc_port}/proxy', safe='')}"
+    return process, url

@@ -106,6 +106,11 @@ def browser():
 def own_tab(tmp_path_factory, browser):
     """A lab server of the test module's own (two workers), one browser tab on it after its default run, and the
     tab's server-side session: (page, session)."""
+    yield from lab_tab(tmp_path_factory, browser, 1400, 900)
+
+
+def lab_tab(tmp_path_factory, browser, width: int, height: int):
+    """own_tab's server and tab, in a window of width × height."""
     from browser import free_port, readout, wait_until
 
     from lab.executor import LocalExecutor
@@ -113,7 +118,7 @@ def own_tab(tmp_path_factory, browser):
 
     app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
                  executor=LocalExecutor(2))
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
+    context = browser.new_context(viewport={"width": width, "height": height})
     page = context.new_page()
     page.goto(app.url)
     wait_until(lambda: readout(page, "state") == "converged", what="the default run")

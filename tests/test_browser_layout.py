@@ -7,12 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from browser import choose, free_port, readout, wait_until
+from browser import choose, readout, wait_until
+from conftest import lab_tab
 from PIL import Image
 
-from lab.executor import LocalExecutor
 from lab.lessons import all_lessons
-from lab.ui.app import LabApp
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
@@ -36,16 +35,8 @@ REACHABLE = """(el) => {
 
 @pytest.fixture(scope="module")
 def tab(tmp_path_factory, browser):
-    app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,
-                 executor=LocalExecutor(2))
-    context = browser.new_context(viewport={"width": 1440, "height": 900})
-    page = context.new_page()
-    page.goto(app.url)
-    wait_until(lambda: readout(page, "state") == "converged", what="the default run")
-    session = wait_until(lambda: next(iter(app.sessions.values()), None), what="the session")
-    yield page, session
-    context.close()
-    app.stop()
+    """A lab of its own and one tab on it, at 1440 × 900."""
+    yield from lab_tab(tmp_path_factory, browser, 1440, 900)
 
 
 def show(page, session, lesson_id: str) -> None:

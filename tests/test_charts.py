@@ -86,3 +86,17 @@ def test_a_pinned_run_shares_the_axis_each_series_through_its_own_points_within_
     assert np.isnan(pinned[0]) and pinned[1:].tolist() == [20.0, 30.0, 40.0]
     x, current, pinned = aligned([(1, 5.0)], [])
     assert x.tolist() == [1] and current.tolist() == [5.0] and np.isnan(pinned).all()
+
+
+@pytest.mark.parametrize("gammas", [(0.98,), (0.95, 0.98, 0.999), (0.9, 1.0)])
+def test_the_teachers_class_plot_never_offers_a_discount_above_one(gammas):
+    from types import SimpleNamespace
+
+    from lab.ui.console import TeacherConsole
+
+    stub = SimpleNamespace(classroom=SimpleNamespace(preset=None))
+    results = [{"lesson": "pendulum-fuzzy-q-iteration", "gamma": g, "return": -100 * g, "success": True,
+                "name": f"student {i}"} for i, g in enumerate(gammas)]
+    ticks = re.findall(r'class="xtick"[^>]*>([^<]*)<', TeacherConsole.class_plot(stub, results))
+    assert ticks and all(float(t) <= 1 for t in ticks), ticks
+    assert TeacherConsole.class_plot(stub, results).count('class="marker"') == len(gammas)

@@ -183,7 +183,11 @@ class TeacherConsole:
         lesson = self.classroom.preset.lesson if self.classroom.preset else max(set(lessons), key=lessons.count,
                                                                                 default="")
         points = [r for r in results if r["lesson"] == lesson and r["return"] is not None and np.isfinite(r["return"])]
-        chart = Chart(title=f"the class: return against γ ({lesson or 'no lesson yet'})", xlabel="γ",
+        gammas = [r["gamma"] for r in points]
+        span = max(gammas) - min(gammas) if gammas else 0.0
+        xlim = ((max(0.0, min(gammas) - max(span * 0.1, 0.01)), min(1.0, max(gammas) + max(span * 0.1, 0.01)))
+                if gammas else (0.0, 1.0))  # a discount is never above 1: the axis does not offer one
+        chart = Chart(xlim=xlim, title=f"the class: return against γ ({lesson or 'no lesson yet'})", xlabel="γ",
                       ylabel="return", id="class-chart", empty_text="no student has a result yet",
                       markers=[Marker(r["gamma"], r["return"], "#c0392b" if r["success"] else "#3b6fd4",
                                       hover=f"{r['name']}: γ = {r['gamma']:g}, return {r['return']:.4g}")

@@ -660,7 +660,11 @@ class Session:
         reason = self._explain(failure)
         self._refused(reason)
         for key in start.started_by:
-            if key in self.controls:
+            if key not in self.controls:
+                continue
+            if failure.remedy in self.controls and key != failure.remedy:  # told beside the control that can avoid
+                self.controls[key].set(self.overrides.get(key, self._value_of(key)))  # it only; this one put back
+            else:
                 self._show_error(key, f"{key}: {reason}")
 
     def _explain(self, failure: Failure) -> str:
