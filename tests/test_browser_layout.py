@@ -12,6 +12,7 @@ from conftest import lab_tab
 from PIL import Image
 
 from lab.lessons import all_lessons
+from lab.ui import scene as sc
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
@@ -65,12 +66,21 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
         wait_until(lambda: all(page.get_by_text(label, exact=True).count() for label in labels),
                    what=f"{lesson.id}: its controls on the page")
         assert page.evaluate(HIDDEN_CONTENT) == [], f"{lesson.id}: a panel hides part of its content"
+        assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
         for label in labels:
             element = page.locator("label").get_by_text(label, exact=True).first
             if not element.count():
                 element = page.get_by_text(label, exact=True).first
             assert element.evaluate(REACHABLE), f"{lesson.id}: the control {label!r} cannot be brought into view"
             assert session.lesson.id == lesson.id
+
+
+def framed_extent(session) -> float:
+    """How far across the canvas the lesson's scene box reaches (1 = the edge), seen by the tab's own camera."""
+    camera = session.client.camera
+    wait_until(lambda: abs(camera.fov - sc.FRAMING_FOV) < 1e-6, what="the page's camera set")
+    corners = np.array(np.meshgrid(*zip(*session.view.scene_box), indexing="ij")).reshape(3, -1).T
+    return float(np.abs(sc.project(corners, camera.position, camera.look_at, camera.fov, camera.aspect)).max())
 
 
 def chart_pixels(page, chart_id: str) -> np.ndarray:

@@ -100,3 +100,4 @@ def test_the_teachers_class_plot_never_offers_a_discount_above_one(gammas):
     ticks = re.findall(r'class="xtick"[^>]*>([^<]*)<', TeacherConsole.class_plot(stub, results))
     assert ticks and all(float(t) <= 1 for t in ticks), ticks
     assert TeacherConsole.class_plot(stub, results).count('class="marker"') == len(gammas)
+

@@ -42,4 +42,4 @@ def test_dqn_stops_as_solved_only_when_its_greedy_network_balanced_every_start()
 
 def test_an_mpc_run_ends_with_its_closed_loop(tmp_path):
     by = stopped_by("double-integrator-mpc-vs-lqr", tmp_path, **{"mpc.steps": 5})
-    assert by == {"state": "done", "why": "the closed loop's 5 steps (mpc.steps)"}
+    assert by == {"state": "done", "why": "all 5 steps of the closed loop (mpc.steps)"}

@@ -102,11 +102,19 @@ class Experiment:
             return "converged", f"solved directly in one step ({spec.doc}): nothing to iterate"
         if self.is_control and it.delta <= a.tol:
             return "converged", f"δ = {it.delta:.3g} ≤ algorithm.tol = {a.tol:g} at iteration {it.k}"
+        end = self.natural_end()
+        if end is not None and it.k >= end[0] and end[0] <= a.max_iter:
+            return "done", f"all {end[0]} {end[1]}"
         if ended:
             return "converged", f"the algorithm ran to its own end at iteration {it.k}"
         if it.k >= a.max_iter:
             return "stopped (max_iter)", f"the iteration limit: algorithm.max_iter = {a.max_iter}"
         return "done", f"the lesson's stopping rule, at iteration {it.k}"
+
+    def natural_end(self) -> tuple[int, str] | None:
+        """(n, what they are) for an experiment whose run is n iterates of its own (an MPC's steps, PID's
+        controllers), else None."""
+        return None
 
     def controller(self, it: Iterate):
         """The closed-loop policy x ↦ u of an iterate."""

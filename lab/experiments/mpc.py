@@ -63,11 +63,8 @@ class MPCExperiment(Experiment):
     def done(self, it: Iterate) -> bool:
         return it.k >= min(self.config.mpc.steps, self.config.algorithm.max_iter) or it.delta <= self.config.algorithm.tol
 
-    def stop_reason(self, it: Iterate, ended: bool = False) -> tuple[str, str]:
-        steps = min(self.config.mpc.steps, self.config.algorithm.max_iter)
-        if it.k >= steps and not it.delta <= self.config.algorithm.tol:
-            return "done", f"the closed loop's {steps} steps (mpc.steps)"
-        return super().stop_reason(it, ended)
+    def natural_end(self) -> tuple[int, str]:
+        return self.config.mpc.steps, "steps of the closed loop (mpc.steps)"
 
     def clipped_lqr(self, x0, steps: int | None = None) -> tuple[np.ndarray, np.ndarray]:
         """The states and inputs of u = clip(−Kx) from x₀."""

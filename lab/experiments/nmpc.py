@@ -62,6 +62,9 @@ class NMPCExperiment(Experiment):
     def done(self, it: Iterate) -> bool:
         return it.k >= min(self.periods(), self.config.algorithm.max_iter)
 
+    def natural_end(self) -> tuple[int, str]:
+        return self.periods(), "control periods of the closed loop"
+
     def figures(self, its: list[Iterate]) -> dict:
         """What summary.json's `mpc` block says of the closed loop (one entry per control period)."""
         d = [it.diagnostics for it in its]

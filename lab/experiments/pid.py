@@ -89,6 +89,9 @@ class PIDExperiment(Experiment):
     def done(self, it: Iterate) -> bool:
         return it.k >= min(len(self.rows), self.config.algorithm.max_iter)
 
+    def natural_end(self) -> tuple[int, str]:
+        return len(self.rows), "controllers' step responses simulated"
+
     def plant_tf(self):
         """G(s) = y(s)/u(s) of the linearization at rest (python-control)."""
         import control

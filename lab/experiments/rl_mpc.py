@@ -77,6 +77,9 @@ class RLMPCExperiment(Experiment):
     def done(self, it: Iterate) -> bool:
         return it.k >= min(self.config.rl_mpc.iterations, self.config.algorithm.max_iter)
 
+    def natural_end(self) -> tuple[int, str]:
+        return self.config.rl_mpc.iterations, "fits of V_θ (rl_mpc.iterations)"
+
     def controller(self, it: Iterate) -> rl_mpc.Policy:
         """RL + MPC: the one-step problem with the terminal value V_θ of the iterate."""
         (A, B), p = self.model, self.system

@@ -112,6 +112,8 @@ def policy_image(action_index: np.ndarray, actions: np.ndarray, cell_px: int = 8
 CAPTION_HEIGHT = 0.07  # captions are sized in scene units: they keep their spacing at any zoom
 CHAR_WIDTH = 0.6  # a caption's width per character, in caption heights (for the layout check)
 DEFAULT_FOV, DEFAULT_ASPECT = 0.873, 1.4  # until the browser reports its camera
+FRAMING_FOV = 0.45  # rad: the page's camera (viser's 0.873 puts a row of objects in perspective, the near ones large)
+FILL = 0.96  # the framed box's farthest corner, as a fraction of the way from the canvas centre to its edge
 ELEVATION = 0.62  # rad: the camera looks down on the row of objects from the front
 
 
@@ -159,17 +161,23 @@ def _num(v: float) -> str:
 
 def framing(box_low, box_high, fov: float, aspect: float, elevation: float = ELEVATION) -> tuple[tuple, tuple]:
     """Camera (position, look_at) that shows the box whole in a canvas of this vertical fov and aspect, from the
-    front (−y) and above: the distance is the larger of what the width and the height need."""
+    front (−y) and above, as near as it can: the box's farthest corner from the canvas centre lands at FILL of the
+    way to the canvas edge (bisection over the distance; the corners' extent falls as the camera backs away)."""
     lo, hi = np.asarray(box_low, float), np.asarray(box_high, float)
-    center, size = (lo + hi) / 2, hi - lo
+    center = (lo + hi) / 2
+    corners = np.array(np.meshgrid(*zip(lo, hi), indexing="ij")).reshape(3, -1).T
     forward = np.array([0.0, np.cos(elevation), -np.sin(elevation)])
-    up = np.array([0.0, np.sin(elevation), np.cos(elevation)])
-    half_width = size[0] / 2
-    half_height = (abs(up[1]) * size[1] + abs(up[2]) * size[2]) / 2
-    half_depth = (abs(forward[1]) * size[1] + abs(forward[2]) * size[2]) / 2
-    tan_v = np.tan(fov / 2)
-    distance = 1.08 * max(half_width / (tan_v * aspect), half_height / tan_v) + half_depth
-    return tuple(center - distance * forward), tuple(center)
+    reach = float(np.linalg.norm(hi - lo)) / 2
+    near, far = reach * 1.01, reach * 1.01 + 1.0
+    while np.abs(project(corners, center - far * forward, center, fov, aspect)).max() > FILL:
+        far *= 2
+    for _ in range(50):  # the camera outside the box's sphere: every corner in front of it
+        mid = (near + far) / 2
+        if np.abs(project(corners, center - mid * forward, center, fov, aspect)).max() > FILL:
+            near = mid
+        else:
+            far = mid
+    return tuple(center - far * forward), tuple(center)
 
 
 def project(points, position, look_at, fov: float, aspect: float) -> np.ndarray:

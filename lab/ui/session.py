@@ -440,10 +440,12 @@ class Session:
         """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
         camera, frame for a default canvas and again once it has."""
         camera = self.client.camera
+        fov = sc.FRAMING_FOV
         try:
-            fov, aspect = camera.fov, camera.aspect
+            aspect = camera.aspect
+            camera.fov = fov
         except AssertionError:  # viser: the client has not sent its camera yet
-            fov, aspect, self._reframe = sc.DEFAULT_FOV, sc.DEFAULT_ASPECT, True
+            aspect, self._reframe = sc.DEFAULT_ASPECT, True
         self._framed_aspect = aspect
         camera.position, camera.look_at = sc.framing(*self.view.scene_box, fov, aspect, self.view.elevation)
         camera.up_direction = (0.0, 0.0, 1.0)
