@@ -79,7 +79,7 @@ def framed_extent(session) -> float:
     """How far across the canvas the lesson's scene box reaches (1 = the edge), seen by the tab's own camera."""
     camera = session.client.camera
     wait_until(lambda: abs(camera.fov - sc.FRAMING_FOV) < 1e-6, what="the page's camera set")
-    corners = np.array(np.meshgrid(*zip(*session.view.scene_box), indexing="ij")).reshape(3, -1).T
+    corners = np.array(np.meshgrid(*zip(*session.view.framed_box), indexing="ij")).reshape(3, -1).T
     return float(np.abs(sc.project(corners, camera.position, camera.look_at, camera.fov, camera.aspect)).max())
 
 

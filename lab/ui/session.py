@@ -447,7 +447,7 @@ class Session:
         except AssertionError:  # viser: the client has not sent its camera yet
             aspect, self._reframe = sc.DEFAULT_ASPECT, True
         self._framed_aspect = aspect
-        camera.position, camera.look_at = sc.framing(*self.view.scene_box, fov, aspect, self.view.elevation)
+        camera.position, camera.look_at = sc.framing(*self.view.framed_box, fov, aspect, self.view.elevation)
         camera.up_direction = (0.0, 0.0, 1.0)
 
     def _camera_reported(self) -> None:

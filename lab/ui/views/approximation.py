@@ -47,7 +47,7 @@ class ApproximationView(View):
         self.put(s.add_mesh_trimesh(f"/fits/{i}", sc.surface_mesh(clipped, self.lo, self.hi), position=(x, 0, 0)))
         self.caption(f"/captions/fits/{i}", label, (x, -0.6, 0))
         if mse is not None:
-            self.caption(f"/captions/fits/{i}-mse", f"MSE {svg.number(mse, 3)}", (x, -0.6 - 1.5 * self.caption_height, 0))
+            self.caption(f"/captions/fits/{i}-mse", f"MSE {svg.number(mse, 3)}", (x, -0.6 - 2.2 * self.caption_height, 0))
 
     def on_iterate(self, it) -> None:
         exp = self.run.exp

@@ -67,6 +67,20 @@ class View:
                 pos = (pos[0], pos[1], sc.SURFACE_HEIGHT + 0.05)  # over the surface's back edge, not through it
             self.caption(f"/captions/{name}-axis-{key}", text, pos, anchor)
 
+    @property
+    def framed_box(self) -> tuple[tuple, tuple]:
+        """What the camera frames: the scene box and every caption in it (a caption is CHAR_WIDTH heights wide per
+        character, `height` tall, at its anchor)."""
+        low, high = np.array(self.scene_box[0], float), np.array(self.scene_box[1], float)
+        for text, (x, y, z), anchor, height in self.captions.values():
+            width = sc.CHAR_WIDTH * height * len(text)
+            vertical, horizontal = anchor.split("-")
+            left = {"left": x, "center": x - width / 2, "right": x - width}[horizontal]
+            bottom = {"top": z - height, "center": z - height / 2, "bottom": z}[vertical]
+            low = np.minimum(low, (left, y, bottom))
+            high = np.maximum(high, (left + width, y, bottom + height))
+        return tuple(low), tuple(high)
+
     def on_run(self, run) -> None:
         self.run, self.config = run, run.config
 
