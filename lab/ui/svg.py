@@ -18,6 +18,8 @@ import numpy as np
 W, H = 300, 170
 PAD_L, PAD_R, PAD_T, PAD_B = 44, 8, 18, 30
 MINUS = "\u2212"
+LINE_H = 11  # a line of title or legend text
+TITLE_CHARS = 58  # a title line's characters (bold 10 px in the 300-unit width)
 OFF_SCALE = 1e4  # a gap this wide between the values' distances to their median puts the far side off the scale
 
 
@@ -173,12 +175,20 @@ class Chart:
         return PAD_T + (y1 - y) / (y1 - y0) * (H - PAD_T - PAD_B)
 
     def svg(self) -> str:
+        """The chart: its title (wrapped onto as many lines as it needs) above the plot, the legend under it, off
+        the data; the SVG grows to hold both."""
         e = html.escape
-        out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {W} {H}" width="100%" '
+        titles = wrapped(self.title, TITLE_CHARS)
+        legend, legend_rows = self._legend()
+        above = LINE_H * (len(titles) - 1)
+        height = above + H + (LINE_H * legend_rows + 4 if legend_rows else 0)
+        out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {W} {height}" width="100%" '
                f'style="font:10px sans-serif;background:#fff">',
                f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T}" width="{W - PAD_L - PAD_R}" '
-               f'height="{H - PAD_T - PAD_B}"/></clipPath></defs>',
-               f'<text x="{W / 2}" y="11" text-anchor="middle" font-weight="bold">{e(self.title)}</text>']
+               f'height="{H - PAD_T - PAD_B}"/></clipPath></defs>']
+        out += [f'<text class="title" x="{W / 2}" y="{11 + LINE_H * i}" text-anchor="middle" font-weight="bold">'
+                f'{e(line)}</text>' for i, line in enumerate(titles)]
+        out.append(f'<g transform="translate(0,{above})">')
         top, bottom = PAD_T, H - PAD_B
         for x0, x1, label in self.bands:
             a, b = sorted((float(self.sx(max(x0, self.xlim[0]))), float(self.sx(min(x1, self.xlim[1])))))
@@ -209,8 +219,8 @@ class Chart:
         if not self.has_data:
             out.append(f'<text class="empty" x="{(PAD_L + W - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '
                        f'fill="#888">{e(self.empty_text)}</text>')
-        out += self._legend()
-        return "".join(out) + "</svg>"
+        out += legend
+        return "".join(out) + "</g></svg>"
 
     def _series(self, line: Line) -> list[str]:
         x, y = np.asarray(line.x, float), np.asarray(line.y, float)
@@ -284,23 +294,34 @@ class Chart:
                    f'transform="rotate(-90 9 {(top + bottom) / 2})">{html.escape(self.ylabel)}</text>')
         return out
 
-    def _legend(self) -> list[str]:
+    def _legend(self) -> tuple[list[str], int]:
+        """The legend under the plot (its x label above it), in as many rows as it needs: (elements, rows)."""
         drawn = [ln for ln in self.lines if ln.label and np.isfinite(np.asarray(ln.y, float)).any()]  # (no data: none)
         items = list(dict.fromkeys([(ln.color, ln.label) for ln in drawn]  # a series in pieces: one entry
                                    + [(m.color, m.label) for m in self.markers if m.label]))
-        if len(items) == 1 and not self.markers and drawn[0].label == self.ylabel:
-            return []  # one series named by its axis: no legend over the data
+        if not items or (len(items) == 1 and not self.markers and drawn[0].label == self.ylabel):
+            return [], 0  # one series named by its axis: no legend
         out: list[str] = []
-        x, y = PAD_L + 4.0, PAD_T + 4.0
+        x, y = 4.0, H + 1.0
         for color, label in items:
             width = 16 + 5.5 * len(label)
-            if x + width > W - PAD_R and x > PAD_L + 4:  # wrap onto a second row
-                x, y = PAD_L + 4, y + 11
+            if x + width > W - 4 and x > 4:  # wrap onto another row
+                x, y = 4.0, y + LINE_H
             out.append(f'<rect class="legend-swatch" x="{x}" y="{y}" width="8" height="8" fill="{color}"/>'
-                       f'<text class="legend" x="{x + 10}" y="{y + 7}" paint-order="stroke" stroke="#fff" '
-                       f'stroke-width="3">{html.escape(label)}</text>')
+                       f'<text class="legend" x="{x + 10}" y="{y + 7.5}">{html.escape(label)}</text>')
             x += width
-        return out
+        return out, int(round((y - H - 1.0) / LINE_H)) + 1
+
+
+def wrapped(text: str, width: int) -> list[str]:
+    """Text broken at spaces into lines of at most `width` characters (a longer word keeps its own line)."""
+    lines: list[str] = []
+    for word in text.split():
+        if lines and len(lines[-1]) + 1 + len(word) <= width:
+            lines[-1] += " " + word
+        else:
+            lines.append(word)
+    return lines or [""]
 
 
 def on_scale(y: np.ndarray) -> tuple[float, float]:
