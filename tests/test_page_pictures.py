@@ -74,8 +74,17 @@ def plots_of(session) -> list[Plot]:
     found = [session.delta_plot, session.return_plot, session.changes_plot]
     exact = getattr(session.view, "exact", None)  # the exact-reference panel, when the run compares with Q*
     for holder in (session.view, getattr(session.view, "panel", None), exact if exact and exact.folder.visible else None):
-        found += [v for v in vars(holder).values() if isinstance(v, Plot)] if holder is not None else []
+        found += [p for v in vars(holder).values() for p in plots_in(v)] if holder is not None else []
     return [p for p in found if p.visible]
+
+
+def plots_in(value) -> list[Plot]:
+    """A Plot, or the Plots in a list of them (or of tuples holding them: a panel's charts per unit)."""
+    if isinstance(value, Plot):
+        return [value]
+    if isinstance(value, (list, tuple)):
+        return [p for item in value for p in plots_in(item)]
+    return []
 
 
 def series_with_data(plot: Plot) -> dict[str, str]:

@@ -39,9 +39,13 @@ class LQRPanel:
                                                     Series("policy iteration", "#c0392b", 2.0, "5 3")],
                                    log_y=True, x_integer=True, empty_text="P_j = P* exactly (nothing to draw on a log axis)")
             units = system.state_units
-            self.state_plot = Plot(gui, "lqr-states-chart", "closed loop from the lesson's start: states", "t (s)",
-                                   "x(t)", [Series(svg.with_unit(n, u), SERIES_COLORS[i % 7], 1.5)
-                                            for i, (n, u) in enumerate(zip(system.state_names, units))])
+            groups = {u: [i for i, v in enumerate(units) if v == u] for u in dict.fromkeys(units)}
+            self.state_plots = [  # one chart per unit: 12 states in m, rad, m/s and rad/s do not share an axis
+                (rows, Plot(gui, "lqr-states-chart" + ("" if k == 0 else f"-{k}"),
+                            f"closed loop from the lesson's start: states in {u}" if len(groups) > 1 else
+                            "closed loop from the lesson's start: states", "t (s)", svg.with_unit("x(t)", u),
+                            [Series(system.state_names[i], SERIES_COLORS[j % 7], 1.5) for j, i in enumerate(rows)]))
+                for k, (u, rows) in enumerate(groups.items())]
             self.input_plot = Plot(gui, "lqr-inputs-chart", "closed loop from the lesson's start: inputs", "t (s)",
                                    "u(t)", [Series(svg.with_unit(n, u), SERIES_COLORS[(i + 3) % 7], 1.5)
                                             for i, (n, u) in enumerate(zip(system.input_names, system.input_units))])
@@ -66,7 +70,8 @@ class LQRPanel:
                             np.array([e.get("error_pi") if e.get("error_pi") is not None else np.nan for e in h], float))
         ro = run.rollout
         if ro is not None:
-            self.state_plot.set(ro.t, *ro.x.T)
+            for rows, plot in self.state_plots:
+                plot.set(ro.t, *ro.x[:, rows].T)
             self.input_plot.set(ro.t[:-1], *ro.u.T)
 
     @staticmethod
