@@ -17,7 +17,7 @@ class BalanceView(AnimatedPlantView):
     2-D slice with the live trajectory, u(t) against the input limit; for the pendulum, fuzzy Q-iteration's
     swing-up policy beside the map."""
 
-    trail_origin = sc.SURFACE_ORIGIN
+    map_origin = trail_origin = sc.SURFACE_ORIGIN  # the region of attraction's map, with the plant's trail on it
     scene_box = ((-2.0, -0.85, 0.0), (0.65, 0.65, 1.05))  # plant and region of attraction (the pendulum adds a map)
 
     def __init__(self, session, lesson, config):
@@ -29,7 +29,7 @@ class BalanceView(AnimatedPlantView):
         self.reference = None
         self.saturation_of = None
         self.with_reference = config.system == "pendulum"
-        self.caption("/captions/roa", "LQR region of attraction", (sc.SURFACE_ORIGIN[0], -0.72, 0))
+        self.caption("/captions/roa", "LQR region of attraction", (self.map_origin[0], -0.72, 0))
         if self.with_reference:
             self.scene_box = ((-2.0, -0.85, 0.0), (2.0, 0.65, 1.05))
             self.caption("/captions/policy", "fuzzy Q-iteration (swing-up)", (sc.POLICY_ORIGIN[0], -0.72, 0))
@@ -52,10 +52,10 @@ class BalanceView(AnimatedPlantView):
         s = self.client.scene
         lo, hi = exp.roa_box
         self.plant_scene.set_map(exp.roa_axes, lo, hi)  # the trail is drawn on the map's own extent
-        self.map_captions("roa", exp.roa_axes, lo, hi, sc.SURFACE_ORIGIN)
+        self.map_captions("roa", exp.roa_axes, lo, hi, self.map_origin)
         inside = exp.region_of_attraction(exp.policy(run.last.K))
         img = np.where(inside.T[::-1, :, None], np.array(STABLE, np.uint8), np.array(UNSTABLE, np.uint8)).astype(np.uint8)
-        self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=sc.SURFACE_ORIGIN))
+        self.put(s.add_image("/roa/map", img, render_width=1.0, render_height=1.0, position=self.map_origin))
         self.roa_fraction = float(inside.mean())
         names = [exp.system.state_names[i] for i in exp.roa_axes]
         swatch = '<span style="display:inline-block;width:10px;height:10px;background:rgb{}"></span>'
@@ -115,6 +115,10 @@ class QuadrotorView(BalanceView):
     """The quadrotor under LQR about a setpoint the learner drags in the scene; a push knocks it off course."""
 
     loop_animation = False
+    # The drone is drawn 5× its size and flies 5× its metres: its start (0.3, −0.2, 0.1) m is 1.5 scene units right
+    # of the target and 1 in front, so the map goes one place further right and the box reaches forward.
+    map_origin = trail_origin = sc.POLICY_ORIGIN
+    scene_box = ((-2.0, -1.15, 0.0), (1.95, 0.65, 1.05))
     PUSH = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.6, -0.4, 0.3, 0.0, 3.0, -4.0])  # a kick to the velocities
 
     def __init__(self, session, lesson, config):
