@@ -87,7 +87,7 @@ class Acrobot(Plant):
     x_high = np.array([np.pi, np.pi, 4 * np.pi, 9 * np.pi])
     roa_axes = (0, 1)
     roa_half_width = (0.05, 0.05)  # with |τ| ≤ 1 N m, LQR catches the acrobot only within about 0.01 rad
-    scene_scale = 0.25
+    scene_scale = 0.32  # the 2-m double link about as tall as the maps are wide
 
     @property
     def u_low(self) -> np.ndarray:
