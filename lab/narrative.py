@@ -21,7 +21,10 @@ def to_html(text: str) -> str:
         display = m.group(1) is not None
         latex = (m.group(1) or m.group(2)).strip()
         try:
-            formulas.append(convert(latex, display="block" if display else "inline"))
+            mathml = convert(latex, display="block" if display else "inline")
+            # a display formula wider than the panel scrolls on its own instead of being cut off at the edge
+            formulas.append(f'<span class="display-math" style="display:block;overflow-x:auto">'
+                            f'{mathml}</span>' if display else mathml)
         except Exception:
             formulas.append(f"<code>{html.escape(latex)}</code>")
         return f"\x00{len(formulas) - 1}\x00"

@@ -24,6 +24,16 @@ HIDDEN_CONTENT = """() => [...document.querySelectorAll('div')].filter(el => {
     return cuts && el.clientHeight > 0 && el.scrollHeight > el.clientHeight + 4 && !el.querySelector('canvas');
 }).map(el => ({text: el.innerText.slice(0, 80), content: el.scrollHeight, shown: el.clientHeight}))"""
 
+# The Lesson tab's text cut at the panel's edge: an element wider than the narrative, not inside a box that scrolls.
+CUT_TEXT = """() => { const panel = document.querySelector('.lab-narrative'); if (!panel) return ['no narrative'];
+    const edge = panel.getBoundingClientRect().right + 1;
+    return [...document.querySelectorAll('.lab-narrative *, #source-panel *')].filter(e => {
+        if (e.getBoundingClientRect().right <= edge || e.getBoundingClientRect().width === 0) return false;
+        for (let p = e.parentElement; p; p = p.parentElement) if (['auto', 'scroll'].includes(getComputedStyle(p).overflowX)
+            && p.getBoundingClientRect().right <= edge) return false;
+        return true;
+    }).map(e => e.tagName + ': ' + (e.textContent || '').slice(0, 40)); }"""
+
 # Is the label at its own centre the topmost element there (not covered, not cut off by a folder)?
 REACHABLE = """(el) => {
     el.scrollIntoView({block: 'center'});
@@ -67,6 +77,10 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
                    what=f"{lesson.id}: its controls on the page")
         assert page.evaluate(HIDDEN_CONTENT) == [], f"{lesson.id}: a panel hides part of its content"
         assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
+        page.get_by_role("tab", name="Lesson").click()
+        wait_until(lambda: page.locator(".lab-narrative").is_visible(), what=f"{lesson.id}: its narrative")
+        assert page.evaluate(CUT_TEXT) == [], f"{lesson.id}: the Lesson tab cuts text at the panel's edge"
+        page.get_by_role("tab", name="Lab").click()
         for label in labels:
             element = page.locator("label").get_by_text(label, exact=True).first
             if not element.count():

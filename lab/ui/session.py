@@ -387,7 +387,8 @@ class Session:
         self._clear_readouts()
         self.lesson, self.overrides, self.pending = lesson, dict(overrides or {}), {}
         self.config = lesson.experiment_config(self.overrides)
-        self.narrative.content = f'<div class="lab-narrative" style="font-size:13px">{to_html(lesson.narrative)}</div>'
+        self.narrative.content = (f'<div class="lab-narrative" style="font-size:13px;padding:0 6px;overflow-wrap:anywhere">'
+                                  f'{to_html(lesson.narrative)}</div>')
         self.source_panel.content = source_panel.lesson_panel(lesson.source, self.config.model_dump(mode="json"))
         self._source_html = self.source_table.content = ""
         self._source_of = None
