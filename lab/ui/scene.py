@@ -74,6 +74,25 @@ class PlantView:
             frame.wxyz = data.xquat[b]
 
 
+def clip_segments(seg: np.ndarray, lo: float = -0.5, hi: float = 0.5) -> tuple[np.ndarray, np.ndarray]:
+    """Segments (S, 2, 2) cut to the square [lo, hi]² (Liang–Barsky, all at once): (the cut segments, which of
+    them keep a part inside). A trail drawn on a map stays on it, whatever states it passes through."""
+    p0, d = seg[:, 0], seg[:, 1] - seg[:, 0]
+    t0, t1 = np.zeros(len(seg)), np.ones(len(seg))
+    keep = np.ones(len(seg), bool)
+    for axis in (0, 1):
+        for p, q in ((-d[:, axis], p0[:, axis] - lo), (d[:, axis], hi - p0[:, axis])):
+            parallel = p == 0
+            keep &= ~(parallel & (q < 0))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = np.where(parallel, 0.0, q / np.where(parallel, 1.0, p))
+            t0 = np.where(~parallel & (p < 0), np.maximum(t0, t), t0)
+            t1 = np.where(~parallel & (p > 0), np.minimum(t1, t), t1)
+    keep &= t0 <= t1
+    cut = np.stack([p0 + t0[:, None] * d, p0 + t1[:, None] * d], axis=1)
+    return np.where(keep[:, None, None], cut, seg), keep
+
+
 def normalize(x: np.ndarray, low, high) -> np.ndarray:
     """State coordinates → the unit square centered at 0."""
     return (np.asarray(x)[..., :2] - low[:2]) / (high[:2] - low[:2]) - 0.5

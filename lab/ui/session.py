@@ -263,8 +263,7 @@ class Session:
         self.client.camera.on_update(lambda _: self.post(self._camera_reported))
         ids = list(self.lessons)
         self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
-        self.name_box = gui.add_text("your name", "", hint="what the teacher's console shows for this tab (else an "
-                                     f"anonymous label); at most {MAX_NAME} letters, digits, spaces or .-_'")
+        self.name_box = gui.add_text("your name", "", hint=f"shown to the teacher; up to {MAX_NAME} letters")
         tabs = gui.add_tab_group()
         self.lab_tab, self.text_tab = tabs.add_tab("Lab"), tabs.add_tab("Lesson")
         with self.text_tab:

@@ -124,7 +124,9 @@ class PlantScene:
         seg = np.stack([traj[:-1], traj[1:]], axis=1)
         seg[np.abs(np.diff(traj[:, 0])) > 0.5] = seg[-1]  # angle wrap: do not draw across the map
         seg = np.concatenate([np.repeat(seg[:1], sc.TRAIL - len(seg), axis=0), seg])  # pad to TRAIL
-        pts = np.concatenate([seg, np.full(seg.shape[:2] + (1,), 0.006)], axis=2).astype(np.float32)
+        seg, on_map = sc.clip_segments(seg)  # the part of each segment over the map; the rest under it, unseen
+        height = np.where(on_map, 0.006, -0.05)[:, None, None] * np.ones(seg.shape[:2] + (1,))
+        pts = np.concatenate([np.where(on_map[:, None, None], seg, 0.0), height], axis=2).astype(np.float32)
         nodes = self.view.nodes
         if "/policy/trajectory" in nodes:
             nodes["/policy/trajectory"].points = pts
