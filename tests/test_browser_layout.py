@@ -77,6 +77,8 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
                    what=f"{lesson.id}: its controls on the page")
         assert page.evaluate(HIDDEN_CONTENT) == [], f"{lesson.id}: a panel hides part of its content"
         assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
+        small = {name: round(px, 1) for name, px in caption_heights_px(session, 900).items() if px < 12}
+        assert not small, f"{lesson.id}: captions under 12 px tall: {small}"
         page.get_by_role("tab", name="Lesson").click()
         wait_until(lambda: page.locator(".lab-narrative").is_visible(), what=f"{lesson.id}: its narrative")
         assert page.evaluate(CUT_TEXT) == [], f"{lesson.id}: the Lesson tab cuts text at the panel's edge"
@@ -95,6 +97,15 @@ def framed_extent(session) -> float:
     wait_until(lambda: abs(camera.fov - sc.FRAMING_FOV) < 1e-6, what="the page's camera set")
     corners = np.array(np.meshgrid(*zip(*session.view.framed_box), indexing="ij")).reshape(3, -1).T
     return float(np.abs(sc.project(corners, camera.position, camera.look_at, camera.fov, camera.aspect)).max())
+
+
+def caption_heights_px(session, canvas_px: int) -> dict[str, float]:
+    """Each scene caption's height on the canvas, in pixels, seen by the tab's own camera."""
+    camera = session.client.camera
+    return {name: float(box[3] - box[1]) / 2 * canvas_px for name, (text, pos, anchor, height) in
+            session.view.captions.items()
+            if (box := sc.caption_screen_box(text, pos, anchor, height, camera.position, camera.look_at, camera.fov,
+                                             camera.aspect)) is not None}
 
 
 def chart_pixels(page, chart_id: str) -> np.ndarray:
