@@ -34,7 +34,8 @@ def test_a_diverged_value_is_marked_off_the_scale_and_the_rest_keeps_the_axis():
     assert text.count('class="off-scale"') == 1 and "1 value off the scale, down to −3.6e24" in text
     points = re.search(r"<polyline points=\"([^\"]*)\"", text).group(1).split()
     assert len(points) == 10  # the line runs through the ten values on the scale only
-    for y in (np.geomspace(1e4, 10.0, 40), np.array([1500, 30, 2, 1, 1, 0, 0, 0.0]), np.full(5, -55.8)):
+    falls = np.r_[np.full(30, 1.03), 1.03 + 1e-9, np.linspace(0.01, 0.9, 20)]  # NFQ's episode costs: many the same
+    for y in (np.geomspace(1e4, 10.0, 40), np.array([1500, 30, 2, 1, 1, 0, 0, 0.0]), np.full(5, -55.8), falls):
         assert 'class="off-scale"' not in svg.Chart(lines=[svg.Line(np.arange(len(y), dtype=float), y)]).svg()
 
 

@@ -4,9 +4,9 @@ Every chart the page shows is one of these (viser 1.1.1's uPlot draws nothing fo
 empty and filled later, and labels its ticks without minus signs). A chart draws what it holds
 from the first frame: lines, a dot for a lone point, markers, shaded bands; its axes fit the data,
 ticks fall on 1-2-5 steps and keep their signs (−2.0k, 2e-4, −4e24: a few characters whatever the data), and
-a log axis labels its decades (1e-8 … 100). On a linear axis, values that lie OFF_SCALE-fold further from the
-median than the rest (a diverged iterate's return, −4e24 beside −56) do not set the range: each is a triangle on
-the edge it lies beyond, and the chart says how many and how far. Tick texts carry the classes
+a log axis labels its decades (1e-8 … 100). On a linear axis, the few values OFF_SCALE-fold larger in magnitude
+than the rest (a diverged iterate's return, −4e24 beside −56) do not set the range: each is a triangle on the
+edge it lies beyond, and the chart says how many and how far. Tick texts carry the classes
 `xtick` and `ytick`, series the class `series`, off-scale marks `off-scale`.
 """
 
@@ -20,7 +20,7 @@ PAD_L, PAD_R, PAD_T, PAD_B = 44, 8, 18, 30
 MINUS = "\u2212"
 LINE_H = 11  # a line of title or legend text
 TITLE_CHARS = 58  # a title line's characters (bold 10 px in the 300-unit width)
-OFF_SCALE = 1e4  # a gap this wide between the values' distances to their median puts the far side off the scale
+OFF_SCALE = 1e4  # a gap this wide between the values' magnitudes puts the larger side (at most half) off the scale
 
 
 def nice_step(span: float, count: int = 5) -> float:
@@ -184,8 +184,8 @@ class Chart:
         height = above + H + (LINE_H * legend_rows + 4 if legend_rows else 0)
         out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {W} {height}" width="100%" '
                f'style="font:10px sans-serif;background:#fff">',
-               f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T}" width="{W - PAD_L - PAD_R}" '
-               f'height="{H - PAD_T - PAD_B}"/></clipPath></defs>']
+               f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T - 2}" width="{W - PAD_L - PAD_R}" '
+               f'height="{H - PAD_T - PAD_B + 4}"/></clipPath></defs>']  # a line on the top or bottom edge shows whole
         out += [f'<text class="title" x="{W / 2}" y="{11 + LINE_H * i}" text-anchor="middle" font-weight="bold">'
                 f'{e(line)}</text>' for i, line in enumerate(titles)]
         out.append(f'<g transform="translate(0,{above})">')
@@ -325,20 +325,22 @@ def wrapped(text: str, width: int) -> list[str]:
 
 
 def on_scale(y: np.ndarray) -> tuple[float, float]:
-    """The values a linear axis is fitted to: those on the median's side of the widest gap between the values'
-    distances to the median, when that gap is OFF_SCALE-fold or more (everything otherwise). A diverged iterate's
-    −4e24 beside returns near −56 is off the scale; a learning curve that improves a thousandfold step by step,
-    or a count that starts at 1500 and falls to 0, is not."""
-    median = float(np.median(y))
-    d = np.sort(np.abs(y - median))
-    d = d[d > 0]
-    if len(d) < 2:
+    """The values a linear axis is fitted to: |y| up to the widest gap between the sorted magnitudes, when that gap
+    is OFF_SCALE-fold or more and leaves at least half of them below it (everything otherwise). A diverged
+    iterate's −4e24 beside returns near −56 is off the scale; a learning curve that improves a thousandfold step
+    by step, a count that starts at 1500 and falls to 0, or costs that are mostly one value, are not."""
+    m = np.sort(np.abs(y))
+    m = m[m > 0]
+    if len(m) < 2:
         return (-np.inf, np.inf)
-    gaps = d[1:] / d[:-1]
-    i = int(np.argmax(gaps))
+    gaps = m[1:] / m[:-1]
+    lower = len(m) // 2
+    if lower >= len(gaps):
+        return (-np.inf, np.inf)
+    i = lower + int(np.argmax(gaps[lower:]))
     if gaps[i] < OFF_SCALE:
         return (-np.inf, np.inf)
-    return (median - float(d[i]), median + float(d[i]))
+    return (-float(m[i]), float(m[i]))
 
 
 def _padded(v: np.ndarray, integer: bool = False, nice: bool = False) -> tuple[float, float]:
