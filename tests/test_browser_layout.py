@@ -75,7 +75,11 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
         labels = labels_of(session)
         wait_until(lambda: all(page.get_by_text(label, exact=True).count() for label in labels),
                    what=f"{lesson.id}: its controls on the page")
-        assert page.evaluate(HIDDEN_CONTENT) == [], f"{lesson.id}: a panel hides part of its content"
+        # a folder opening animates its height for a moment; one stuck clipped stays so
+        try:
+            wait_until(lambda: page.evaluate(HIDDEN_CONTENT) == [], timeout=5, what="no panel hiding content")
+        except AssertionError:
+            raise AssertionError(f"{lesson.id}: a panel hides part of its content: {page.evaluate(HIDDEN_CONTENT)}")
         assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
         small = {name: round(px, 1) for name, px in caption_heights_px(session, 900).items() if px < 12}
         assert not small, f"{lesson.id}: captions under 12 px tall: {small}"
@@ -87,7 +91,10 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
             element = page.locator("label").get_by_text(label, exact=True).first
             if not element.count():
                 element = page.get_by_text(label, exact=True).first
-            assert element.evaluate(REACHABLE), f"{lesson.id}: the control {label!r} cannot be brought into view"
+            try:
+                wait_until(lambda e=element: e.evaluate(REACHABLE), timeout=5, what="the control in view")
+            except AssertionError:
+                raise AssertionError(f"{lesson.id}: the control {label!r} cannot be brought into view") from None
             assert session.lesson.id == lesson.id
 
 
