@@ -226,6 +226,7 @@ def cmd_sweep(args) -> int:
 
 def cmd_view(args) -> int:
     """Serve a recording to Rerun's web viewer and print the address that opens on it; Ctrl-C stops it."""
+    import signal
     import socket
     import subprocess
     import time
@@ -241,7 +242,11 @@ def cmd_view(args) -> int:
     for name, port in (("--port", args.port), ("--grpc-port", args.grpc_port)):
         if not 1 <= port <= 65535:
             raise ConfigError(f"{name}: a port in 1…65535 (got {port})")
-    process, url = web_viewer(rrd, args.port, args.grpc_port, args.host)
+    try:
+        process, url = web_viewer(rrd, args.port, args.grpc_port, args.host)
+    except FileNotFoundError as err:
+        print(f"lab: {err}", file=sys.stderr)
+        return 1
     try:
         deadline = time.monotonic() + 30
         while process.poll() is None and time.monotonic() < deadline:
@@ -261,9 +266,7 @@ def cmd_view(args) -> int:
     except KeyboardInterrupt as stop:
         return signals.exit_code(stop)
     finally:  # the `rerun` script runs the viewer as a child of its own: the whole process group goes
-        import signal as stop_signals
-
-        for sig in (stop_signals.SIGTERM, stop_signals.SIGKILL):
+        for sig in (signal.SIGTERM, signal.SIGKILL):
             try:
                 os.killpg(process.pid, sig)
                 process.wait(5)

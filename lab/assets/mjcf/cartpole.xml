@@ -16,16 +16,9 @@
     <geom name="track" type="box" pos="0 0 -0.06" size="2.6 0.02 0.01" rgba="0.45 0.45 0.5 1"/>
     <!-- marks every 0.5 m along the track (drawn only): the cart's motion reads against them -->
     <geom name="origin" type="box" pos="0 0 -0.045" size="0.01 0.05 0.01" rgba="0.2 0.2 0.2 1"/>
-    <geom name="mark0" type="box" pos="-2.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark1" type="box" pos="-2 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark2" type="box" pos="-1.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark3" type="box" pos="-1 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark4" type="box" pos="-0.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark5" type="box" pos="0.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark6" type="box" pos="1 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark7" type="box" pos="1.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark8" type="box" pos="2 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
-    <geom name="mark9" type="box" pos="2.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
+    <replicate count="11" offset="0.5 0 0">
+      <geom name="mark" type="box" pos="-2.5 0 -0.045" size="0.006 0.04 0.006" rgba="0.15 0.15 0.15 1"/>
+    </replicate>
     <body name="cart" pos="0 0 0">
       <joint name="slider" type="slide" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="1.0" diaginertia="0.01 0.01 0.01"/>
