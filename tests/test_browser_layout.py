@@ -162,3 +162,23 @@ def test_a_greyed_out_submit_says_why(tab):
     note = page.locator("#assignment-why-not")
     wait_until(lambda: note.count() and note.is_visible(), what="the assignment folder's note")
     assert "started without a submissions folder" in note.inner_text() and "--submissions" in note.inner_text()
+
+
+WIDE = """(id) => { const c = document.getElementById(id).getBoundingClientRect();
+    const tick = document.getElementById(id).querySelector('.xtick').getBoundingClientRect();
+    return {left: c.left, right: c.right, width: c.width, tick: tick.height}; }"""
+
+
+def test_a_lesson_of_charts_draws_them_wide_beside_its_controls(tab):
+    """curse-of-dimensionality has no scene: its two charts take the canvas's place, wide, with text as large as
+    the panel's, left of the controls and not under them."""
+    page, session = tab
+    show(page, session, "curse-of-dimensionality")
+    wait_until(lambda: session.run is not None and session.run.summary is not None, timeout=120, what="the study")
+    controls_left = page.get_by_text("why it stopped", exact=True).bounding_box()["x"]
+    for chart in ("sweep-chart", "memory-chart"):
+        wait_until(lambda c=chart: page.locator(f"#{chart} polyline").count() > 0, what=f"{chart} drawn")
+        box = page.evaluate(WIDE, chart)
+        assert box["width"] > 0.5 * 1440, f"{chart}: {box['width']:.0f} px of a 1440-px window"
+        assert box["right"] <= controls_left, f"{chart} runs under the controls"
+        assert box["tick"] >= 11, f"{chart}: its tick labels are {box['tick']:.1f} px tall"

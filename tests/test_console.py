@@ -52,6 +52,10 @@ def test_the_console_needs_the_token(app, browser):
         type_into(text_box(page, "token"), app.token)
         page.get_by_role("button", name="open the console").click()
         page.locator("#class-table").wait_for(timeout=30_000)
+        # the class is what the console shows: its chart is wide, left of the controls and not under them
+        chart = page.locator("#class-chart").bounding_box()
+        controls = page.get_by_role("button", name="push to every student").bounding_box()
+        assert chart["width"] > 0.5 * 1400 and chart["x"] + chart["width"] <= controls["x"], (chart, controls)
     finally:
         context.close()
     assert app.token not in app.url

@@ -19,6 +19,7 @@ from lab.text import cut
 from lab.ui.classroom import LESSON, Classroom
 from lab.ui.log import refusals
 from lab.ui.panels.controls import LABELS
+from lab.ui.plots import WIDE_CHART, chart_panel
 from lab.ui.svg import Chart, Marker
 from lab.ui.wire import guard_messages, quiet_loop_errors
 
@@ -56,6 +57,7 @@ class TeacherConsole:
         self.lock = threading.Lock()
         self.closing = threading.Event()
         self.server.gui.configure_theme(titlebar_content=None, control_width="large", dark_mode=False)
+        self.server.gui.main_panel.dock_right()
         guard_messages(self.server.gui)
         quiet_loop_errors(self.server._event_loop)
         self.server.on_client_connect(self._connect)
@@ -98,7 +100,7 @@ class TeacherConsole:
         gui = client.gui
         lessons = self.app.lessons
         w: dict = {"client": client}
-        with gui.add_folder("Class"):
+        with chart_panel(gui).add_tab("The class"):  # what the console shows: wide, beside the controls
             w["table"] = gui.add_html("")
             w["plot"] = gui.add_html("")
         with gui.add_folder("Preset for every student"):
@@ -187,7 +189,7 @@ class TeacherConsole:
         span = max(gammas) - min(gammas) if gammas else 0.0
         xlim = ((max(0.0, min(gammas) - max(span * 0.1, 0.01)), min(1.0, max(gammas) + max(span * 0.1, 0.01)))
                 if gammas else (0.0, 1.0))  # a discount is never above 1: the axis does not offer one
-        chart = Chart(xlim=xlim, title=f"the class: return against γ ({lesson or 'no lesson yet'})", xlabel="γ",
+        chart = Chart(xlim=xlim, width=WIDE_CHART[0], height=WIDE_CHART[1], title=f"the class: return against γ ({lesson or 'no lesson yet'})", xlabel="γ",
                       ylabel="return", id="class-chart", empty_text="no student has a result yet",
                       markers=[Marker(r["gamma"], r["return"], "#c0392b" if r["success"] else "#3b6fd4",
                                       hover=f"{r['name']}: γ = {r['gamma']:g}, return {r['return']:.4g}")

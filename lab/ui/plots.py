@@ -9,6 +9,8 @@ from lab.ui import svg
 
 PINNED_COLOR = "#7f8c8d"  # a pinned run's curves, dashed beside the current run's
 MAX_PLOT_POINTS = 1000  # points sent per series: a chart is a few hundred pixels wide
+CHART_PANEL_PX = 860  # a chart panel's width: at 1440 × 900 it and the controls take 86 % of the window
+WIDE_CHART = (700, 250)  # a chart panel's chart in SVG units: ~1.2 px per unit there, its text ~12 px
 CHART_PERIOD_S = 0.2  # while a run goes on, a chart (re-sent whole) is redrawn at most 5 times a second
 
 
@@ -33,8 +35,9 @@ class Plot:
     """`set(x, y₁, y₂, …)` draws one line per series; `data` holds what was drawn (decimated)."""
 
     def __init__(self, gui, id: str, title: str, xlabel: str, ylabel: str, series: list[Series], log_y: bool = False,
-                 x_integer: bool = False, empty_text: str = "no data yet"):
+                 x_integer: bool = False, empty_text: str = "no data yet", size: tuple[int, int] = (svg.W, svg.H)):
         self.id, self.title, self.xlabel, self.ylabel, self.series = id, title, xlabel, ylabel, list(series)
+        self.size = size  # in SVG units: a wide panel's charts are wider, their text the same size
         self.log_y, self.x_integer, self.empty_text = log_y, x_integer, empty_text
         self.data: tuple[np.ndarray, ...] = (np.zeros(0),) * (len(self.series) + 1)
         self._html = self._render()
@@ -53,7 +56,8 @@ class Plot:
         x, *ys = self.data
         lines = [svg.Line(x, y, s.color, s.label, s.dash, s.width) for s, y in zip(self.series, ys)]
         return svg.Chart(None, None, self.title, self.xlabel, self.ylabel, lines=lines, id=self.id, log_y=self.log_y,
-                         x_integer=self.x_integer, empty_text=self.empty_text).svg()
+                         x_integer=self.x_integer, empty_text=self.empty_text, width=self.size[0],
+                         height=self.size[1]).svg()
 
     @property
     def visible(self) -> bool:
@@ -62,6 +66,15 @@ class Plot:
     @visible.setter
     def visible(self, value: bool) -> None:
         self.handle.visible = value
+
+
+def chart_panel(gui):
+    """A panel docked at the window's left edge, `CHART_PANEL_PX` wide: where a page whose charts are what it shows
+    (no scene to speak of) puts them, `WIDE_CHART` in size, beside its controls."""
+    panel = gui.add_panel()
+    panel.dock_left()
+    panel.set_width(CHART_PANEL_PX)
+    return panel
 
 
 class Redraw:

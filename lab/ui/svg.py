@@ -20,6 +20,7 @@ PAD_L, PAD_R, PAD_T, PAD_B = 44, 8, 18, 30
 MINUS = "\u2212"
 LINE_H = 11  # a line of title or legend text
 TITLE_CHARS = 58  # a title line's characters (bold 10 px in the 300-unit width)
+CHAR_W = 5.5  # a 10-px sans-serif character, on average
 OFF_SCALE = 1e4  # a gap this wide between the values' magnitudes puts the larger side (at most half) off the scale
 
 
@@ -135,6 +136,8 @@ class Chart:
     log_y: bool = False
     x_integer: bool = False
     empty_text: str = "no data yet"
+    width: int = W  # the plot's size in SVG units (a wide chart on a wide panel keeps its text the same size)
+    height: int = H
 
     def __post_init__(self):
         xs = [np.asarray(ln.x, float) for ln in self.lines] + [np.array([m.x for m in self.markers], float)]
@@ -161,7 +164,7 @@ class Chart:
 
     def sx(self, x):
         x0, x1 = self.xlim
-        return PAD_L + (np.asarray(x, float) - x0) / (x1 - x0) * (W - PAD_L - PAD_R)
+        return PAD_L + (np.asarray(x, float) - x0) / (x1 - x0) * (self.width - PAD_L - PAD_R)
 
     def sy(self, y):
         y = np.asarray(y, float)
@@ -172,24 +175,25 @@ class Chart:
         else:
             y0, y1 = self.ylim
         y = np.clip(y, y0 - (y1 - y0), y1 + (y1 - y0))  # keep inf and huge values drawable
-        return PAD_T + (y1 - y) / (y1 - y0) * (H - PAD_T - PAD_B)
+        return PAD_T + (y1 - y) / (y1 - y0) * (self.height - PAD_T - PAD_B)
 
     def svg(self) -> str:
         """The chart: its title (wrapped onto as many lines as it needs) above the plot, the legend under it, off
         the data; the SVG grows to hold both."""
         e = html.escape
-        titles = wrapped(self.title, TITLE_CHARS)
+        titles = wrapped(self.title, TITLE_CHARS * self.width // W)
         legend, legend_rows = self._legend()
         above = LINE_H * (len(titles) - 1)
-        height = above + H + (LINE_H * legend_rows + 4 if legend_rows else 0)
-        out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {W} {height}" width="100%" '
+        w, h = self.width, self.height
+        height = above + h + (LINE_H * legend_rows + 4 if legend_rows else 0)
+        out = [f'<svg id="{e(self.id)}" class="lab-chart" viewBox="0 0 {w} {height}" width="100%" '
                f'style="font:10px sans-serif;background:#fff">',
-               f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T - 2}" width="{W - PAD_L - PAD_R}" '
-               f'height="{H - PAD_T - PAD_B + 4}"/></clipPath></defs>']  # a line on the top or bottom edge shows whole
-        out += [f'<text class="title" x="{W / 2}" y="{11 + LINE_H * i}" text-anchor="middle" font-weight="bold">'
+               f'<defs><clipPath id="{e(self.id)}-clip"><rect x="{PAD_L}" y="{PAD_T - 2}" width="{w - PAD_L - PAD_R}" '
+               f'height="{h - PAD_T - PAD_B + 4}"/></clipPath></defs>']  # a line on the top or bottom edge shows whole
+        out += [f'<text class="title" x="{w / 2}" y="{11 + LINE_H * i}" text-anchor="middle" font-weight="bold">'
                 f'{e(line)}</text>' for i, line in enumerate(titles)]
         out.append(f'<g transform="translate(0,{above})">')
-        top, bottom = PAD_T, H - PAD_B
+        top, bottom = PAD_T, h - PAD_B
         for x0, x1, label in self.bands:
             a, b = sorted((float(self.sx(max(x0, self.xlim[0]))), float(self.sx(min(x1, self.xlim[1])))))
             if b > a:
@@ -203,7 +207,7 @@ class Chart:
                      f'<title>{e(label)}</title></line>')
         for y, color, label in self.hlines:
             py = float(self.sy(y))
-            g.append(f'<line x1="{PAD_L}" y1="{py:.1f}" x2="{W - PAD_R}" y2="{py:.1f}" stroke="{color}" '
+            g.append(f'<line x1="{PAD_L}" y1="{py:.1f}" x2="{w - PAD_R}" y2="{py:.1f}" stroke="{color}" '
                      f'stroke-dasharray="3 2"><title>{e(label)}</title></line>')
         for line in self.lines:
             g += self._series(line)
@@ -217,7 +221,7 @@ class Chart:
         if len(self.off_scale):
             out.append(self._off_scale_note())
         if not self.has_data:
-            out.append(f'<text class="empty" x="{(PAD_L + W - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '
+            out.append(f'<text class="empty" x="{(PAD_L + w - PAD_R) / 2}" y="{(top + bottom) / 2}" text-anchor="middle" '
                        f'fill="#888">{e(self.empty_text)}</text>')
         out += legend
         return "".join(out) + "</g></svg>"
@@ -247,7 +251,7 @@ class Chart:
         """A value beyond the scale: a triangle on the edge it lies beyond, pointing to it."""
         px = float(self.sx(x))
         if y < self.ylim[0]:
-            tip, base = H - PAD_B - 1, H - PAD_B - 8
+            tip, base = self.height - PAD_B - 1, self.height - PAD_B - 8
         else:
             tip, base = PAD_T + 1, PAD_T + 8
         text = html.escape(hover or f"{number(x)}: {number(y)}, off the scale")
@@ -260,21 +264,23 @@ class Chart:
         parts = [f"{len(v)} {'value' if len(v) == 1 else 'values'} off the scale, {word} {number(float(end), 2)}"
                  for v, word, end in ((below, "down to", below.min() if len(below) else 0),
                                       (above, "up to", above.max() if len(above) else 0)) if len(v)]
-        return (f'<text class="off-scale-note" x="{W - PAD_R - 3}" y="{H - PAD_B - 11}" text-anchor="end" '
+        return (f'<text class="off-scale-note" x="{self.width - PAD_R - 3}" y="{self.height - PAD_B - 11}" text-anchor="end" '
                 f'fill="#555" paint-order="stroke" stroke="#fff" stroke-width="3">▼▲ {"; ".join(parts)}</text>'
                 if len(below) and len(above) else
-                f'<text class="off-scale-note" x="{W - PAD_R - 3}" y="{H - PAD_B - 11 if len(below) else PAD_T + 18}" '
+                f'<text class="off-scale-note" x="{self.width - PAD_R - 3}" y="{self.height - PAD_B - 11 if len(below) else PAD_T + 18}" '
                 f'text-anchor="end" fill="#555" paint-order="stroke" stroke="#fff" stroke-width="3">'
                 f'{"▼" if len(below) else "▲"} {parts[0]}</text>')
 
     def _axes(self) -> list[str]:
-        top, bottom, left, right = PAD_T, H - PAD_B, PAD_L, W - PAD_R
+        top, bottom, left, right = PAD_T, self.height - PAD_B, PAD_L, self.width - PAD_R
         out = [f'<rect x="{left}" y="{top}" width="{right - left}" height="{bottom - top}" fill="none" stroke="#999"/>']
         xt = linear_ticks(*self.xlim, integer=self.x_integer)
         for v, text in zip(xt, format_ticks(xt)):
             px = float(self.sx(v))
+            # a label centred on its tick, unless that would put it past the chart's right edge
+            anchor = "end" if px + CHAR_W * len(text) / 2 > self.width else "middle"
             out.append(f'<line x1="{px:.1f}" y1="{top}" x2="{px:.1f}" y2="{bottom}" stroke="#eee"/>'
-                       f'<text class="xtick" x="{px:.1f}" y="{bottom + 11}" text-anchor="middle">{text}</text>')
+                       f'<text class="xtick" x="{px:.1f}" y="{bottom + 11}" text-anchor="{anchor}">{text}</text>')
         if self.log_y:
             decades = log_ticks(*self.ylim)
             for d in range(int(round(self._ly[0])), int(round(self._ly[1])) + 1):
@@ -288,7 +294,7 @@ class Chart:
                     f'stroke="#eee"/>' for v, _ in yt]
         for v, text in yt:
             out.append(f'<text class="ytick" x="{left - 3}" y="{float(self.sy(v)) + 3:.1f}" text-anchor="end">{text}</text>')
-        out.append(f'<text class="xlabel" x="{(left + right) / 2}" y="{H - 4}" text-anchor="middle">'
+        out.append(f'<text class="xlabel" x="{(left + right) / 2}" y="{self.height - 4}" text-anchor="middle">'
                    f'{html.escape(self.xlabel)}</text>')
         out.append(f'<text class="ylabel" x="9" y="{(top + bottom) / 2}" text-anchor="middle" '
                    f'transform="rotate(-90 9 {(top + bottom) / 2})">{html.escape(self.ylabel)}</text>')
@@ -302,15 +308,15 @@ class Chart:
         if not items or (len(items) == 1 and not self.markers and drawn[0].label == self.ylabel):
             return [], 0  # one series named by its axis: no legend
         out: list[str] = []
-        x, y = 4.0, H + 1.0
+        x, y = 4.0, self.height + 1.0
         for color, label in items:
-            width = 16 + 5.5 * len(label)
-            if x + width > W - 4 and x > 4:  # wrap onto another row
+            width = 16 + CHAR_W * len(label)
+            if x + width > self.width - 4 and x > 4:  # wrap onto another row
                 x, y = 4.0, y + LINE_H
             out.append(f'<rect class="legend-swatch" x="{x}" y="{y}" width="8" height="8" fill="{color}"/>'
                        f'<text class="legend" x="{x + 10}" y="{y + 7.5}">{html.escape(label)}</text>')
             x += width
-        return out, int(round((y - H - 1.0) / LINE_H)) + 1
+        return out, int(round((y - self.height - 1.0) / LINE_H)) + 1
 
 
 def wrapped(text: str, width: int) -> list[str]:

@@ -12,6 +12,7 @@ import numpy as np
 from lab.systems import PLANTS
 from lab.ui import scene as sc
 from lab.ui import svg
+from lab.ui.plots import chart_panel
 from lab.ui.views.html import rollout_rows, state_text
 from lab.ui.views.plant_scene import PlantScene
 
@@ -52,6 +53,13 @@ class View:
         if name in self.nodes:
             self.nodes.pop(name).remove()
         self.captions.pop(name, None)
+
+    def chart_panel(self, title: str):
+        """A panel docked at the window's left edge, for a lesson whose charts are what it teaches (it has no scene
+        to speak of): `with self.chart_panel(title): …` puts its charts and tables there, wide (`WIDE_CHART`)."""
+        panel = chart_panel(self.client.gui)
+        self.gui.append(panel)
+        return panel.add_tab(title)
 
     def caption(self, name: str, text: str, position, anchor: str = "top-center"):
         """A caption in the scene, remembered with its place and size (the page's layout check projects them)."""

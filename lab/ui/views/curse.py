@@ -6,8 +6,8 @@ import html
 import numpy as np
 
 from lab.ui import svg
-from lab.ui.plots import Plot, Series, aligned
-from lab.ui.views.base import ORDER, View
+from lab.ui.plots import WIDE_CHART, Plot, Series, aligned
+from lab.ui.views.base import View
 
 PLANT_COLORS = {"pendulum": "#3b6fd4", "cartpole": "#27ae60", "acrobot": "#8e44ad"}
 COMPUTED_COLOR = "#c0392b"
@@ -22,17 +22,17 @@ class CurseView(View):
     def __init__(self, session, lesson, config):
         super().__init__(session, lesson, config)
         gui = self.client.gui
-        with gui.add_folder("Grids measured and computed", order=ORDER["lesson"]) as folder:
-            self.gui.append(folder)
+        with self.chart_panel("The grids, measured and computed"):
             series = [Series(name, color, 2.0) for name, color in PLANT_COLORS.items()]
             series.append(Series(f"{config.system} (computed)", COMPUTED_COLOR, 2.0, "6 4"))
             self.time_plot = Plot(gui, "sweep-chart", "one sweep (log-log)", "log₁₀ grid points N^d", "ms per sweep",
-                                  series, log_y=True, empty_text="no grid measured yet")
+                                  series, log_y=True, empty_text="no grid measured yet", size=WIDE_CHART)
             # The cart-pole and the acrobot (4-D, 3 actions) have the same Φ′ on the same grid: the acrobot's line,
             # drawn last, is dotted so that the cart-pole's shows through it.
             memory = [Series(s.label, s.color, s.width, "2 3") if s.label == "acrobot" else s for s in series]
             self.memory_plot = Plot(gui, "memory-chart", "the transition model Φ′ (log-log)", "log₁₀ grid points N^d",
-                                    "MiB", memory, log_y=True, empty_text="no grid measured yet")
+                                    "MiB", memory, log_y=True, empty_text="no grid measured yet",
+                                    size=WIDE_CHART)
             self.table = gui.add_html("")
         self.rows: list = []
 
@@ -69,5 +69,5 @@ class CurseView(View):
                 str(d.get("weights_per_row", "–")), svg.number(d["memory_mb"], 4), svg.number(d["sweep_ms"], 4),
                 "measured" if d["measured"] else "computed")) + "</tr>"
             for label, d in self.rows)
-        self.table.content = ('<table id="study-table" style="font-size:11px"><tr>'
+        self.table.content = ('<table id="study-table" style="font-size:13px"><tr>'
                               + "".join(f"<th>{html.escape(h)}</th>" for h in head) + f"</tr>{body}</table>")
