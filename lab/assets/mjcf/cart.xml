@@ -20,7 +20,8 @@
     <body name="cart" pos="0 0 0">
       <joint name="slider" type="slide" axis="1 0 0"/>
       <inertial pos="0 0 0" mass="1.0" diaginertia="0.01 0.01 0.01"/>
-      <geom name="cart" type="box" size="0.2 0.12 0.05" rgba="0.25 0.45 0.75 1"/>
+      <!-- drawn taller than a flat slab, on the track (its mass and inertia are the inertial's) -->
+      <geom name="cart" type="box" pos="0 0 0.04" size="0.25 0.12 0.1" rgba="0.25 0.45 0.75 1"/>
     </body>
   </worldbody>
   <actuator>

@@ -46,10 +46,12 @@ class OnlineView(StateSpaceView):
         new = self.replay is None or self.replay_at >= len(self.replay)
         if new:
             self.replay, self.replay_at, self.replay_of = run.last.trajectory, 0, run.last.k
-        steps = max(1, int(round(dt * self.plant_scene.speed / run.exp.system.dt)))  # one control period apart
+        steps = self.plant_scene.samples_due(dt, run.exp.system.dt)  # one control period apart
+        first = self.replay_at == 0  # (a frame may play no sample: the episode's trail starts with its first)
         chunk = self.replay[self.replay_at:self.replay_at + steps]
         self.replay_at += steps
-        self.plant_scene.show(chunk, new)
+        if len(chunk):
+            self.plant_scene.show(chunk, first)
 
     def readout_rows(self) -> list[tuple[str, str, str]]:
         run = self.run

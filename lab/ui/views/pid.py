@@ -7,9 +7,10 @@ import html
 import numpy as np
 
 from lab.experiments.pid import LOOPS
+from lab.ui import scene as sc
 from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
-from lab.ui.views.plant_scene import PlantPose
+from lab.ui.views.plant_scene import PlantPose, SampleClock
 
 COLORS = ("#d35400", "#8e44ad", "#1f4fb0", "#7f8c8d")  # P, PI, PID, PID with the other anti-windup
 LINEAR_COLOR, BOUND_COLOR = "#27ae60", "#555555"
@@ -64,6 +65,7 @@ class PIDView(View):
         self.pose = PlantPose(self, self.system, f"MuJoCo {config.system}: {loop.output} = 0 at rest", CAPTION_Y)
         self.responses: list = []  # the run's iterates so far, one per controller
         self.analysis_of, self.replay_at = None, 0
+        self.clock = SampleClock()
         self.pose.show(loop.rest)
 
     def _choose(self, name: str) -> None:
@@ -85,7 +87,16 @@ class PIDView(View):
         self.shown.options = names
         if self.chosen not in names:
             self.chosen = "PID"
+        if self.system.name == "cart":
+            self._setpoint_post(run.config.pid.setpoint)
         self._draw(run)
+
+    def _setpoint_post(self, setpoint: float) -> None:
+        """A post on the cart's track at the setpoint, named: where the step response should bring the cart."""
+        x, z = sc.PLANT_ORIGIN[0] + setpoint * self.system.scene_scale, sc.PLANT_ORIGIN[2]
+        self.put(self.client.scene.add_box("/setpoint", color=(211, 84, 0), dimensions=(0.012, 0.06, 0.2),
+                                           position=(x, 0.0, z + 0.08)))
+        self.caption("/captions/setpoint", f"setpoint {setpoint:g} m", (x, 0.0, z + 0.19), "bottom-center")
 
     def on_iterate(self, it) -> None:
         self.responses.append(it)
@@ -105,7 +116,7 @@ class PIDView(View):
         shown = next((it for it in self.responses if it.label == self.chosen), None)
         if shown is None:
             return
-        steps = max(1, int(round(dt / self.system.dt)))
+        steps = self.clock.due(dt, self.system.dt)
         x = shown.trajectory
         self.pose.show(x[min(self.replay_at, len(x) - 1)])
         self.replay_at += steps

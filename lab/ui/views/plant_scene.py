@@ -13,6 +13,23 @@ TRAIL_PERIOD_S = 0.2  # the trail is re-sent at most 5 times a second; the plant
 SPEEDS = ["0.25×", "0.5×", "1×", "2×", "5×", "20×"]
 
 
+class SampleClock:
+    """How many samples of a replay or a simulation are due after dt of wall time at a speed. The wall time not
+    yet played is carried over: a plant whose sample is longer than a frame (the acrobot's 0.2 s against the page's
+    0.05-s frames) moves in real time, not one sample a frame (4× too fast) nor none at all (round(0.25) = 0)."""
+
+    def __init__(self, most: int = 100):
+        self.most, self.owed = most, 0.0
+
+    def due(self, dt: float, sample_s: float, speed: float = 1.0) -> int:
+        self.owed += dt * speed
+        steps = int(self.owed / sample_s + 1e-9)
+        self.owed -= steps * sample_s
+        if steps > self.most:  # a stalled frame: skip ahead by at most `most` samples, owe nothing
+            steps, self.owed = self.most, 0.0
+        return steps
+
+
 class PlantScene:
     """The view's plant in MuJoCo (none for a plant without an MJCF) and its animation controls.
 
@@ -29,6 +46,7 @@ class PlantScene:
         self.low, self.high = system.x_low[self.map_axes], system.x_high[self.map_axes]
         self.animate, self.speed = view.session.animate_default, 1.0
         self.t_anim = self.trail_at = 0.0
+        self.clock = SampleClock()
         self.trajectory: deque[np.ndarray] = deque(maxlen=sc.TRAIL + 1)  # the trail drawn, nothing more
         gui, post, guard = view.client.gui, view.session.post, view.session.guard
         self.animate_box = gui.add_checkbox("animate plant", self.animate, hint="run the MuJoCo plant under the policy")
@@ -79,7 +97,7 @@ class PlantScene:
         start again after the rollout's duration and a second (when the view loops)."""
         if self.sim is None:
             return
-        steps = min(int(round(dt * self.speed / self.system.dt)), 100)
+        steps = self.clock.due(dt, self.system.dt, self.speed)
         for _ in range(steps):
             x = self.sim.state()
             self.sim.step(policy(x[None])[0])
@@ -91,6 +109,10 @@ class PlantScene:
         if time.monotonic() - self.trail_at >= TRAIL_PERIOD_S:
             self.draw_trail()
             self.trail_at = time.monotonic()
+
+    def samples_due(self, dt: float, sample_s: float) -> int:
+        """How many recorded samples of sample_s a replay plays in this frame, at the animation speed."""
+        return self.clock.due(dt, sample_s, self.speed)
 
     def show(self, states: np.ndarray, new: bool = False) -> None:
         """Put the plant at the last of `states` and add them to the trail (a replay of recorded states)."""

@@ -232,7 +232,7 @@ class RLMPCView(AnimatedPlantView):
             if loop is None:
                 return
             self.replay, self.replay_at, self.replay_key = loop[0], 0, key
-        steps = max(1, int(round(dt * self.plant_scene.speed / run.exp.system.dt)))
+        steps = self.plant_scene.samples_due(dt, run.exp.system.dt)
         chunk = self.replay[self.replay_at : self.replay_at + steps]
         if len(chunk):
             self.plant_scene.show(chunk, new=self.replay_at == 0)

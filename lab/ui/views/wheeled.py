@@ -208,7 +208,7 @@ class WheeledView(NetworkView):
         if self.playing is None:
             super()._step_plant(run, dt)
             return
-        steps = max(1, int(round(dt * self.plant_scene.speed / self.system.dt)))
+        steps = self.plant_scene.samples_due(dt, self.system.dt)
         chunk = self.playing[self.play_at : self.play_at + steps]
         if len(chunk):
             self.plant_scene.show(chunk, new=self.play_at == 0)
