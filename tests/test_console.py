@@ -6,7 +6,7 @@ import urllib.error
 import urllib.request
 
 import pytest
-from browser import choose, control_row, free_port, number_box, readout, text_box, type_into, wait_until
+from browser import choose, free_port, readout, text_box, type_into, wait_until
 from student import Student
 
 from lab.ui.app import LabApp
@@ -82,16 +82,13 @@ def test_a_preset_reaches_every_student_and_a_locked_control_stays_locked(app, b
             wait_until(lambda p=page: readout(p, "gamma") == "0.95", what="the preset's run in each student's page")
             wait_until(lambda s=session: s.run.config.approximator.grid == [31, 21] and s.run.stopped,
                        what="the preset's run to finish")
-            thumb = control_row(page, "γ (discount)").locator(".mantine-Slider-thumb").first
-            assert thumb.get_attribute("aria-disabled") == "true", "the locked slider is greyed out"
+            # viser greys a slider but never the number box beside it: a locked slider gives its place to a greyed
+            # box that holds its value and says it is locked
+            locked = text_box(page, "γ (discount), locked")
+            wait_until(lambda p=page, b=locked: b.is_visible() and b.is_disabled() and b.input_value() == "0.95",
+                       what="the locked γ shown as a greyed box with its value")
+            assert not page.locator("label").get_by_text("γ (discount)", exact=True).is_visible(), "the slider hidden"
             page.get_by_text("γ (discount): locked by the teacher").first.wait_for(timeout=30_000)
-        # viser leaves the number box beside a disabled slider editable: what is typed there is refused at the server
-        _, page, session = tabs[1]
-        run = session.run
-        type_into(number_box(page, "γ (discount)"), "0.9")
-        page.get_by_text("is locked by the teacher").first.wait_for(timeout=30_000)
-        time.sleep(1.0)
-        assert session.run is run and session.config.gamma == 0.95 and readout(page, "gamma") == "0.95"
         wait_until(lambda: "0.95" in table.inner_text() and "approximator.grid=[31, 21]" in table.inner_text(),
                    what="the console's table showing the preset's runs")
         runs_of_ada = tabs[0][2].runs_started

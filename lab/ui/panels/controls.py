@@ -96,7 +96,8 @@ class ControlView:
         info = field_paths()[self.key]
         self.hint = f"{info.description} (setting {self.key})"
         self.on_change = on_change
-        self.handles = []
+        self.handles: list = []
+        self.sliders: list = []  # the handles that are sliders (viser greys a slider, never the number box beside it)
         self.muted = False
         self.locked = False
         self.label = label = control.label or LABELS.get(self.key, self.key.split(".")[-1])
@@ -117,8 +118,9 @@ class ControlView:
             self.kind = "list"
             prefix = "grid" if self.key == "approximator.grid" else "Q" if self.key == "reward.q" else label
             for name, v in zip(state_names, value):
-                self.handles.append(gui.add_slider(f"{prefix} {name}", min=cast(lo), max=cast(hi), step=cast(step),
+                self.sliders.append(gui.add_slider(f"{prefix} {name}", min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(v), hint=self.hint))
+            self.handles += self.sliders
         elif info.annotation is bool:
             self.kind = "flag"
             self.handles.append(gui.add_checkbox(label, bool(value), hint=self.hint))
@@ -129,12 +131,16 @@ class ControlView:
         else:
             self.kind = "number"
             if lo is not None and hi is not None and control.widget != "number":
-                self.handles.append(gui.add_slider(label, min=cast(lo), max=cast(hi), step=cast(step),
+                self.sliders.append(gui.add_slider(label, min=cast(lo), max=cast(hi), step=cast(step),
                                                    initial_value=cast(value), hint=self.hint))
+                self.handles += self.sliders
             else:
                 # A text box the server reads: the browser's number box rewrites what is typed ("1e-5" → −15).
                 self.kind = "number-text"
                 self.handles.append(gui.add_text(label, format_number(value), hint=f"{self.hint}; e.g. 0.5, 1e-5"))
+        # While the teacher locks it, a slider is replaced by a greyed box with its value, named as locked.
+        self.stand_ins = [gui.add_text(f"{h.label}, locked", format_number(h.value), disabled=True, visible=False,
+                                       hint="locked by the teacher") for h in self.sliders]
         self.message = gui.add_markdown("", visible=False)
         for h in self.handles:
             guard.on_update(h, self._changed, label, refused=self.show_error)
@@ -162,6 +168,9 @@ class ControlView:
         """Greyed out in the page (and refused at the server: lab/ui/inputs.py) while the teacher locks it."""
         for h in self.handles:
             h.disabled = locked
+        for slider, box in zip(self.sliders, self.stand_ins):
+            box.value = format_number(slider.value)
+            box.visible, slider.visible = locked, not locked
         self.locked = locked
         if locked:
             self.show_error(f"{self.label}: locked by the teacher")
@@ -185,6 +194,8 @@ class ControlView:
                     h.value = v
             else:
                 self.handles[0].value = value
+            for slider, box in zip(self.sliders, self.stand_ins):
+                box.value = format_number(slider.value)
         finally:
             self.muted = False
 
