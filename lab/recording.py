@@ -37,6 +37,10 @@ FULL_DISK_CLOSE_S = 3.0  # the SDK's time to finish a recording on a disk the ru
 CLOSE_TIMEOUT_S = 120.0  # the SDK's flush waits forever by default; a stuck file writer must not hang the run
 LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
+SWATCH_PX = 8  # a swatch cell's side in the policy-colours image (the view scales it up)
+# the rollout charts' colours, a state or input each (Tableau's ten: told apart, and none of them the viewer's grey)
+SIGNAL_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
+                 (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
 
 
 class RecordingError(OSError):
@@ -47,16 +51,17 @@ _blueprint_streams: dict[tuple[str, str, str], RecordingStream] = {}
 _blueprint_lock = threading.Lock()
 
 
-def blueprint_kind(layout: str, plant: str, timeline: str) -> tuple[str, str, str]:
-    """What a default blueprint depends on: the plant only for the layout that frames it in 3-D."""
-    return layout, (plant if layout in ("q", "q_reference") and plant in PLANT_EYES else ""), timeline
+def blueprint_kind(layout: str, plant: str, timeline: str, signals: tuple = ()) -> tuple:
+    """What a default blueprint depends on: the plant only for the layout that frames it in 3-D; the rollout's
+    signals ((name, unit) of each state and input) for its charts."""
+    return layout, (plant if layout in ("q", "q_reference") and plant in PLANT_EYES else ""), timeline, tuple(signals)
 
 
-def _blueprint_storage(layout: str, plant: str = "", timeline: str = "iteration"):
+def _blueprint_storage(layout: str, plant: str = "", timeline: str = "iteration", signals: tuple = ()):
     """The layout's default blueprint as in-memory storage, drawn from one long-lived blueprint stream per kind of
     blueprint: the layout, the run's timeline and, for the one layout that frames a plant, a plant with its own
     eye. A handful of such streams (2 native threads each) for the life of the process."""
-    kind = blueprint_kind(layout, plant, timeline)
+    kind = blueprint_kind(layout, plant, timeline, signals)
     with _blueprint_lock:
         stream = _blueprint_streams.get(kind)
         if stream is None:
@@ -94,10 +99,21 @@ def _log_series(entity: str, title: str) -> rrb.TimeSeriesView:
     return rrb.TimeSeriesView(origin=entity, name=f"log₁₀ {title}")
 
 
-def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "iteration") -> rrb.Blueprint:
+def _rollout_view(title: str, signals: tuple) -> rrb.Tabs:
+    """The final rollout, on whatever timeline the viewer shows: each state and input against t (s) as a static
+    bar chart of its own (its unit on its own axis; Rerun 0.41 has one timeline for all views, and the run's is
+    `iteration`), and all of them on `sim_time`, where the plant replays them."""
+    charts = [rrb.BarChartView(origin=f"/rollout/chart/{name}", name=f"{title}: {name} ({unit}) against t (s)")
+              for name, unit in signals]
+    return rrb.Tabs(*charts, rrb.TimeSeriesView(origin="/rollout/signals", name=f"{title} (timeline sim_time)"))
+
+
+def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "iteration",
+                      signals: tuple = ()) -> rrb.Blueprint:
     """The viewer's first layout. It opens on the run's timeline (`iteration`, `episode` for the online learners), where the convergence plots (δ and the
     errors as log₁₀, each on its own axis), the surfaces and the matrices live; the final rollout and the plant are
-    on `sim_time` (their view names say so). Surfaces come with their axes' ranges and a legend."""
+    on `sim_time` (their view names say so), the rollout also as static charts against t that every timeline shows.
+    Surfaces come with their axes' ranges beside them and the actions' colours as swatches."""
     time_panel = rrb.TimePanel(timeline=timeline, state="expanded", play_state="following")  # shows the whole run
     if layout == "lqr":
         return rrb.Blueprint(
@@ -106,7 +122,7 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
                     _log_series("/diagnostics/log10_error", "‖P_j − P*‖_F"),
                     _log_series("/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
                     rrb.TimeSeriesView(origin="/diagnostics/spectral_radius", name="spectral radius of A − BK_j"),
-                    rrb.TimeSeriesView(origin="/rollout/signals", name="closed-loop rollout (timeline sim_time)"),
+                    _rollout_view("closed-loop rollout", signals),
                 ),
                 rrb.Vertical(
                     rrb.TensorView(origin="/lqr/P", name="P_j"),
@@ -135,7 +151,7 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
     if layout == "swing_up":
         return rrb.Blueprint(
             rrb.Horizontal(
-                rrb.TimeSeriesView(origin="/rollout/signals", name="swing-up and catch (timeline sim_time)"),
+                _rollout_view("swing-up and catch", signals),
                 rrb.Vertical(
                     rrb.Spatial2DView(origin="/surfaces/energy", name="E − E_top on the slice"),
                     rrb.Spatial2DView(origin="/surfaces/policy", name="controller τ(x)"),
@@ -160,12 +176,14 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
             rrb.Vertical(
                 _log_series("/convergence/log10_delta", "δ per iteration"),
                 rrb.TimeSeriesView(origin="/convergence/return", name="return of the greedy policy"),
-                rrb.TimeSeriesView(origin="/rollout/signals", name="final greedy rollout (timeline sim_time)"),
+                _rollout_view("final greedy rollout", signals),
             ),
             rrb.Vertical(
                 rrb.Spatial2DView(origin="/surfaces/V", name="V = max_u Q"),
                 rrb.Spatial2DView(origin="/surfaces/policy", name="greedy policy"),
+                rrb.Spatial2DView(origin="/surfaces/policy_colours", name="the greedy policy's colours"),
                 rrb.TextDocumentView(origin="/surfaces/legend", name="legend"),
+                row_shares=[3, 3, 1.5, 1],
             ),
             *reference,
             rrb.Spatial3DView(origin="/rollout/plant", name="plant (timeline sim_time)",
@@ -179,12 +197,12 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
 
 class RunRecorder:
     def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q",
-                 timeline: str = "iteration", plant: str = ""):
+                 timeline: str = "iteration", plant: str = "", signals: tuple = ()):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = RecordingStream(APPLICATION_ID, recording_id=f"{name}-{time.time_ns()}", send_properties=False)
-        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout, plant, timeline),
+        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout, plant, timeline, signals),
                             recording=self.rec.to_native(), write_footer=True)
         self.rec.send_recording_name(name)
         self.rec.send_recording_start_time_nanos(time.time_ns())
@@ -289,18 +307,34 @@ class RunRecorder:
         self.rec.reset_time()
 
     def log_map_axes(self, entity: str, shape: tuple[int, int], names, units, low, high) -> None:
-        """Corner labels of a state-space image (state 0 to the right, state 1 up) in its pixel frame: the
-        states' names, ranges and units, drawn by the 2-D view over the image. Once per entity (static)."""
-        def at(i, v):
+        """The axes of a state-space image (state 0 to the right, state 1 up) in its pixel frame, named just outside
+        it (Rerun draws a label under its point): state 0's range under the image, state 1's above. Once per entity."""
+        def axis(i, direction):
             unit = f" {units[i]}" if units[i] and units[i] != "–" else ""
-            return f"{names[i]} = {float(v):.3g}{unit}"
+            return f"{names[i]}: {float(low[i]):.3g} → {float(high[i]):.3g}{unit} ({direction})"
         if entity in self._static_logged:
             return
         self._static_logged.add(entity)
         h, w = shape
-        self.rec.log(f"{entity}/axes", rr.Points2D([[0, h], [w, h], [0, 0]], radii=0.4, colors=[[0, 0, 0]] * 3,
-                                                     labels=[f"{at(0, low[0])}, {at(1, low[1])}", at(0, high[0]),
-                                                             at(1, high[1])], show_labels=True), static=True)
+        pad = 0.04 * max(h, w)
+        self.rec.log(f"{entity}/axes", rr.Points2D([[w / 2, h + pad], [w / 2, -4 * pad]], radii=0.0,
+                                                     colors=[[0, 0, 0]] * 2,
+                                                     labels=[axis(0, "left to right"), axis(1, "bottom to top")],
+                                                     show_labels=True), static=True)
+
+    def log_action_swatches(self, labels: list[str], rgb: np.ndarray) -> None:
+        """What the colours of the greedy-policy image mean: a strip of swatches, each action's colour a cell with
+        its name on it. Static, in a view of its own (`surfaces/policy_colours`)."""
+        if "surfaces/policy_colours" in self._static_logged:
+            return
+        self._static_logged.add("surfaces/policy_colours")
+        n = len(labels)
+        strip = np.repeat(np.repeat(to_uint8(rgb)[None], SWATCH_PX, axis=0), SWATCH_PX, axis=1)  # n cells in a row
+        self.rec.log("surfaces/policy_colours", rr.Image(strip), static=True)
+        self.rec.log("surfaces/policy_colours/names", rr.Points2D(np.c_[(np.arange(n) + 0.5) * SWATCH_PX,
+                                                                        np.full(n, 0.3 * SWATCH_PX)],
+                                                                  radii=0.0, colors=[[0, 0, 0]] * n, labels=labels,
+                                                                  show_labels=True), static=True)
 
     def log_legend(self, k: int, markdown: str) -> None:
         """What the surfaces' colours mean at this iterate (their value range, the actions' colours)."""
@@ -345,16 +379,22 @@ class RunRecorder:
     # -- rollouts -------------------------------------------------------------------
     def log_rollout(self, rollout, state_names, input_names, system_name: str) -> None:
         for i, name in enumerate(state_names):
-            self.log_signal(f"rollout/signals/{name}", rollout.t, rollout.x[:, i])
+            self.log_signal(f"rollout/signals/{name}", rollout.t, rollout.x[:, i], chart=i)
         for i, name in enumerate(input_names):
-            self.log_signal(f"rollout/signals/{name}", rollout.t[:-1], rollout.u[:, i])
+            self.log_signal(f"rollout/signals/{name}", rollout.t[:-1], rollout.u[:, i], chart=len(state_names) + i)
         self.log_signal("rollout/signals/reward", rollout.t[:-1], rollout.r)
         self._log_plant(rollout, system_name, [rr.TimeColumn("sim_time", duration=rollout.t)])
 
-    def log_signal(self, name: str, t: np.ndarray, values: np.ndarray) -> None:
-        """One more series of a rollout on its sim_time timeline."""
+    def log_signal(self, name: str, t: np.ndarray, values: np.ndarray, chart: int | None = None) -> None:
+        """One more series of a rollout on its sim_time timeline; with `chart` (its colour's index), also as a
+        static bar chart against t, which the viewer shows on every timeline."""
+        values = np.asarray(values, float)
         self.rec.send_columns(name, indexes=[rr.TimeColumn("sim_time", duration=t)],
-                              columns=rr.Scalars.columns(scalars=np.asarray(values, float)))
+                              columns=rr.Scalars.columns(scalars=values))
+        if chart is not None:
+            color = SIGNAL_COLORS[chart % len(SIGNAL_COLORS)]
+            self.rec.log(name.replace("rollout/signals/", "rollout/chart/", 1),
+                         rr.BarChart(values, abscissa=np.asarray(t, float)[:len(values)], color=color), static=True)
 
     def _log_plant(self, rollout, system_name: str, times) -> None:
         if system_name == "pendulum":

@@ -44,6 +44,14 @@ DISK_CHECK_S = 0.25
 DISK_RESERVE_BYTES = 8 << 20  # below this free, a run stops while its summary and parameters still fit
 
 
+def rollout_signals(system) -> tuple[tuple[str, str], ...]:
+    """(name, unit) of each state and input of the plant: the recording's rollout charts, one each (none for a
+    problem that is not a plant, e.g. the function-approximation lesson's Rosenbrock)."""
+    if not hasattr(system, "input_units"):
+        return ()
+    return (*zip(system.state_names, system.state_units), *zip(system.input_names, system.input_units))
+
+
 class DiskFull(OutputError):
     """The disk filled during the run: it stopped, its files written if they fit."""
 
@@ -117,7 +125,7 @@ class Run:
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
                                         versions=versions(), layout=self.exp.layout, plant=config.system,
-                                        timeline=config.spec.family.timeline)
+                                        timeline=config.spec.family.timeline, signals=rollout_signals(self.exp.system))
         except Exception as err:
             remove_if_empty(self.out_dir)
             raise OutputError(f"could not start the recording in {self.out_dir}: {err}") from None

@@ -11,8 +11,9 @@ import time
 import numpy as np
 import pytest
 
+from lab.colors import action_colors, to_uint8
 from lab.lessons import resolve
-from lab.recording import read_blueprint, read_recording
+from lab.recording import SWATCH_PX, read_blueprint, read_recording
 from lab.runner import run_lesson
 
 
@@ -62,10 +63,20 @@ def test_recording_opens_readable_on_its_timeline_with_log_delta_image_axes_and_
     assert log_delta[-1] < log_delta[0] - 3  # δ falls over decades: a log axis of its own shows it
     axes = {name: data["/surfaces/V/axes"][0].column(name).to_pylist() for name in ("Points2D:labels", "Points2D:positions")}
     labels = axes["Points2D:labels"][0]
-    assert labels == ["alpha = -3.14 rad, alpha_dot = -47.1 rad/s", "alpha = 3.14 rad", "alpha_dot = 47.1 rad/s"]
-    assert axes["Points2D:positions"][0] == [[0, 11], [21, 11], [0, 0]]  # the image's corners: 21 × 11 cells
+    assert labels == ["alpha: -3.14 → 3.14 rad (left to right)", "alpha_dot: -47.1 → 47.1 rad/s (bottom to top)"]
+    (_, below), (_, above) = axes["Points2D:positions"][0]
+    assert below > 11 and above < 0  # under and over the 21 × 11 image, not on it
     legend = data["/surfaces/legend"][-1].column("TextDocument:text").to_pylist()[-1][0]
-    assert "viridis" in legend and "u = -3: #" in legend
+    assert "viridis" in legend and "#" not in legend  # colours as swatches, not hex codes
+    names = data["/surfaces/policy_colours/names"][0].column("Points2D:labels").to_pylist()[0]
+    assert names == ["u = -3 V", "u = -1 V", "u = 0 V", "u = 1 V", "u = 3 V"]
+    strip = data["/surfaces/policy_colours"][0].column("Image:buffer").to_pylist()[0][0]
+    cells = np.asarray(strip, np.uint8).reshape(-1, 5 * SWATCH_PX, 3)[0, SWATCH_PX // 2::SWATCH_PX]
+    np.testing.assert_array_equal(cells, to_uint8(action_colors(np.array([-3, -1, 0, 1, 3.0]))))  # the map's colours
+    # the final rollout as static charts against t (s): shown on whatever timeline the viewer is on
+    chart = data["/rollout/chart/alpha"][0]
+    t, alpha = scalar_column(data["/rollout/signals/alpha"], timeline="sim_time")
+    np.testing.assert_allclose(chart.column("BarChart:values").to_pylist()[0][0]["buffer"], alpha)
 
     blueprint = read_blueprint(tmp_path / "run.rrd")
     assert blueprint["/time_panel"]["TimePanelBlueprint:timeline"] == "iteration"
@@ -73,6 +84,7 @@ def test_recording_opens_readable_on_its_timeline_with_log_delta_image_axes_and_
     assert views["log₁₀ δ per iteration"]["ViewBlueprint:space_origin"] == "/convergence/log10_delta"
     assert views["V = max_u Q"]["ViewBlueprint:space_origin"] == "/surfaces/V"
     assert views["legend"]["ViewBlueprint:class_identifier"] == "TextDocument"
+    assert views["the greedy policy's colours"]["ViewBlueprint:space_origin"] == "/surfaces/policy_colours"
     assert views["plant (timeline sim_time)"]["EyeControls3D:position"] == pytest.approx([0, -0.16, 0])
 
 
@@ -169,14 +181,17 @@ def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
     from lab.experiments import make_experiment
     from lab.lessons import all_lessons
     from lab.recording import blueprint_kind
+    from lab.runner import rollout_signals
 
     kinds = set()
     for lesson in all_lessons():
         config = lesson.experiment_config()
         timeline = "episode" if config.is_online else "iteration"
-        kinds.add(blueprint_kind(make_experiment(config).layout, config.system, timeline))
-    assert len(kinds) <= 8, sorted(kinds)
-    assert ("q", "", "iteration") in kinds  # plants without an eye of their own share one
+        exp = make_experiment(config)
+        kinds.add(blueprint_kind(exp.layout, config.system, timeline, rollout_signals(exp.system)))
+    assert len(kinds) <= 20, sorted(kinds)  # a layout, and a plant's signals for its rollout charts
+    assert len({kind[:3] for kind in kinds}) <= 8
+    assert ("q", "", "iteration") in {kind[:3] for kind in kinds}  # plants without an eye of their own share one
 
 
 def test_only_a_pages_run_keeps_its_snapshots_and_records_their_theta(tmp_path):

@@ -15,7 +15,10 @@ from browser import CHROMIUM_FLAGS, chromium_path, free_port, wait_until
 from PIL import Image
 
 from lab.lessons import resolve
+from lab.recording import SIGNAL_COLORS
 from lab.runner import run_lesson
+
+ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 
 LAB = [sys.executable, "-m", "lab"]
 
@@ -80,7 +83,18 @@ def test_the_viewer_opens_on_the_runs_own_charts_in_chromium(viewer):
             panel = shot[60:150, 10:330]
             return int(((panel[..., 0] > 140) & (panel[..., 2] > 140) & (panel[..., 1] < 110)).sum())
 
+        def rollout_pixels() -> int:
+            """The final rollout's first state (SIGNAL_COLORS[0]) in the left column's bottom panel, on the viewer's
+            own timeline (`iteration`)."""
+            shot = np.asarray(Image.open(io.BytesIO(page.screenshot(timeout=120_000))).convert("RGB")).astype(int)
+            ARTIFACTS.mkdir(exist_ok=True)
+            Image.fromarray(shot.astype(np.uint8)).save(ARTIFACTS / "viewer-aircraft-riccati.png")
+            panel = shot[shot.shape[0] // 2:, :shot.shape[1] // 3]
+            share = (255 - panel) / (255 - np.array(SIGNAL_COLORS[0]))  # Rerun fills bars translucent over white
+            return int(((share.min(axis=-1) > 0.15) & (np.ptp(share, axis=-1) < 0.06)).sum())
+
         try:
             assert wait_until(lambda: purple_pixels() > 100, timeout=180, interval=2, what="the run's first chart")
+            assert wait_until(lambda: rollout_pixels() > 200, timeout=60, interval=2, what="the rollout's chart")
         finally:
             browser.close()

@@ -16,7 +16,7 @@ from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment
 from lab.approximators import BASES, Grid, QFunction
 from lab.approximators.linear import greedy, q_rows
-from lab.colors import action_colors, to_uint8
+from lab.colors import action_colors
 from lab.compiled import ROLLOUT_PLANTS, pays
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 from lab.problem import Problem, Transitions
@@ -230,10 +230,12 @@ class QExperiment(Experiment):
             V, h = self.surfaces(it.theta)  # on the default slice for plants of more than 2 states
             rec.log_surfaces(it.k, V, h, self.problem.actions)
             record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
-            colors = ", ".join(f"u = {a:g}: #{''.join(f'{c:02x}' for c in to_uint8(col))}"
-                               for a, col in zip(self.problem.actions.ravel(), action_colors(self.problem.actions)))
+            unit = self.system.input_units[0]
+            rec.log_action_swatches([f"u = {a:g} {unit}" for a in self.problem.actions.ravel()],
+                                    action_colors(self.problem.actions))
             rec.log_legend(it.k, f"**V = max_u Q** (iteration {it.k}): viridis, dark violet = {V.min():.4g}, "
-                                 f"yellow = {V.max():.4g}\n\n**greedy policy**: {colors}")
+                                 f"yellow = {V.max():.4g}\n\n**greedy policy**: the action of each colour is named "
+                                 "in the view above")
         else:
             rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
 
