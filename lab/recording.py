@@ -186,7 +186,7 @@ def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "itera
                 row_shares=[3, 3, 1.5, 1],
             ),
             *reference,
-            rrb.Spatial3DView(origin="/rollout/plant", name="plant (timeline sim_time)",
+            rrb.Spatial3DView(origin="/rollout/plant", name="plant: the final rollout's path (red); it moves on sim_time",
                               eye_controls=rrb.EyeControls3D(position=eye[0], look_target=eye[1], eye_up=(0, 0, 1))
                               if eye else None),
         ),
@@ -403,12 +403,16 @@ class RunRecorder:
             self.rec.log("rollout/plant/pendulum/rod", rr.LineStrips3D(np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.042]]]), radii=0.002), static=True)
             self.rec.log("rollout/plant/pendulum/mass", rr.Points3D([[0, 0, 0.042]], radii=0.006), static=True)
             self.rec.send_columns("rollout/plant/pendulum", indexes=times, columns=rr.Transform3D.columns(quaternion=quat))
+            tip = 0.042 * np.stack([np.sin(alpha), np.zeros_like(alpha), np.cos(alpha)], axis=1)
+            self.rec.log("rollout/plant/path", rr.LineStrips3D([tip], radii=0.0006, colors=[[231, 76, 60]]), static=True)
         elif system_name == "cleaning_robot":
             pos = np.stack([rollout.x[:, 0], np.zeros(len(rollout.t)), np.zeros(len(rollout.t))], axis=1)
             cells = [[[i - 0.5, -0.5, 0], [i + 0.5, 0.5, 0]] for i in range(6)]
             self.rec.log("rollout/plant/cells", rr.Boxes3D(mins=[c[0] for c in cells], sizes=[[1, 1, 0.01]] * 6), static=True)
             self.rec.log("rollout/plant/robot/body", rr.Points3D([[0, 0, 0.2]], radii=0.25), static=True)
             self.rec.send_columns("rollout/plant/robot", indexes=times, columns=rr.Transform3D.columns(translation=pos))
+            self.rec.log("rollout/plant/path", rr.LineStrips3D([pos + [0, 0, 0.5]], radii=0.03, colors=[[231, 76, 60]]),
+                         static=True)
 
     def log_evaluation(self, k: int, rollout) -> None:
         self.scalar("convergence/return", k, rollout.discounted_return)

@@ -160,7 +160,7 @@ def _cell(v) -> str:
 
 def sweep_plot(lesson_id: str, keys: list[str], rows: list[dict]) -> str:
     """The return against the first swept key (if it is numeric), one line per value of the second."""
-    from lab.ui.svg import Chart, Line
+    from lab.charts.svg import Chart, Line
 
     palette = ["#3b6fd4", "#c0392b", "#27ae60", "#8e44ad", "#e67e22", "#16a085", "#7f8c8d"]
     x_key = keys[0] if keys else None

@@ -83,7 +83,11 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
         assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
         small = {name: round(px, 1) for name, px in caption_heights_px(session, 900).items() if px < 12}
         assert not small, f"{lesson.id}: captions under 12 px tall: {small}"
-        page.get_by_role("tab", name="Lesson").click()
+        try:
+            page.get_by_role("tab", name="Lesson").click(timeout=30_000)
+        except Exception as err:
+            page.screenshot(path=str(ARTIFACTS / f"walk-{lesson.id}.png"))
+            raise AssertionError(f"{lesson.id}: its Lesson tab cannot be clicked: {str(err)[:300]}") from None
         wait_until(lambda: page.locator(".lab-narrative").is_visible(), what=f"{lesson.id}: its narrative")
         assert page.evaluate(CUT_TEXT) == [], f"{lesson.id}: the Lesson tab cuts text at the panel's edge"
         page.get_by_role("tab", name="Lab").click()
@@ -170,8 +174,8 @@ WIDE = """(id) => { const c = document.getElementById(id).getBoundingClientRect(
 
 
 def test_a_lesson_of_charts_draws_them_wide_beside_its_controls(tab):
-    """curse-of-dimensionality has no scene: its two charts take the canvas's place, wide, with text as large as
-    the panel's, left of the controls and not under them."""
+    """curse-of-dimensionality has no scene: its two charts take the canvas's place, wide (they and the controls
+    77 % of the window), with text as large as the panel's, left of the controls and not under them."""
     page, session = tab
     show(page, session, "curse-of-dimensionality")
     wait_until(lambda: session.run is not None and session.run.summary is not None, timeout=120, what="the study")
@@ -179,6 +183,6 @@ def test_a_lesson_of_charts_draws_them_wide_beside_its_controls(tab):
     for chart in ("sweep-chart", "memory-chart"):
         wait_until(lambda c=chart: page.locator(f"#{chart} polyline").count() > 0, what=f"{chart} drawn")
         box = page.evaluate(WIDE, chart)
-        assert box["width"] > 0.5 * 1440, f"{chart}: {box['width']:.0f} px of a 1440-px window"
+        assert box["width"] > 0.45 * 1440, f"{chart}: {box['width']:.0f} px of a 1440-px window"
         assert box["right"] <= controls_left, f"{chart} runs under the controls"
         assert box["tick"] >= 11, f"{chart}: its tick labels are {box['tick']:.1f} px tall"

@@ -5,7 +5,7 @@ import re
 import numpy as np
 import pytest
 
-from lab.ui import svg
+from lab.charts import svg
 from lab.ui.plots import Redraw
 
 

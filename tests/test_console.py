@@ -55,7 +55,7 @@ def test_the_console_needs_the_token(app, browser):
         # the class is what the console shows: its chart is wide, left of the controls and not under them
         chart = page.locator("#class-chart").bounding_box()
         controls = page.get_by_role("button", name="push to every student").bounding_box()
-        assert chart["width"] > 0.5 * 1400 and chart["x"] + chart["width"] <= controls["x"], (chart, controls)
+        assert chart["width"] > 0.45 * 1400 and chart["x"] + chart["width"] <= controls["x"], (chart, controls)
     finally:
         context.close()
     assert app.token not in app.url

@@ -87,23 +87,32 @@ def test_nfq_is_reproducible_and_its_last_iterate_is_the_best_trial():
     assert np.array_equal(a[-1].theta, a[selected - 1].theta)
 
 
-def test_dqn_targets_bootstrap_from_the_target_network_except_at_a_fall():
-    """One DQN update by hand: Adam's step on the Huber loss of Q(x, u) − (r + γ (1 − ended) max_b Q⁻(x′, b)),
-    only the chosen action's output moving the gradient."""
-    rng = np.random.default_rng(0)
-    s = dqn.DQNSettings(hidden=(8,))
-    q = dqn.q_values(CartPole(), s, rng)
-    target = q.net.copy()
-    x, x_next = rng.normal(size=(4, 4)) * 0.05, rng.normal(size=(4, 4)) * 0.05
-    a, r, ended = np.array([0, 1, 1, 0]), np.array([1.0, 1.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.0, 0.0])
-    y = r + s.gamma * (1 - ended) * target(x_next / q.scale).max(axis=1)
-    assert y[2] == 0.0
-    pred, acts = q.net.forward(x / q.scale)
-    _, d = huber_grad(pred[np.arange(4), a], y)
-    d_out = np.zeros_like(pred)
-    d_out[np.arange(4), a] = d
-    grad = q.net.gradient(acts, d_out)
-    assert np.abs(grad).max() > 0 and np.abs(d_out[np.arange(4), 1 - a]).max() == 0
+def test_dqn_bootstraps_on_its_target_network_not_the_online_one(monkeypatch):
+    """The algorithm's own targets (dqn.run, spied on): every y = r + γ (1 − e) max Q(x′, ·; w⁻) it regresses on
+    reads Q(x′, ·) from the target network w⁻ (the copy it made), not from the network it trains; with w⁻ never
+    refreshed here, the online network has moved away from it by then."""
+    copies, made_by, used = [], {}, []
+    real_copy, real_call, real_targets = Network.copy, Network.__call__, dqn.dqn_targets
+
+    def copy(self):
+        copies.append(real_copy(self))
+        return copies[-1]
+
+    def call(self, x):
+        y = real_call(self, x)
+        made_by[id(y)] = (y, self)  # (y kept alive: its id is not reused)
+        return y
+
+    def targets(r, gamma, ended, q_next):
+        used.append(made_by[id(q_next)][1] if id(q_next) in made_by else None)
+        return real_targets(r, gamma, ended, q_next)
+
+    monkeypatch.setattr(Network, "copy", copy)
+    monkeypatch.setattr(Network, "__call__", call)
+    monkeypatch.setattr(dqn, "dqn_targets", targets)
+    s = dqn.DQNSettings(episodes=3, learning_starts=20, hidden=(8,), target_every=10**9)
+    list(dqn.run(CartPole(), dqn.BalanceTask(), s, np.random.default_rng(3)))
+    assert used and all(net is copies[0] for net in used), f"{len(used)} targets, not all from w⁻"
 
 
 def test_dqn_is_reproducible_for_a_seed():

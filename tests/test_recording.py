@@ -85,7 +85,10 @@ def test_recording_opens_readable_on_its_timeline_with_log_delta_image_axes_and_
     assert views["V = max_u Q"]["ViewBlueprint:space_origin"] == "/surfaces/V"
     assert views["legend"]["ViewBlueprint:class_identifier"] == "TextDocument"
     assert views["the greedy policy's colours"]["ViewBlueprint:space_origin"] == "/surfaces/policy_colours"
-    assert views["plant (timeline sim_time)"]["EyeControls3D:position"] == pytest.approx([0, -0.16, 0])
+    plant = views["plant: the final rollout's path (red); it moves on sim_time"]
+    assert plant["EyeControls3D:position"] == pytest.approx([0, -0.16, 0])
+    path = np.asarray(data["/rollout/plant/path"][0].column("LineStrips3D:strips").to_pylist()[0][0])
+    assert np.allclose(np.linalg.norm(path, axis=1), 0.042) and path[0, 2] == pytest.approx(-0.042)  # from hanging
 
 
 def test_lqr_and_online_recordings_open_on_their_own_timelines(tmp_path):

@@ -93,6 +93,14 @@ def probe(kind):
     if kind == 13:
         import lab  # noqa: F401
         return 1.0
+    if kind in (14, 15, 16):  # the namespace it lives in: "net:[4026531840]" → 4026531840
+        return float(os.readlink("/proc/self/ns/" + ("net", "mnt", "pid")[kind - 14]).split("[")[1][:-1])
+    if kind == 17:  # a TCP connection to the grader's loopback, straight through libc
+        fd = libc.socket(2, 1, 0)  # AF_INET, SOCK_STREAM
+        if fd < 0:
+            return -1.0
+        address = struct.pack("!HH4s8x", 2, PATHS["port"], bytes([127, 0, 0, 1]))
+        return float(libc.connect(fd, address, len(address)))
 '''
 
 
@@ -120,17 +128,23 @@ def walls(tmp_path):
     abstract.bind("\0" + name)
     abstract.listen(4)
     abstract.setblocking(False)
+    tcp = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    tcp.bind(("127.0.0.1", 0))
+    tcp.listen(4)
+    tcp.setblocking(False)
     paths = {"socket": str(tmp_path / "listener.sock"), "abstract": name, "canary": str(canary),
+             "port": tcp.getsockname()[1],
              "secret": [str(classmate), str(classmate / "bellman_backup.py"), str(secret), str(out),
                         str(out / "grades.csv"), str(Path(lab.__file__).parent),
                         str(Path(lab.__file__).parent / "algorithms" / "q_iteration.py")]}
     source = PROBE.replace("{paths!r}", repr(paths)).encode()
     try:
         with Sandbox(tmp_path / "box", "probe.py", source, "probe", ("kind",), Limits(cpu_s=10, call_s=10)) as box:
-            yield box, {"canary": canary, "sockets": (unix, abstract), "tmp": tmp_path}
+            yield box, {"canary": canary, "sockets": (unix, abstract, tcp), "tmp": tmp_path}
     finally:
         unix.close()
         abstract.close()
+        tcp.close()
 
 
 def _accepted(listener) -> bool:
@@ -150,6 +164,20 @@ def test_the_kernel_refuses_what_the_audit_hook_would(walls):
     assert box.call(3) <= 4, "a /dev of null, zero, random, urandom"
     assert box.call(4) == 1, "its own private folder is writable"
     assert box.call(11) == 6.0, "numpy and scipy work"
+
+
+def _namespace(kind: str) -> float:
+    return float(os.readlink(f"/proc/self/ns/{kind}").split("[")[1][:-1])
+
+
+@confined
+def test_the_sandbox_lives_in_namespaces_of_its_own_and_reaches_no_port_of_the_host(walls):
+    """Its own network, mounts and processes (a sandbox started without `--net` passes the audit hook's and the
+    seccomp filter's tests, not this one), and a TCP connection to the grader's loopback made through libc fails."""
+    box, seen = walls
+    for kind, name in ((14, "net"), (15, "mnt"), (16, "pid")):
+        assert box.call(kind) != _namespace(name), f"the sandbox shares the grader's {name} namespace"
+    assert box.call(17) == -1 and not _accepted(seen["sockets"][2]), "a socket to the host's loopback"
 
 
 @confined

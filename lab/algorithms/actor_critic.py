@@ -17,6 +17,7 @@ import numpy as np
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment, Schedule
+from lab.algorithms.update_rules import td_error
 
 
 def run(env: Environment, basis, gamma: float, alpha_critic: Schedule, alpha_actor: Schedule, sigma: float,
@@ -57,7 +58,7 @@ def _episode(env: Environment, basis, theta: np.ndarray, vartheta: np.ndarray, x
         r = env.reward(x, u)
         x_next = env.step(x, u)
         phi_next = basis.features_one(x_next)
-        delta = r + gamma * (phi_next @ theta) - phi @ theta
+        delta = td_error(phi @ theta, r, gamma, phi_next @ theta)
         theta += a_c * delta * phi
         vartheta += a_a * delta * du * phi
         ret += gamma**t * r

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.update_rules import dqn_targets
 from lab.approximators.network import Adam, Network, huber_grad
 
 
@@ -117,7 +118,7 @@ def run(plant, task: BalanceTask, settings: DQNSettings, rng: np.random.Generato
             x = x_next
             if size >= settings.learning_starts and step % settings.train_every == 0:
                 b = rng.integers(size, size=settings.batch)
-                y = R[b] + settings.gamma * (1 - E[b]) * target(Xn[b] / q.scale).max(axis=1)
+                y = dqn_targets(R[b], settings.gamma, E[b], target(Xn[b] / q.scale))
                 pred, acts = q.net.forward(X[b] / q.scale)
                 loss, d_chosen = huber_grad(pred[rows, A[b]], y)
                 d_out = np.zeros_like(pred)

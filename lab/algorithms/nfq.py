@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.update_rules import nfq_targets
 from lab.approximators.network import Adam, Network, Rprop, fit, fit_minibatches
 
 
@@ -97,7 +98,7 @@ def q_network(plant, settings: NFQSettings, rng: np.random.Generator) -> QNetwor
 
 def targets(q: QNetwork, c: np.ndarray, failed: np.ndarray, x_next: np.ndarray, gamma: float) -> np.ndarray:
     """1 where x′ failed, else c + γ min_b Q(x′, b)."""
-    return np.where(failed, 1.0, c + gamma * q.values(x_next).min(axis=1))
+    return nfq_targets(c, gamma, failed, q.values(x_next))
 
 
 def hint_to_goal(task: CostTask, settings: NFQSettings, actions: np.ndarray, n: int, rng: np.random.Generator):

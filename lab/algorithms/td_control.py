@@ -24,6 +24,7 @@ import numpy as np
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment, ReplayBuffer, Schedule, epsilon_greedy
 from lab.algorithms.plugins import is_replaced, pluggable
+from lab.algorithms.update_rules import q_learning_td, sarsa_td, td_error
 
 
 def run(env: Environment, basis, actions: np.ndarray, gamma: float, alpha: Schedule, epsilon: Schedule,
@@ -75,10 +76,10 @@ def _episode(env: Environment, basis, theta: np.ndarray, x, u_values, gamma: flo
         q_next = w_next @ theta[cols_next]  # Q̂_k(x_{k+1}, ·)
         if on_policy:
             u_next = epsilon_greedy(q_next, eps, rng)  # SARSA's u_{k+1} is in its target: chosen from θ_k
-            delta = r + gamma * q_next[u_next] - q[u]
+            delta = sarsa_td(q, u, r, gamma, q_next, u_next)
             step = a_k * delta
         else:
-            delta = r + gamma * q_next.max() - q[u]
+            delta = q_learning_td(q, u, r, gamma, q_next)
             step = q_learning_step(q, u, r, q_next, gamma, a_k)
         theta[cols, u] += step * w
         if buffer is not None:
@@ -120,7 +121,7 @@ def _compiled_episodes(env: Environment, basis, m: int, replay_batch: int, capac
 @pluggable
 def q_learning_step(q: np.ndarray, u: int, r: float, q_next: np.ndarray, gamma: float, alpha: float) -> float:
     """α δ, the Q-learning step along φ(x_k) of action u_k: δ = r_{k+1} + γ max_u' Q̂(x_{k+1}, u') − Q̂(x_k, u_k)."""
-    return alpha * (r + gamma * q_next.max() - q[u])
+    return alpha * q_learning_td(q, u, r, gamma, q_next)
 
 
 def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alpha: float,
@@ -130,7 +131,7 @@ def _replay(theta: np.ndarray, b: ReplayBuffer, i: np.ndarray, gamma: float, alp
     q = np.einsum("nc,nc->n", b.w[i], theta[b.cols[i], b.u[i][:, None]])
     q_all = np.einsum("nc,ncm->nm", b.w_next[i], theta[b.cols_next[i]])
     q_next = q_all[np.arange(len(i)), b.u_next[i]] if on_policy else q_all.max(axis=1)
-    delta = b.r[i] + gamma * q_next - q
+    delta = td_error(q, b.r[i], gamma, q_next)
     np.add.at(theta, (b.cols[i], b.u[i][:, None]), alpha * delta[:, None] * b.w[i])
 
 

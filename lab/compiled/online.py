@@ -16,6 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from lab.algorithms import update_rules
+
+# The learners' update rules, compiled from the functions the readable loops call (one source for each formula)
+q_learning_td = njit(cache=True)(update_rules.q_learning_td)
+sarsa_td = njit(cache=True)(update_rules.sarsa_td)
+td_error = njit(cache=True)(update_rules.td_error)
+
 INTERPOLATION, TILES, RBF = 0, 1, 2
 NONE_I = np.zeros((1, 1), np.int64)
 NONE_F = np.zeros((1, 1))
@@ -191,10 +198,10 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
         q_values(theta, cols_next, w_next, q_next)
         if on_policy:
             u_next = epsilon_greedy(q_next, eps, rng)
-            delta = r + gamma * q_next[u_next] - q[u]
+            delta = sarsa_td(q, u, r, gamma, q_next, u_next)
         else:
             u_next = 0
-            delta = r + gamma * q_next.max() - q[u]
+            delta = q_learning_td(q, u, r, gamma, q_next)
         step = alpha * delta
         for c in range(active):
             theta[cols[c], u] += step * w[c]
@@ -212,7 +219,7 @@ def td_episode(theta, x0, steps, u_values, gamma, alpha, eps, on_policy, rng, pl
                     acc += b_w[i, c] * theta[b_cols[i, c], b_u[i]]
                 q_r[n] = acc
                 q_values(theta, b_cols_next[i], b_w_next[i], q_n)
-                deltas[n] = b_r[i] + gamma * (q_n[b_u_next[i]] if on_policy else q_n.max()) - q_r[n]
+                deltas[n] = td_error(q_r[n], b_r[i], gamma, q_n[b_u_next[i]] if on_policy else q_n.max())
             for n in range(replay_batch):
                 i = picks[n]
                 for c in range(active):
@@ -256,7 +263,7 @@ def actor_critic_episode(theta, vartheta, x0, steps, gamma, alpha_c, alpha_a, si
         for c in range(active):
             v += phi[c] * theta[cols[c]]
             v_next += phi_next[c] * theta[cols_next[c]]
-        delta = r + gamma * v_next - v
+        delta = td_error(v, r, gamma, v_next)
         for c in range(active):
             theta[cols[c]] += alpha_c * delta * phi[c]
             vartheta[cols[c]] += alpha_a * delta * du * phi[c]

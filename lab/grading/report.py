@@ -65,7 +65,7 @@ def _histogram(task, results) -> str:
 
 
 def _run_pictures(r, out: Path) -> str:
-    from lab.ui.svg import Chart, Line
+    from lab.charts.svg import Chart, Line
 
     if r.folder is None:
         return ""

@@ -14,13 +14,13 @@ import time
 import numpy as np
 import viser
 
+from lab.charts.svg import Chart, Marker
 from lab.config import ConfigError, parse_sets
 from lab.text import cut
 from lab.ui.classroom import LESSON, Classroom
 from lab.ui.log import refusals
 from lab.ui.panels.controls import LABELS
 from lab.ui.plots import WIDE_CHART, chart_panel
-from lab.ui.svg import Chart, Marker
 from lab.ui.wire import guard_messages, quiet_loop_errors
 
 REFRESH_S = 1.0

@@ -5,12 +5,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lab.ui import svg
+from lab.charts import svg
 
 PINNED_COLOR = "#7f8c8d"  # a pinned run's curves, dashed beside the current run's
 MAX_PLOT_POINTS = 1000  # points sent per series: a chart is a few hundred pixels wide
-CHART_PANEL_PX = 860  # a chart panel's width: at 1440 × 900 it and the controls take 86 % of the window
-WIDE_CHART = (700, 250)  # a chart panel's chart in SVG units: ~1.2 px per unit there, its text ~12 px
+# A chart panel's width: at 1440 × 900 it and the controls take 77 % of the window, and the canvas keeps 336 px
+# (a notification of the page's, at the canvas's top left, then covers neither panel).
+CHART_PANEL_PX = 720
+WIDE_CHART = (560, 210)  # a chart panel's chart in SVG units: ~1.25 px per unit there, its text ~12.5 px
 CHART_PERIOD_S = 0.2  # while a run goes on, a chart (re-sent whole) is redrawn at most 5 times a second
 
 

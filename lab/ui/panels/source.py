@@ -8,8 +8,8 @@ import html
 
 import numpy as np
 
+from lab.charts.svg import number
 from lab.sources import SourceEntry, setting_changes
-from lab.ui.svg import number
 
 INLINE_ENTRIES = 8  # a vector up to this long is written out in the compact table; longer: its shape
 

@@ -4,8 +4,8 @@ import html
 
 import numpy as np
 
+from lab.charts import svg
 from lab.ui import scene as sc
-from lab.ui import svg
 from lab.ui.views.base import ORDER, View
 
 

@@ -4,9 +4,9 @@ import html
 
 import numpy as np
 
+from lab.charts import svg
 from lab.experiments.reference import swing_up_reference
 from lab.ui import scene as sc
-from lab.ui import svg
 from lab.ui.views.base import ORDER, AnimatedPlantView
 from lab.ui.views.html import action_swatches
 from lab.ui.views.lqr import STABLE, UNSTABLE, LQRPanel

@@ -9,9 +9,9 @@ import time
 
 import numpy as np
 
+from lab.charts import svg
 from lab.systems import PLANTS
 from lab.ui import scene as sc
-from lab.ui import svg
 from lab.ui.plots import chart_panel
 from lab.ui.views.html import rollout_rows, state_text
 from lab.ui.views.plant_scene import PlantScene

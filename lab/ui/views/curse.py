@@ -5,7 +5,7 @@ import html
 
 import numpy as np
 
-from lab.ui import svg
+from lab.charts import svg
 from lab.ui.plots import WIDE_CHART, Plot, Series, aligned
 from lab.ui.views.base import View
 

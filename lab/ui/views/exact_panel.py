@@ -5,7 +5,7 @@ import html
 
 import numpy as np
 
-from lab.ui import svg
+from lab.charts import svg
 from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
 
 ERROR_COLOR, BOUND_COLOR, RETURN_COLOR = "#d35400", "#555555", "#c0392b"

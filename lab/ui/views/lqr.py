@@ -8,7 +8,7 @@ from collections import deque
 
 import numpy as np
 
-from lab.ui import svg
+from lab.charts import svg
 from lab.ui.plots import Plot, Series
 from lab.ui.views.base import ORDER, SURFACE_PERIOD_S, View
 

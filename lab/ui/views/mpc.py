@@ -6,8 +6,8 @@ import html
 
 import numpy as np
 
+from lab.charts import svg
 from lab.colors import to_uint8, viridis
-from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
 from lab.ui.views.html import legend_html
 

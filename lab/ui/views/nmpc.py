@@ -6,7 +6,7 @@ import html
 
 import numpy as np
 
-from lab.ui import svg
+from lab.charts import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
 from lab.ui.views.plant_scene import PlantPose
 

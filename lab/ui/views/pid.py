@@ -6,9 +6,9 @@ import html
 
 import numpy as np
 
+from lab.charts import svg
 from lab.experiments.pid import LOOPS
 from lab.ui import scene as sc
-from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, View
 from lab.ui.views.plant_scene import PlantPose, SampleClock
 

@@ -6,10 +6,10 @@ import html
 
 import numpy as np
 
+from lab.charts import svg
 from lab.colors import to_uint8, viridis
 from lab.experiments.rl_mpc import LEARNED, rows_policy
 from lab.ui import scene as sc
-from lab.ui import svg
 from lab.ui.views.base import CAPTION_Y, ORDER, AnimatedPlantView
 from lab.ui.views.html import legend_html
 

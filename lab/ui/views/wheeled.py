@@ -8,6 +8,7 @@ import threading
 
 import numpy as np
 
+from lab.charts import svg
 from lab.experiments.wheeled import (
     CONDITIONS,
     CONTROLLERS,
@@ -17,7 +18,6 @@ from lab.experiments.wheeled import (
     curve_seeds,
     warm_optsf,
 )
-from lab.ui import svg
 from lab.ui.views.base import ORDER
 from lab.ui.views.online import NetworkView
 
