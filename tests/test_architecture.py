@@ -109,3 +109,14 @@ def test_the_cli_and_the_lesson_list_import_neither_the_page_nor_python_control(
              "print(sorted(m for m in ('viser', 'control', 'mujoco', 'rerun') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
     assert out.strip().splitlines()[-1] == "[]"
+
+
+def test_the_charts_and_the_reports_import_nothing_of_the_page():
+    """The charts (lab/charts) are drawn by the page and by the sweep's and the grader's reports: those import
+    no module of lab/ui (and so no viser), and the charts nothing of the lab but themselves."""
+    graph = import_graph()
+    for module in [m for m in graph if m.startswith(("lab.charts", "lab.sweep", "lab.grading"))]:
+        page = {m for m in reachable(graph, module) if m.startswith("lab.ui")}
+        assert not page, f"{module} imports {sorted(page)}"
+    assert all(m.startswith("lab.charts") for m in reachable(graph, "lab.charts.svg")), "the charts stand alone"
+    assert "lab.charts.svg" in reachable(graph, "lab.ui.plots") and "lab.charts.svg" in reachable(graph, "lab.sweep")
