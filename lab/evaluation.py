@@ -77,15 +77,21 @@ def evaluate_many(system, policy, reward, x0: np.ndarray, duration_s: float, gam
     return judge(t, x, u, r, gamma, goal, hold_s)
 
 
+def discounted_return(r: np.ndarray, gamma: float) -> np.ndarray:
+    """Σ_t γᵗ r_t along the last axis, the first reward undiscounted (t = 0): one rollout's (T,) or many (S, T),
+    each row summed on its own (a rollout's return does not depend on which others were rolled out with it)."""
+    return np.sum(r * gamma ** np.arange(r.shape[-1]), axis=-1)
+
+
 def judge(t: np.ndarray, x: np.ndarray, u: np.ndarray, r: np.ndarray, gamma: float, goal: GoalRegion,
           hold_s: float) -> list[Rollout]:
     """Rollouts (x (S, T+1, n), u (S, T, n_u), r (S, T) at times t) with their return, success and time to goal."""
-    discount = gamma ** np.arange(r.shape[1])
+    returns = discounted_return(r, gamma)
     out = []
-    for xs, us, rs in zip(x, u, r):
+    for xs, us, rs, ret in zip(x, u, r, returns):
         ttg = time_to_goal(t, goal.contains(xs))
         success = ttg is not None and ttg <= t[-1] - hold_s + 1e-9
-        out.append(Rollout(t, xs, us, rs, float(np.sum(discount * rs)), bool(success), ttg))
+        out.append(Rollout(t, xs, us, rs, float(ret), bool(success), ttg))
     return out
 
 
@@ -125,5 +131,4 @@ def batched_rewards(system, policy, reward, x0: np.ndarray, duration_s: float) -
 
 def batched_returns(system, policy, reward, x0: np.ndarray, duration_s: float, gamma: float) -> np.ndarray:
     """Discounted return Σ γᵗ r_t of the policy from each row of x0 (all starts stepped at once)."""
-    r = batched_rewards(system, policy, reward, x0, duration_s)
-    return r @ gamma ** np.arange(r.shape[1])
+    return discounted_return(batched_rewards(system, policy, reward, x0, duration_s), gamma)

@@ -1,6 +1,12 @@
 import numpy as np
 
-from lab.evaluation import GoalRegion, time_to_goal
+from lab.evaluation import GoalRegion, discounted_return, time_to_goal
+
+
+def test_the_discounted_return_leaves_the_first_reward_undiscounted():
+    """Σ γᵗ r_t: 1 + 0.5 · 2 + 0.25 · 3 = 2.75, for one rollout and row by row for several."""
+    assert discounted_return(np.array([1.0, 2.0, 3.0]), 0.5) == 2.75
+    np.testing.assert_allclose(discounted_return(np.array([[1.0, 2.0, 3.0], [0.0, 0.0, 4.0]]), 0.5), [2.75, 1.0])
 
 
 def test_time_to_goal_is_the_last_entry_into_the_region():
