@@ -1,4 +1,5 @@
-"""The `lab` command: contracts of DESIGN.md (exit codes, summary.json, params.npz)."""
+"""The `lab` command's contracts, as the README's "Running lessons headless" gives them (and the shared DESIGN.md the
+other tools rely on, outside this repository): exit codes, summary.json, params.npz."""
 
 import json
 import subprocess
