@@ -1,9 +1,13 @@
 """Bellman Lab: a teaching lab for approximate dynamic programming, RL and optimal control."""
 
-from pathlib import Path
+from lab.package import ASSETS_DIR, LESSONS_DIR, PACKAGE_DIR, __version__  # noqa: F401  (the package's own)
 
-__version__ = "0.1.0"
+API = ("run", "load_result", "plant", "Result")  # the lab from Python (lab/api.py), imported when first used
 
-PACKAGE_DIR = Path(__file__).resolve().parent
-LESSONS_DIR = PACKAGE_DIR / "lessons"  # NN-slug.toml + NN-slug.md, shipped as package data
-ASSETS_DIR = PACKAGE_DIR / "assets"  # mjcf/NAME.xml, one per plant the page animates
+
+def __getattr__(name: str):
+    if name in API:
+        from lab import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'lab' has no attribute {name!r}")

@@ -87,17 +87,14 @@ def cmd_run(args) -> int:
     import numpy as np
 
     from lab.algorithms.errors import AlgorithmError
+    from lab.api import configure
     from lab.config import parse_sets, reads
     from lab.files import OutputError, prepare_output, remove_if_empty
-    from lab.lessons import resolve
     from lab.runner import Interrupted, default_out_dir, run_lesson
 
     signals.check()
     overrides = parse_sets(args.set)
-    if args.seed is not None:
-        overrides["seed"] = args.seed
-    lesson = resolve(args.lesson)
-    config = lesson.experiment_config(overrides)
+    lesson, config = configure(args.lesson, overrides, args.seed)  # the Python API's (lab/api.py)
     out = prepare_output(args.out if args.out is not None else default_out_dir(lesson.id), force=args.force)
     try:
         with reads() as read:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lab import __version__, sources
+from lab import sources
 from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
 from lab.evaluation import Rollout
@@ -28,6 +28,7 @@ from lab.files import (
     strict_json,
     write_atomic,
 )
+from lab.package import __version__
 from lab.progress import Progress
 from lab.recording import CLOSE_TIMEOUT_S, FULL_DISK_CLOSE_S, RunRecorder
 from lab.signals import check as check_signals

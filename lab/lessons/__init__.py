@@ -12,7 +12,6 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from lab import LESSONS_DIR
 from lab.config import (
     ConfigError,
     ExperimentConfig,
@@ -21,6 +20,7 @@ from lab.config import (
     field_paths,
     make_config,
 )
+from lab.package import LESSONS_DIR
 from lab.sources import SourceEntry
 from lab.text import TextFileError, read_text_file
 

@@ -3,7 +3,7 @@
 import mujoco
 import numpy as np
 
-from lab import ASSETS_DIR
+from lab.package import ASSETS_DIR
 from lab.systems.base import Plant
 from lab.systems.integrators import wrap_angle
 
