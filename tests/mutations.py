@@ -92,8 +92,9 @@ def copy_of_project(into: Path) -> None:
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache")
     for part in ("lab", "tests", "benchmarks", "scripts", "docs"):
         shutil.copytree(ROOT / part, into / part, ignore=ignore)
-    for name in ("pyproject.toml", "README.md", "server.py"):
-        shutil.copy2(ROOT / name, into / name)
+    for path in ROOT.iterdir():  # the top's files: pyproject.toml, README.md, CONTRIBUTING.md, server.py, …
+        if path.is_file() and not path.name.startswith("."):
+            shutil.copy2(path, into / path.name)
 
 
 def plant(root: Path, m: Mutant) -> None:
