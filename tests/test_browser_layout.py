@@ -80,7 +80,12 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
             wait_until(lambda: page.evaluate(HIDDEN_CONTENT) == [], timeout=5, what="no panel hiding content")
         except AssertionError:
             raise AssertionError(f"{lesson.id}: a panel hides part of its content: {page.evaluate(HIDDEN_CONTENT)}")
-        assert framed_extent(session) >= 0.9, f"{lesson.id}: the scene leaves most of the canvas empty"
+        # the canvas resizes as the previous lesson's chart panel goes; the page frames it again on its report
+        try:
+            wait_until(lambda: framed_extent(session) >= 0.9, timeout=10, what="the scene framed")
+        except AssertionError:
+            raise AssertionError(f"{lesson.id}: the scene leaves most of the canvas empty "
+                                 f"({framed_extent(session):.3f} of the way to the edge)") from None
         small = {name: round(px, 1) for name, px in caption_heights_px(session, 900).items() if px < 12}
         assert not small, f"{lesson.id}: captions under 12 px tall: {small}"
         try:

@@ -48,6 +48,7 @@ DEBOUNCE_S = 0.3
 FRAME_S = 0.05
 MAX_NAME = 40
 WAITING_NOTICE_S = 0.25  # a run not started after this long: the page says it waits for a worker
+RESIZE_REFRAMED = 0.02  # a canvas whose aspect moved by this fraction is framed again
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
 
@@ -451,11 +452,12 @@ class Session:
         camera.up_direction = (0.0, 0.0, 1.0)
 
     def _camera_reported(self) -> None:
-        """The browser moved its camera: the first report, or a canvas resized by more than 10 %, is framed again
-        (an orbit or a zoom by the learner changes no aspect and is left alone)."""
+        """The browser moved its camera: the first report, or a canvas resized by more than 2 %, is framed again
+        (an orbit or a zoom by the learner changes no aspect and is left alone). A docked chart panel that comes or
+        goes resizes the canvas in steps; a coarser threshold left the last step unframed (0.895 of the way)."""
         if self.view is None:
             return
-        resized = abs(self.client.camera.aspect - self._framed_aspect) > 0.1 * self._framed_aspect
+        resized = abs(self.client.camera.aspect - self._framed_aspect) > RESIZE_REFRAMED * self._framed_aspect
         if self._reframe or resized:
             self._reframe = False
             self._frame_camera()
