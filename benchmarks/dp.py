@@ -33,8 +33,8 @@ import scipy.sparse as sp
 from timing import best_of
 
 from lab.algorithms import fuzzy_q_iteration, lspi
+from lab.algorithms.problem import Problem
 from lab.approximators import RBF, Grid, Interpolation
-from lab.problem import Problem
 from lab.systems import Pendulum
 
 QUOTED = {  # peers.md, measured on a machine of this kind

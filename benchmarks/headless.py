@@ -3,7 +3,7 @@
     python benchmarks/headless.py [LESSON ...]
 
 First the first lesson as a lone `lab run` in a fresh interpreter (numba not started: `lab.compiled.pays`), then
-numba is started as a worker starts it (`lab.worker.warm_up_compiled`) and every lesson runs in this process. Prints per
+numba is started as a worker starts it (`lab.compute.worker.warm_up_compiled`) and every lesson runs in this process. Prints per
 lesson: iterations, wall_time_s and its breakdown (summary.json's `timing`: start, algorithm,
 evaluation (the greedy rollouts, and a region of attraction where the lesson draws one), recording, writing),
 the time beyond the algorithm; then the run's snapshot iterates rolled out as a run does (together, compiled
@@ -23,10 +23,10 @@ from pathlib import Path
 
 from timing import best_of
 
+from lab.compute.worker import warm_up_compiled
 from lab.experiments import make_experiment
 from lab.lessons import resolve
-from lab.runner import _snapshot_iterates, run_lesson
-from lab.worker import warm_up_compiled
+from lab.runs.runner import _snapshot_iterates, run_lesson
 
 DEFAULT = ("pendulum-fuzzy-q-iteration", "pendulum-fitted-q-iteration", "pendulum-lspi", "acrobot-reward-design",
            "pendulum-lqr-balance", "aircraft-riccati")

@@ -15,7 +15,7 @@ import time
 
 from timing import best_of
 
-from lab.evaluation import final_states_inside
+from lab.algorithms.evaluation import final_states_inside
 from lab.experiments import LQRExperiment
 from lab.lessons import resolve
 

@@ -21,11 +21,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: one BLAS t
 import numpy as np  # noqa: E402
 
 from lab.algorithms import nfq, optsf  # noqa: E402
-from lab.config import make_config  # noqa: E402
-from lab.executor import LocalExecutor  # noqa: E402
+from lab.compute.executor import ExecutorJobs, LocalExecutor  # noqa: E402
 from lab.experiments import make_experiment  # noqa: E402
 from lab.experiments.wheeled import optimal_trajectories_on  # noqa: E402
 from lab.lessons import resolve  # noqa: E402
+from lab.spec.config import make_config  # noqa: E402
 
 
 def experiment(lesson_id: str, **overrides):
@@ -41,9 +41,9 @@ def bench_optsf(trajectories: int) -> None:
     serial = time.perf_counter() - t0
     ex = LocalExecutor()
     try:
-        optimal_trajectories_on(ex)(problem, exp.optsf_starts[:2], K, P)  # the workers started and warm
+        optimal_trajectories_on(ExecutorJobs(ex))(problem, exp.optsf_starts[:2], K, P)  # the workers started and warm
         t0 = time.perf_counter()
-        parallel_data = optimal_trajectories_on(ex)(problem, exp.optsf_starts, K, P)
+        parallel_data = optimal_trajectories_on(ExecutorJobs(ex))(problem, exp.optsf_starts, K, P)
         parallel = time.perf_counter() - t0
     finally:
         ex.close()

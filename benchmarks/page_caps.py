@@ -13,7 +13,7 @@ import tempfile
 
 from lab.compiled import rollouts  # noqa: F401  (numba loaded, as in a worker after its first run)
 from lab.lessons import resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 from lab.ui.limits import Limits
 
 ROWS = (("pendulum-fuzzy-q-iteration", [(41, 21), (201, 101), (201, 201), (223, 223), (301, 165)]),

@@ -17,8 +17,8 @@ import numpy as np
 from timing import rate
 
 from lab.algorithms import fuzzy_q_iteration
+from lab.algorithms.problem import Problem
 from lab.approximators import Grid, Interpolation
-from lab.problem import Problem
 from lab.sim import MujocoPlant
 from lab.systems import PLANTS
 

@@ -18,7 +18,7 @@ import json
 import os
 import sys
 
-from lab import signals
+from lab.common import signals
 
 
 class Parser(argparse.ArgumentParser):
@@ -88,17 +88,20 @@ def cmd_run(args) -> int:
 
     from lab.algorithms.errors import AlgorithmError
     from lab.api import configure
-    from lab.config import parse_sets, reads
-    from lab.files import OutputError, prepare_output, remove_if_empty
-    from lab.runner import Interrupted, default_out_dir, run_lesson
+    from lab.common.files import OutputError, prepare_output, remove_if_empty
+    from lab.compute.executor import ExecutorJobs
+    from lab.runs.runner import Interrupted, default_out_dir, run_lesson
+    from lab.spec.config import parse_sets, reads
 
     signals.check()
     overrides = parse_sets(args.set)
     lesson, config = configure(args.lesson, overrides, args.seed)  # the Python API's (lab/api.py)
     out = prepare_output(args.out if args.out is not None else default_out_dir(lesson.id), force=args.force)
+    jobs = ExecutorJobs()  # worker processes only for a lesson that spreads its preparation (the wheeled study)
     try:
         with reads() as read:
-            result = run_lesson(lesson.id, config, out, show_progress=not args.quiet, source=tuple(lesson.source))
+            result = run_lesson(lesson.id, config, out, show_progress=not args.quiet, source=tuple(lesson.source),
+                                jobs=jobs)
         _ran(args, lesson, overrides, read, result, out)
     except Interrupted as stop:
         s = stop.summary
@@ -124,6 +127,8 @@ def cmd_run(args) -> int:
         where = f" (change {key})" if key else ""
         print(f"lab: the algorithm stopped: {str(err).rstrip('.')}{where}; partial run in {out}", file=sys.stderr)
         return 1
+    finally:
+        jobs.close()
     return 0
 
 
@@ -144,9 +149,9 @@ def _ran(args, lesson, overrides: dict, read: set[str], result, out) -> None:
 def cmd_grade(args) -> int:
     from pathlib import Path
 
-    from lab.config import ConfigError
     from lab.grading.assignment import resolve_assignment
     from lab.grading.grade import grade
+    from lab.spec.config import ConfigError
 
     signals.check()
     assignment = resolve_assignment(args.assignment)
@@ -181,30 +186,21 @@ def cmd_assignments() -> int:
 
 
 def cmd_sweep(args) -> int:
-    import time
-    from pathlib import Path
-
-    from lab.config import ConfigError
-    from lab.files import BadOutput
+    from lab.api import sweep, sweep_folder
+    from lab.compute.sweep import parse_sweep
     from lab.lessons import resolve
-    from lab.sweep import parse_sweep, run_sweep
 
     signals.check()
     lesson = resolve(args.lesson)
     axes = parse_sweep(args.set)
-    base = {} if args.seed is None else {"seed": args.seed}
-    out = Path(args.out) if args.out else Path("runs") / f"{time.strftime('%Y%m%d-%H%M%S')}-{lesson.id}-sweep"
-    if out.exists() and not out.is_dir():
-        raise BadOutput(f"--out: {out} is a file, not a folder")
-    if out.exists() and any(out.iterdir()) and not args.force:
-        raise ConfigError(f"--out: {out} already holds files; pass --force to write into it")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError(f"--workers: at least 1 (got {args.workers})")
-    try:
-        rows = run_sweep(lesson, axes, base, out, args.workers, show_progress=not args.quiet, executor=args.executor)
+    out = sweep_folder(lesson.id, args.out, args.force)  # checked here, so that an interruption can name it
+    try:  # the Python API's (lab/api.py)
+        done = sweep(lesson.id, axes, seed=args.seed, out=out, force=True, workers=args.workers,
+                     progress=not args.quiet, executor=args.executor)
     except KeyboardInterrupt as stop:
         print(f"lab: sweep interrupted; the runs so far are in {out}", file=sys.stderr)
         return signals.exit_code(stop)
+    rows = done.rows
     if not args.quiet:
         keys = list(axes)
         for r in rows:
@@ -214,7 +210,7 @@ def cmd_sweep(args) -> int:
             print(f"{settings:40s} return {shown:>10}  success {r.get('success')}  "
                   f"iterations {r.get('iterations')}{'  stopped: ' + r['stopped'] if r.get('stopped') else ''}")
         print(f"table: {out / 'sweep.csv'}\nplot:  {out / 'sweep.svg'}")
-    failed = [r for r in rows if r.get("iterations") is None]
+    failed = done.failed
     if failed:  # said even with --quiet: the exit code alone would not say which
         print(f"lab: {len(failed)} of {len(rows)} runs did not run (first: {failed[0].get('stopped') or 'no reason'}); "
               f"see the stopped column of {out / 'sweep.csv'}", file=sys.stderr)
@@ -229,8 +225,8 @@ def cmd_view(args) -> int:
     import time
     from pathlib import Path
 
-    from lab.config import ConfigError
-    from lab.recording import web_viewer
+    from lab.runs.recording import web_viewer
+    from lab.spec.config import ConfigError
 
     path = Path(args.run)
     rrd = path / "run.rrd" if path.is_dir() else path
@@ -309,9 +305,9 @@ def _stopped_or_done(argv: list[str] | None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
-    from lab.config import ConfigError
-    from lab.executor import ExecutorUnavailable
-    from lab.files import BadOutput, OutputError
+    from lab.common.files import BadOutput, OutputError
+    from lab.compute.executor import ExecutorUnavailable
+    from lab.spec.config import ConfigError
 
     try:
         if args.command == "serve":

@@ -41,7 +41,7 @@ def rng():
 
 @pytest.fixture(scope="session", autouse=True)
 def reference_cache(tmp_path_factory):
-    """The exact references (lab/exact.py) the suite computes go to one folder of its own, shared by every test
+    """The exact references (lab/experiments/exact.py) the suite computes go to one folder of its own, shared by every test
     and every process the tests start, never to the user's ~/.cache."""
     folder = tmp_path_factory.mktemp("reference-cache")
     os.environ["BELLMAN_LAB_CACHE"] = str(folder)
@@ -113,7 +113,7 @@ def lab_tab(tmp_path_factory, browser, width: int, height: int):
     """own_tab's server and tab, in a window of width × height."""
     from browser import free_port, readout, wait_until
 
-    from lab.executor import LocalExecutor
+    from lab.compute.executor import LocalExecutor
     from lab.ui.app import LabApp
 
     app = LabApp(port=free_port(), runs_dir=tmp_path_factory.mktemp("runs"), animate=False,

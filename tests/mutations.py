@@ -77,7 +77,7 @@ MUTANTS = [
            ("tests/test_kernels.py", "tests/test_compiled.py")),
     Mutant("ε-greedy exploits the worst action", "lab/algorithms/online.py", "    return int(np.argmax(q))\n",
            "    return int(np.argmin(q))\n", ("tests/test_kernels.py", "tests/test_online.py")),
-    Mutant("a rollout's return discounts from γ¹ instead of γ⁰", "lab/evaluation.py",
+    Mutant("a rollout's return discounts from γ¹ instead of γ⁰", "lab/algorithms/evaluation.py",
            "r * gamma ** np.arange(r.shape[-1])", "r * gamma ** (np.arange(r.shape[-1]) + 1)",
            ("tests/test_evaluation.py",)),
     Mutant("the rubric's time-to-goal check accepts a later arrival", "lab/grading/rubric.py",

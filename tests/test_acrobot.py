@@ -30,7 +30,7 @@ def test_lqr_balances_the_mujoco_acrobot_from_small_deviations_and_saturation_bo
 
 
 def design_outcome(tmp_path, **overrides):
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     lesson = resolve("acrobot-reward-design")
     config = lesson.experiment_config(overrides)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import lab
-from lab.config import ConfigError
+from lab.spec.config import ConfigError
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 
@@ -23,10 +23,24 @@ def test_the_readmes_example_runs_and_says_what_its_comments_say(tmp_path, monke
     namespace: dict = {}
     exec(compile(readme_example(), "README.md", "exec"), namespace)
     r = namespace["r"]
-    first, second = capsys.readouterr().out.splitlines()[:2]
+    first, second, lessons, sweep, shapes = capsys.readouterr().out.splitlines()[:5]
     assert first.startswith("True 148 -493.48") and r.converged and r.iterations == 148
     assert second.startswith("(231, 5)") and str(r.recording) == "runs/py-demo/run.rrd"
     assert namespace["pendulum"].name == "pendulum"
+    assert lessons == "27 cleaning-robot-q-iteration"
+    assert sweep.startswith("[1.25, 4.05") and sweep.endswith("runs/py-sweep/sweep.svg")
+    assert shapes == "[(6, 2), (6, 2)]"
+    s = namespace["s"]
+    assert [row["gamma"] for row in s.rows] == [0.5, 0.9] and (tmp_path / "runs/py-sweep/sweep.csv").exists()
+    alone = lab.run("cleaning-robot-q-iteration", gamma=0.9, out=tmp_path / "alone")  # a swept run is lab.run's
+    np.testing.assert_array_equal(s.results[1].theta, alone.theta)
+
+
+def test_the_lessons_package_called_lists_the_lessons_as_lab_lessons_says():
+    import lab.lessons
+
+    assert [lesson.id for lesson in lab.lessons()] == [lesson.id for lesson in lab.lessons.all_lessons()]
+    assert lab.lessons.resolve("pendulum-lspi").id == "pendulum-lspi"  # still the package
 
 
 def test_a_result_is_the_runs_files_and_the_settings_spellings_agree(tmp_path):
@@ -45,3 +59,5 @@ def test_a_bad_setting_or_plant_is_refused_in_words():
         lab.run("pendulum-fuzzy-q-iteration", gamma=2.0)
     with pytest.raises(ValueError, match=r"no plant 'pendulm'; the plants: .*pendulum"):
         lab.plant("pendulm")
+    with pytest.raises(ConfigError, match=r"gamma.*\(in the combination gamma=2\)"):
+        lab.sweep("cleaning-robot-q-iteration", {"gamma": [0.5, 2]})

@@ -1,7 +1,9 @@
-"""The code's layers: no import cycle in lab/, the bottom layers import no UI, recording or simulator."""
+"""The code's layers: no import cycle in lab/, every package a layer that imports only the layers below it."""
 
 import ast
 from pathlib import Path
+
+import pytest
 
 import lab
 
@@ -68,7 +70,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 def test_the_import_graph_of_lab_has_no_cycle():
     graph = import_graph()
-    assert len(graph) > 50 and "lab.registry" in graph["lab.config"]  # the graph was read
+    assert len(graph) > 50 and "lab.spec.registry" in graph["lab.spec.config"]  # the graph was read
     assert cycles(graph) == []
 
 
@@ -85,18 +87,72 @@ def reachable(graph, start: str) -> set[str]:
     return seen
 
 
-def test_plants_bases_and_algorithms_import_no_ui_recording_or_simulator():
+# The layers, bottom first: a module imports only modules of its own layer or of the layers below. A module belongs
+# to the layer of its longest prefix here (the update rules sit below the kernels that compile them); the entry
+# layer holds modules by their exact names.
+LAYERS: list[tuple[str, tuple[str, ...]]] = [
+    ("common", ("lab.package", "lab.common")),
+    ("charts", ("lab.charts",)),
+    ("plants", ("lab.systems",)),
+    ("bases", ("lab.approximators",)),
+    ("update rules", ("lab.algorithms.update_rules",)),
+    ("compiled", ("lab.compiled",)),
+    ("algorithms", ("lab.algorithms",)),
+    ("spec", ("lab.spec", "lab.lessons")),
+    ("simulator", ("lab.sim",)),
+    ("experiments", ("lab.experiments",)),
+    ("runs", ("lab.runs",)),
+    ("compute", ("lab.compute",)),
+    ("grading", ("lab.grading", "lab.assignments")),
+    ("page", ("lab.ui",)),
+]
+ENTRY = {"lab", "lab.api", "lab.__main__", "lab.envs"}
+
+
+def layer_of(module: str) -> int:
+    """The index of the module's layer in LAYERS (len(LAYERS) for the entry points); KeyError if it has none."""
+    if module in ENTRY:
+        return len(LAYERS)
+    found = [(len(p), i) for i, (_, prefixes) in enumerate(LAYERS) for p in prefixes
+             if module == p or module.startswith(p + ".")]
+    if not found:
+        raise KeyError(f"{module} is in no layer of tests/test_architecture.py")
+    return max(found)[1]
+
+
+def arrows_up(graph: dict[str, set[str]]) -> list[str]:
+    """Every import from a layer to a layer above it, as 'a (layer) -> b (layer)'."""
+    name = lambda i: LAYERS[i][0] if i < len(LAYERS) else "entry"  # noqa: E731
+    return sorted(f"{a} ({name(layer_of(a))}) -> {b} ({name(layer_of(b))})"
+                  for a, edges in graph.items() for b in edges if layer_of(b) > layer_of(a))
+
+
+def test_every_module_is_in_a_layer_and_imports_only_its_layer_and_those_below():
     graph = import_graph()
-    bottom = [m for m in graph if m.startswith(("lab.systems", "lab.approximators", "lab.algorithms"))]
-    for module in bottom:
-        above = {m for m in reachable(graph, module) if m.startswith(("lab.ui", "lab.recording", "lab.sim",
-                                                                       "lab.runner", "lab.experiments"))}
-        assert not above, f"{module} imports {sorted(above)}"
+    assert {m for m in graph if m.count(".") == 1 and (PACKAGE / f"{m.split('.')[1]}.py").exists()} == \
+        {"lab.package", "lab.api", "lab.__main__", "lab.envs"}, "the top of lab/ holds the entry points only"
+    for module in graph:
+        layer_of(module)
+    assert arrows_up(graph) == []
+
+
+def test_an_arrow_up_is_found():
+    """The check can fail: an algorithm importing the page, and the experiments importing the executor (the
+    arrow issue 32 found in lab/experiments/wheeled.py), are reported."""
+    graph = {**import_graph()}
+    graph["lab.algorithms.lqr"] = graph["lab.algorithms.lqr"] | {"lab.ui.session"}
+    graph["lab.experiments.wheeled"] = graph["lab.experiments.wheeled"] | {"lab.compute.executor"}
+    assert arrows_up(graph) == [
+        "lab.algorithms.lqr (algorithms) -> lab.ui.session (page)",
+        "lab.experiments.wheeled (experiments) -> lab.compute.executor (compute)"]
+    assert layer_of("lab.algorithms.update_rules") < layer_of("lab.compiled.online") < layer_of("lab.algorithms.lqr")
+    with pytest.raises(KeyError, match="in no layer"):
+        layer_of("lab.somewhere_new")
 
 
 def test_a_headless_run_does_not_import_the_page():
     graph = import_graph()
-    assert not {m for m in reachable(graph, "lab.runner") if m.startswith("lab.ui")}
+    assert not {m for m in reachable(graph, "lab.runs.runner") if m.startswith("lab.ui")}
 
 
 def test_the_cli_and_the_lesson_list_import_neither_the_page_nor_python_control():
@@ -115,8 +171,8 @@ def test_the_charts_and_the_reports_import_nothing_of_the_page():
     """The charts (lab/charts) are drawn by the page and by the sweep's and the grader's reports: those import
     no module of lab/ui (and so no viser), and the charts nothing of the lab but themselves."""
     graph = import_graph()
-    for module in [m for m in graph if m.startswith(("lab.charts", "lab.sweep", "lab.grading"))]:
+    for module in [m for m in graph if m.startswith(("lab.charts", "lab.compute.sweep", "lab.grading"))]:
         page = {m for m in reachable(graph, module) if m.startswith("lab.ui")}
         assert not page, f"{module} imports {sorted(page)}"
     assert all(m.startswith("lab.charts") for m in reachable(graph, "lab.charts.svg")), "the charts stand alone"
-    assert "lab.charts.svg" in reachable(graph, "lab.ui.plots") and "lab.charts.svg" in reachable(graph, "lab.sweep")
+    assert "lab.charts.svg" in reachable(graph, "lab.ui.plots") and "lab.charts.svg" in reachable(graph, "lab.compute.sweep")

@@ -16,8 +16,8 @@ from browser import (
     wait_until,
 )
 
-from lab.executor import LocalExecutor
-from lab.recording import read_recording
+from lab.compute.executor import LocalExecutor
+from lab.runs.recording import read_recording
 from lab.ui.app import LabApp
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
@@ -239,7 +239,7 @@ def test_the_exact_reference_shows_the_error_against_its_bound_and_where_the_pol
 def test_the_timeline_recalls_a_recorded_snapshot_and_a_pinned_run_is_drawn_beside_the_next(app, open_tab):
     from test_page_pictures import missing_series
 
-    from lab.recording import read_tensors
+    from lab.runs.recording import read_tensors
     from lab.ui.plots import PINNED_COLOR
     from lab.ui.views.state_space import PINNED_SURFACE
 

@@ -19,8 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from lab.__main__ import main
-from lab.config import field_paths
-from lab.recording import read_recording
+from lab.runs.recording import read_recording
+from lab.spec.config import field_paths
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -44,7 +44,7 @@ def complete_run(out: Path) -> dict:
 
 # -- random values of every kind for every key ---------------------------------------------------------
 
-# Keys that size the work stay where the run is quick: the run budget (lab/budget.py) bounds them at
+# Keys that size the work stay where the run is quick: the run budget (lab/spec/budget.py) bounds them at
 # 30 minutes, which is no time for a property test; their validation is exercised separately below.
 WORK_KEYS = {"algorithm.max_iter"}
 KEYS = sorted(set(field_paths()) - WORK_KEYS)
@@ -90,9 +90,9 @@ def test_any_value_for_any_key_gives_a_run_or_one_line(tmp_path_factory, capfd, 
 @settings(max_examples=80, deadline=None, derandomize=True)
 @given(key=st.sampled_from(sorted(field_paths())), value=values)
 def test_validation_accepts_only_runs_within_the_budget(key, value):
-    from lab import budget, registry
-    from lab.config import ConfigError
     from lab.lessons import resolve
+    from lab.spec import budget, registry
+    from lab.spec.config import ConfigError
 
     lesson = resolve("pendulum-fuzzy-q-iteration")
     try:
@@ -145,7 +145,7 @@ def test_an_existing_run_is_kept_unless_forced(tmp_path, capfd):
 
 
 def test_a_diverged_return_is_written_as_null_not_nan(tmp_path):
-    from lab.files import strict_json
+    from lab.common.files import strict_json
 
     text = strict_json({"return": float("-inf"), "values": np.array([1.0, np.nan]), "k": np.int64(3)})
     assert json.loads(text, parse_constant=lambda t: pytest.fail(t)) == {"return": None, "values": [1.0, None],
@@ -239,9 +239,9 @@ def test_a_disk_that_fills_during_the_run_leaves_no_corrupt_files(small_disk):
     """Another program leaves the disk a few MiB: the next step stops the run (below the 8 MiB reserve), while its
     files still fit. (Filled to the last byte, rerun 0.41's file writer dies and its SDK then waits for ever in
     every later recording of the process: the reserve keeps the writer clear of that.)"""
-    from lab.files import OutputError
+    from lab.common.files import OutputError
     from lab.lessons import resolve
-    from lab.runner import Run
+    from lab.runs.runner import Run
 
     config = resolve("pendulum-fuzzy-q-iteration").experiment_config({"approximator.grid": [101, 51]})
     run = Run("pendulum-fuzzy-q-iteration", config, small_disk / "run")
@@ -320,11 +320,11 @@ def test_a_sweep_whose_runs_have_no_return_prints_its_table(tmp_path, capfd):
 
 
 def test_a_sweep_with_a_run_that_could_not_run_says_so_even_quietly(tmp_path, capfd, monkeypatch):
-    import lab.sweep
+    import lab.compute.sweep
 
     rows = [{"samples": 5, "iterations": 30, "return": -1.0}, {"samples": 6, "iterations": None, "return": None,
                                                                 "stopped": "the worker died"}]
-    monkeypatch.setattr(lab.sweep, "run_sweep", lambda *args, **kwargs: rows)
+    monkeypatch.setattr(lab.compute.sweep, "run_sweep", lambda *args, **kwargs: rows)
     assert main(["sweep", "pendulum-lspi", "--set", "samples=5,6", "--out", str(tmp_path / "s"), "--quiet"]) == 1
     captured = capfd.readouterr()
     assert captured.out == "" and captured.err.count("\n") == 1, captured

@@ -1,4 +1,4 @@
-"""Runs on a real Dask cluster (lab/cluster.py): a scheduler and two workers, each its own process, as
+"""Runs on a real Dask cluster (lab/compute/cluster.py): a scheduler and two workers, each its own process, as
 `dask scheduler` and `dask worker` start them. A run computes the same answer there as here, is paced, cancelled
 and ends with a Failure when its worker dies; a page's runs compute on it; `lab sweep --executor` uses it."""
 
@@ -18,10 +18,10 @@ from browser import free_port, wait_until  # noqa: E402
 from student import Student  # noqa: E402
 from test_executor import LONG, Watch  # noqa: E402
 
-from lab.cluster import DaskExecutor  # noqa: E402
-from lab.executor import ExecutorUnavailable, Failure  # noqa: E402
+from lab.compute.cluster import DaskExecutor  # noqa: E402
+from lab.compute.executor import ExecutorUnavailable, Failure  # noqa: E402
 from lab.lessons import resolve  # noqa: E402
-from lab.runner import run_lesson  # noqa: E402
+from lab.runs.runner import run_lesson  # noqa: E402
 
 pytestmark = pytest.mark.slow
 

@@ -10,10 +10,10 @@ import pytest
 
 from lab.algorithms import fuzzy_q_iteration, q_iteration
 from lab.algorithms.plugins import replaced
+from lab.algorithms.problem import Problem
 from lab.approximators import Grid, Interpolation
 from lab.lessons import resolve
-from lab.problem import Problem
-from lab.runner import Run
+from lab.runs.runner import Run
 from lab.systems import Acrobot, Pendulum
 
 ACTIONS5 = np.array([[-3.0], [-1.0], [0.0], [1.0], [3.0]])
@@ -125,7 +125,7 @@ import numpy as np
 from lab.algorithms import q_iteration
 from lab.compiled import STARTUP_S
 from lab.lessons import resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 run = run_lesson("pendulum-fuzzy-q-iteration", resolve("pendulum-fuzzy-q-iteration").experiment_config({}),
                  sys.argv[1], show_progress=False)
 print(run.summary["iterations"], "numba" in sys.modules)

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from lab import registry, systems
+from lab import systems
 from lab.lessons import load
+from lab.spec import registry
 from lab.ui.panels.controls import LABELS
 
 GUIDE = Path(__file__).resolve().parent.parent / "CONTRIBUTING.md"

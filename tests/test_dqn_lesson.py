@@ -4,9 +4,9 @@ five runs are jobs on the lab's own executor (two worker processes)."""
 
 import pytest
 
-from lab.executor import LocalExecutor, map_jobs
+from lab.compute.executor import LocalExecutor, map_jobs
 from lab.lessons import resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 
 pytestmark = pytest.mark.slow
 LESSON = "cartpole-dqn"

@@ -9,11 +9,11 @@ import pytest
 
 from lab.algorithms import lqr
 from lab.algorithms.energy_swing_up import EnergySwingUp, sampled_linearization
-from lab.config import ConfigError
 from lab.experiments import SwingUpExperiment
 from lab.lessons import Control, resolve
-from lab.recording import read_recording
+from lab.runs.recording import read_recording
 from lab.sim import MujocoPlant
+from lab.spec.config import ConfigError
 from lab.systems import Acrobot
 
 
@@ -88,7 +88,7 @@ def test_with_the_learners_motor_it_touches_the_line_but_cannot_hold_it(tmp_path
     """|τ| ≤ 1 N m (the reference's): the energy law still pumps the tip above the line, about 17 % of the
     time as the learned policies do, but the LQR never keeps it, since its catch region is a hundredth of a
     radian wide (test_acrobot)."""
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     lesson = resolve("acrobot-reward-design")
     config = lesson.experiment_config({"algorithm.name": "energy_swing_up", "swing_up.max_torque": 1.0})

@@ -1,6 +1,6 @@
 import numpy as np
 
-from lab.evaluation import GoalRegion, discounted_return, time_to_goal
+from lab.algorithms.evaluation import GoalRegion, discounted_return, time_to_goal
 
 
 def test_the_discounted_return_leaves_the_first_reward_undiscounted():

@@ -6,11 +6,10 @@ import numpy as np
 import pytest
 from test_recording import scalar_column
 
-from lab import cache, exact
-from lab.experiments import QExperiment
+from lab.experiments import QExperiment, cache, exact
 from lab.lessons import resolve
-from lab.recording import read_recording
-from lab.runner import run_lesson
+from lab.runs.recording import read_recording
+from lab.runs.runner import run_lesson
 
 LESSON = "pendulum-fuzzy-q-iteration"
 
@@ -129,7 +128,7 @@ def test_lspi_reports_the_api_bound_and_q_learning_none(tmp_path):
 
 
 def test_the_reference_is_refused_where_there_is_no_q_star_to_compare(tmp_path):
-    from lab.config import ConfigError
+    from lab.spec.config import ConfigError
 
     for lesson in ("aircraft-riccati", "pendulum-actor-critic", "cartpole-lqr-balance"):
         with pytest.raises((ConfigError, ValueError), match="evaluation.reference"):

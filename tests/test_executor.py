@@ -1,4 +1,4 @@
-"""Runs in worker processes (lab/executor.py, lab/worker.py): parallel, fair, cancellable, paced, and robust to a
+"""Runs in worker processes (lab/compute/executor.py, lab/compute/worker.py): parallel, fair, cancellable, paced, and robust to a
 worker that dies. Times are bounds measured in the test's own run, never speed-ups."""
 
 import os
@@ -9,9 +9,9 @@ import time
 import numpy as np
 import pytest
 
-from lab.executor import Batch, Failure, Finished, LocalExecutor, RunRequest
+from lab.compute.executor import Batch, Failure, Finished, LocalExecutor, RunRequest
 from lab.lessons import resolve
-from lab.recording import read_recording
+from lab.runs.recording import read_recording
 
 pytestmark = pytest.mark.slow
 
@@ -217,3 +217,27 @@ def test_a_tab_waiting_for_its_worker_says_so(tmp_path):
         for st in students:
             st.close()
         app.stop()
+
+
+def test_an_experiments_jobs_run_on_the_workers_in_order_and_lab_runs_own_pool_is_closed(pool):
+    """ExecutorJobs, what an experiment's `prepare` is given (lab/experiments/base.py: Jobs): the calls in order
+    on the workers, as serial_jobs makes them here; on the page's executor it leaves the workers running; on its
+    own (`lab run`) it starts workers at the first call only and stops them on close()."""
+    import math
+
+    from lab.compute.executor import ExecutorJobs
+    from lab.experiments.base import serial_jobs
+
+    args = [(float(i),) for i in range(5)]
+    on_page = ExecutorJobs(pool)
+    assert on_page.size == 2 and on_page(math.sqrt, args, 60) == serial_jobs(math.sqrt, args) == [i ** 0.5 for i in
+                                                                                                    range(5)]
+    on_page.close()
+    assert all(w.process.poll() is None for w in pool.workers), "the page's workers are not the jobs' to stop"
+    own = ExecutorJobs()
+    assert own._executor is None, "no worker before the first job"
+    pids = own(os.getpid, [()] * 3, 60)
+    started = own._executor
+    assert os.getpid() not in pids and set(pids) <= {w.process.pid for w in started.workers}
+    own.close()
+    assert all(w.process.poll() is not None for w in started.workers)

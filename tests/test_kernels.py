@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 
 from lab.algorithms import fitted_q_iteration, lspi, td_control
+from lab.algorithms.evaluation import GoalRegion, evaluate, time_to_goal
 from lab.algorithms.online import Environment, Schedule
+from lab.algorithms.problem import Problem, Transitions
 from lab.algorithms.reinforce import score_function_gradient
 from lab.approximators import Grid, Tabular
-from lab.evaluation import GoalRegion, evaluate, time_to_goal
-from lab.problem import Problem, Transitions
 
 
 class ScriptedRng:

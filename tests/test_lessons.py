@@ -3,7 +3,7 @@
 import pytest
 
 from lab.lessons import all_lessons
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 
 LESSONS = all_lessons()
 

@@ -8,7 +8,7 @@ import pytest
 from browser import free_port, wait_until
 from student import Student
 
-from lab.recording import read_recording
+from lab.runs.recording import read_recording
 from lab.ui.app import LabApp
 from lab.ui.limits import Limits
 

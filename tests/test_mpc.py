@@ -103,7 +103,7 @@ def test_warm_starting_cuts_osqp_iterations():
 
 def test_the_lesson_writes_the_mpc_block_and_its_comparison(tmp_path):
     from lab.lessons import resolve
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     lesson = "double-integrator-mpc-vs-lqr"
     short = run_lesson(lesson, resolve(lesson).experiment_config({"mpc.horizon": 2, "mpc.terminal": "none"}),

@@ -1,5 +1,5 @@
 from lab.lessons import all_lessons
-from lab.narrative import to_html
+from lab.ui.narrative import to_html
 
 
 def test_formulas_become_mathml_and_markdown_becomes_html():

@@ -132,7 +132,7 @@ def _refuse(v):
 
 
 def test_map_jobs_returns_results_in_order_and_raises_a_jobs_error():
-    from lab.executor import LocalExecutor, map_jobs
+    from lab.compute.executor import LocalExecutor, map_jobs
 
     ex = LocalExecutor(2)
     try:

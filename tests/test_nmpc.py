@@ -73,7 +73,7 @@ def test_warm_starting_saves_ipopt_iterations():
 
 
 def run(tmp_path, **overrides):
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     lesson = resolve(LESSON)
     config = lesson.experiment_config({f"nmpc.{k}": v for k, v in overrides.items()})

@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 from lab.approximators import Grid, Interpolation, TileCoding
-from lab.config import ConfigError
 from lab.experiments import QExperiment
 from lab.lessons import resolve
-from lab.recording import read_recording
-from lab.runner import run_lesson
+from lab.runs.recording import read_recording
+from lab.runs.runner import run_lesson
+from lab.spec.config import ConfigError
 from lab.systems import Pendulum
 
 QL = resolve("pendulum-q-learning")

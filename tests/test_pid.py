@@ -87,7 +87,7 @@ def test_step_metrics_of_a_known_response():
 
 
 def test_the_lesson_writes_the_pid_block(tmp_path):
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     summary = run_lesson(LESSON, resolve(LESSON).experiment_config(), tmp_path, show_progress=False).summary
     rows = {r["controller"]: r for r in summary["pid"]["rows"]}

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from lab.config import make_config
 from lab.experiments import LQRExperiment
 from lab.sim import MujocoPlant
+from lab.spec.config import make_config
 
 HOVER = {"system": "planar_quadrotor", "gamma": 1.0, "algorithm": {"name": "lqr"},
          "reward": {"q": [10.0, 10.0, 1.0, 1.0, 1.0, 0.1], "r": 1000.0},

@@ -11,10 +11,10 @@ import time
 import numpy as np
 import pytest
 
-from lab.colors import action_colors, to_uint8
+from lab.common.colors import action_colors, to_uint8
 from lab.lessons import resolve
-from lab.recording import SWATCH_PX, read_blueprint, read_recording
-from lab.runner import run_lesson
+from lab.runs.recording import SWATCH_PX, read_blueprint, read_recording
+from lab.runs.runner import run_lesson
 
 
 def scalar_column(batches, timeline="iteration"):
@@ -183,8 +183,8 @@ def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
     """Each kind of default blueprint keeps one stream (2 native threads) for the life of a server: bounded."""
     from lab.experiments import make_experiment
     from lab.lessons import all_lessons
-    from lab.recording import blueprint_kind
-    from lab.runner import rollout_signals
+    from lab.runs.recording import blueprint_kind
+    from lab.runs.runner import rollout_signals
 
     kinds = set()
     for lesson in all_lessons():
@@ -200,8 +200,8 @@ def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
 def test_only_a_pages_run_keeps_its_snapshots_and_records_their_theta(tmp_path):
     """A headless run has no timeline: no θ per snapshot (a grading run would pay for it); a page's run keeps them
     and the recording holds each one's θ, as the page recalls it."""
-    from lab.recording import read_tensors
-    from lab.runner import Run
+    from lab.runs.recording import read_tensors
+    from lab.runs.runner import Run
 
     config = resolve("pendulum-fuzzy-q-iteration").experiment_config({"gamma": 0.9, "approximator.grid": [21, 11]})
     run_lesson("pendulum-fuzzy-q-iteration", config, tmp_path / "cli", show_progress=False)

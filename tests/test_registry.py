@@ -10,12 +10,13 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from lab import registry, systems
+from lab import systems
 from lab.algorithms.iterate import Iterate
-from lab.config import ConfigError, choices, make_config
 from lab.experiments import EXPERIMENTS
 from lab.lessons import all_lessons, load, resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
+from lab.spec import registry
+from lab.spec.config import ConfigError, choices, make_config
 from lab.systems.base import Plant
 
 

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from lab.retention import KEPT, MB, RunStore
+from lab.ui.retention import KEPT, MB, RunStore
 
 
 def make_run(root, session: str, name: str, size: int, age_s: float):

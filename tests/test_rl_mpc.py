@@ -78,7 +78,7 @@ def test_the_sparse_reward_and_returns():
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     lesson, out = resolve(LESSON), tmp_path_factory.mktemp("rl_mpc")
     first = run_lesson(lesson.id, lesson.experiment_config(), out / "a", show_progress=False).summary

@@ -135,7 +135,7 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
 
 def test_fifty_headless_runs_in_one_process_leave_threads_and_files_flat(tmp_path):
     from lab.lessons import resolve
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     short = {  # one lesson of each recording layout and timeline, each run a fraction of a second
         "pendulum-fuzzy-q-iteration": {"algorithm.max_iter": 3, "evaluation.duration_s": 0.2},

@@ -1,4 +1,4 @@
-"""The course material's published numbers beside the lab's (lab/sources.py): each lesson's [[source]] entries
+"""The course material's published numbers beside the lab's (lab/spec/sources.py): each lesson's [[source]] entries
 are held against a real run of the lesson, and the comparison's machinery is checked on small summaries."""
 
 import json
@@ -6,11 +6,11 @@ import json
 import numpy as np
 import pytest
 
-from lab.config import ConfigError
 from lab.lessons import all_lessons, resolve
-from lab.runner import run_lesson
-from lab.sources import SourceEntry, compare, difference
-from lab.sources import resolve as resolve_path
+from lab.runs.runner import run_lesson
+from lab.spec.config import ConfigError
+from lab.spec.sources import SourceEntry, compare, difference
+from lab.spec.sources import resolve as resolve_path
 from lab.systems.scalar import Scalar
 from lab.ui.panels import source as panel
 

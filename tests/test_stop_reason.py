@@ -6,7 +6,7 @@ import numpy as np
 from lab.algorithms.iterate import Iterate
 from lab.experiments import make_experiment
 from lab.lessons import resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 
 
 def stopped_by(lesson: str, tmp_path, **overrides) -> dict:

@@ -7,7 +7,7 @@ import pytest
 
 from lab.algorithms import grid_cost
 from lab.lessons import resolve
-from lab.runner import run_lesson
+from lab.runs.runner import run_lesson
 from lab.systems import PLANTS
 
 

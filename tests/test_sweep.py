@@ -7,9 +7,9 @@ import sys
 
 import pytest
 
+from lab.compute.sweep import split_values
 from lab.lessons import resolve
-from lab.runner import run_lesson
-from lab.sweep import split_values
+from lab.runs.runner import run_lesson
 
 pytestmark = pytest.mark.slow
 

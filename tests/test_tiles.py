@@ -47,7 +47,7 @@ def test_bad_sizes_are_refused():
 
 def test_lspi_with_tile_coding_swings_the_pendulum_up(tmp_path):
     from lab.lessons import resolve
-    from lab.runner import run_lesson
+    from lab.runs.runner import run_lesson
 
     config = resolve("pendulum-lspi").experiment_config(
         {"approximator.type": "tiles", "approximator.grid": [8, 8], "approximator.tilings": 8})

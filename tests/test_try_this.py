@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from conftest import run_to_end
 
-from lab.config import field_paths
 from lab.experiments import make_experiment
 from lab.grading.assignment import all_assignments
 from lab.lessons import all_lessons, resolve
+from lab.spec.config import field_paths
 
 FUZZY = "pendulum-fuzzy-q-iteration"
 

@@ -15,8 +15,8 @@ from browser import CHROMIUM_FLAGS, chromium_path, free_port, wait_until
 from PIL import Image
 
 from lab.lessons import resolve
-from lab.recording import SIGNAL_COLORS
-from lab.runner import run_lesson
+from lab.runs.recording import SIGNAL_COLORS
+from lab.runs.runner import run_lesson
 
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts"
 

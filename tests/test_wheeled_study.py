@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from lab.algorithms import pontryagin
+from lab.compute.executor import ExecutorJobs
 from lab.experiments.wheeled import CONDITIONS, WheeledStudyExperiment
 from lab.lessons import resolve
-from lab.recording import read_recording
-from lab.runner import run_lesson
+from lab.runs.recording import read_recording
+from lab.runs.runner import run_lesson
 
 pytestmark = pytest.mark.slow
 LESSON = "wheeled-pendulum-lqr-optsf-nfq"
@@ -20,7 +21,11 @@ def study(tmp_path_factory):
     out = tmp_path_factory.mktemp("wheeled")
     lesson = resolve(LESSON)
     config = lesson.experiment_config()
-    result = run_lesson(LESSON, config, out, show_progress=False, source=tuple(lesson.source))
+    jobs = ExecutorJobs()  # as `lab run` does: optSF's trajectories over one worker per core
+    try:
+        result = run_lesson(LESSON, config, out, show_progress=False, source=tuple(lesson.source), jobs=jobs)
+    finally:
+        jobs.close()
     return result.summary, out, config
 
 

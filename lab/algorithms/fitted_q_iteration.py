@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from lab.algorithms.errors import NoData
 from lab.algorithms.iterate import Iterate
-from lab.problem import Problem, Transitions
+from lab.algorithms.problem import Problem, Transitions
 
 
 def regression_operators(phi, u: np.ndarray, n_actions: int, ridge: float) -> list[np.ndarray]:

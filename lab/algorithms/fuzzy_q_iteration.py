@@ -12,8 +12,8 @@ from collections.abc import Iterator
 
 from lab.algorithms import q_iteration
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.problem import Problem
 from lab.approximators import Interpolation
-from lab.problem import Problem
 
 
 def run(problem: Problem, basis: Interpolation, theta0=None, tol: float = 0.0,

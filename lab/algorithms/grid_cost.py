@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.problem import Problem
 from lab.algorithms.q_iteration import bellman_backup_t, transition_model
 from lab.approximators import Grid, Interpolation
-from lab.problem import Problem
 
 sweep = bellman_backup_t.reference  # type: ignore[attr-defined]  # the lab's own sweep (never a plugged-in one)
 ENTRY_BYTES = 12  # a stored weight of Φ': a float64 and its int32 column

@@ -17,8 +17,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from lab.algorithms.iterate import Iterate
+from lab.algorithms.problem import Problem, Transitions
 from lab.approximators import greedy
-from lab.problem import Problem, Transitions
 
 
 def dense(phi) -> np.ndarray:

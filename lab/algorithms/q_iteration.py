@@ -19,8 +19,8 @@ import scipy.sparse as sp
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.plugins import is_replaced, pluggable
+from lab.algorithms.problem import Problem
 from lab.compiled import pays
-from lab.problem import Problem
 
 # A compiled call runs sweeps into one fresh block of at most this many bytes of iterates (or one sweep): small
 # enough for the allocator to reuse freed blocks (a new block of pages costs as much as the sweeps), and the

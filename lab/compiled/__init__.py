@@ -13,7 +13,7 @@ per installation, not per process. Importing a module of this package imports nu
 
 import sys
 
-from lab.signals import deferred_signals
+from lab.common.signals import deferred_signals
 
 PLANTS = ("pendulum",)  # plants with a compiled step for the online learners
 ROLLOUT_PLANTS = ("pendulum", "acrobot")  # plants with compiled greedy rollouts (lab/compiled/rollouts.py)
@@ -24,7 +24,7 @@ STARTUP_S = 0.6  # what numba costs a process before its first compiled call ret
 
 def pays(saved_s: float) -> bool:
     """Whether compiled code is worth its start-up here: numba is loaded in this process already (a worker warms it
-    up when it starts: lab/worker.py), or the work ahead saves more than STARTUP_S (a lone `lab run`). The compiled and
+    up when it starts: lab/compute/worker.py), or the work ahead saves more than STARTUP_S (a lone `lab run`). The compiled and
     the readable paths give the same results, so the choice changes only the time."""
     return "numba" in sys.modules or saved_s > STARTUP_S
 

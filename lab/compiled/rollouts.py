@@ -1,6 +1,6 @@
 """Greedy rollouts compiled with numba: a run's snapshot iterates rolled out together, at machine speed.
 
-`greedy_rollouts` is lab.evaluation.rollouts with the greedy policy of Q̂ = φᵀθ for each row, on a plant with a
+`greedy_rollouts` is lab.algorithms.evaluation.rollouts with the greedy policy of Q̂ = φᵀθ for each row, on a plant with a
 compiled step: the pendulum (`online.pendulum_step`, its `step_one`) and the acrobot (`acrobot_step`, its batched
 numpy `step` one state at a time, term for term). It fills the states and actions; the caller computes the rewards
 with the plant's own batched reward afterwards, as the readable rollout does. The greedy action comes from the same
@@ -89,7 +89,7 @@ def acrobot_step(x, u, p, out):
 
 @njit(cache=True)
 def greedy_rollouts(thetas, x0, steps, u_values, plant_kind, plant, hold, basis, active, x, u):
-    """lab.evaluation.rollouts of the greedy policies of Q̂_s = φᵀθ_s (thetas (S, n_features, m)) from x0[s]:
+    """lab.algorithms.evaluation.rollouts of the greedy policies of Q̂_s = φᵀθ_s (thetas (S, n_features, m)) from x0[s]:
     fills x (S, steps + 1, d) and u (S, steps)."""
     S, d = x0.shape
     cols, w = np.empty(active, np.int64), np.empty(active)

@@ -1,12 +1,11 @@
 """Experiments: from a validated config to the pure objects that run it, one module per family.
 
-`make_experiment(config)` picks the class its algorithm's registry entry names (lab/registry.py).
+`make_experiment(config)` picks the class its algorithm's registry entry names (lab/spec/registry.py).
 A new family's experiment: a module here (a subclass of `base.Experiment`) and one line below.
 """
 
 from importlib import import_module
 
-from lab.config import ExperimentConfig
 from lab.experiments.base import (
     Experiment,
     Slice,
@@ -14,6 +13,7 @@ from lab.experiments.base import (
     record_map_axes,
     slice_grid,
 )
+from lab.spec.config import ExperimentConfig
 
 # family key → the module and class of its experiment, imported when a run of it is made (the wheeled study's
 # imports alone, scipy.integrate and the optimal trajectories, cost a `lab run` of any other lesson 0.14 s)
@@ -56,7 +56,7 @@ def _reference_return(exp):
 
 
 def _exact_reference(exp):
-    """The exact Q*'s maps and bounds for the page (lab/exact.py), None when the run does not compare with it."""
+    """The exact Q*'s maps and bounds for the page (lab/experiments/exact.py), None when the run does not compare with it."""
     comparison = getattr(exp, "comparison", None)
     return None if comparison is None else comparison.page_data()
 

@@ -1,24 +1,50 @@
 """What every experiment shares: the plant, the reward, the goal and the closed-loop evaluation.
 
 An experiment turns a validated ExperimentConfig into the pure objects that run it. `Run`
-(lab/runner.py) drives it through this interface, the same for the headless CLI and the page:
+(lab/runs/runner.py) drives it through this interface, the same for the headless CLI and the page:
 `iterates()` → `done(it)` → `record_iterate` / `record_snapshot` (at scheduled iterates) →
 `evaluate_iterate` → `record_final` → `params`.
 """
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Protocol
 
 import numpy as np
 
+from lab.algorithms.evaluation import GoalRegion, Rollout, evaluate_many, goal_region
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
-from lab.config import ExperimentConfig
-from lab.evaluation import GoalRegion, Rollout, evaluate_many, goal_region
+from lab.spec.config import ExperimentConfig
 from lab.systems import PLANTS
 
 SLICE_SHAPE = (41, 41)
+
+
+class Jobs(Protocol):
+    """Independent calls spread over processes: `jobs(fn, arg_tuples, timeout)` is `[fn(*a) for a in arg_tuples]`,
+    in order, over `size` processes. An experiment is given one (the page's executor, `lab run`'s own pool, or
+    `serial_jobs`) and never starts processes itself: the executor is a layer above it."""
+
+    @property
+    def size(self) -> int: ...
+
+    def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list: ...
+
+
+class SerialJobs:
+    """The calls one after another, here (a run inside a worker, a test)."""
+
+    @property
+    def size(self) -> int:
+        return 1
+
+    def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
+        return [fn(*args) for args in arg_tuples]
+
+
+serial_jobs = SerialJobs()
 
 
 @dataclass(frozen=True)
@@ -56,7 +82,7 @@ class Experiment:
     """The base of every family's experiment; subclasses give `iterates` and what they record."""
 
     config: ExperimentConfig
-    layout = "q"  # the recording's blueprint (lab/recording.py)
+    layout = "q"  # the recording's blueprint (lab/runs/recording.py)
 
     @property
     def is_control(self) -> bool:
@@ -81,8 +107,8 @@ class Experiment:
     def default_slice(self) -> Slice:
         return default_slice(self.system)
 
-    def prepare(self) -> None:
-        """Work the run needs that may be spread over worker processes, done before a headless run starts (`lab
+    def prepare(self, jobs: Jobs = serial_jobs) -> None:
+        """Work the run needs that may be spread over processes (`jobs`), done before a headless run starts (`lab
         run`; a run inside a worker does it itself, serially, if at all). Nothing for most experiments."""
 
     def iterates(self) -> Iterator[Iterate]:
@@ -159,6 +185,6 @@ class Experiment:
 
     def named_parameters(self, it: Iterate) -> dict[str, list]:
         """An iterate's parameters by the names the course material gives them, for summary.json's `iterates`
-        (what a lesson's source entries read: lab/sources.py)."""
+        (what a lesson's source entries read: lab/spec/sources.py)."""
         named = {"theta": it.theta, "P": it.P, "K": it.K}
         return {name: np.asarray(v).tolist() for name, v in named.items() if v is not None}

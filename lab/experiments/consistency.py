@@ -1,8 +1,8 @@
-"""The error to the exact Q* as the grid refines: the consistency of an approximator, measured (lab/exact.py)."""
+"""The error to the exact Q* as the grid refines: the consistency of an approximator, measured (lab/experiments/exact.py)."""
 
-from lab.config import make_config
-from lab.exact import Comparison, order, reference
+from lab.experiments.exact import Comparison, order, reference
 from lab.experiments.q import QExperiment
+from lab.spec.config import make_config
 
 CONSISTENCY_GRIDS = ((11, 7), (21, 11), (41, 21), (81, 41), (161, 81))  # triangles: fuzzy Q-iteration, Q-learning
 DENSE_CONSISTENCY_GRIDS = ((5, 3), (9, 5), (15, 9), (21, 13))  # RBFs: a dense least-squares problem per grid

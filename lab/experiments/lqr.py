@@ -14,9 +14,9 @@ import numpy as np
 
 from lab.algorithms import lqr
 from lab.algorithms.adp_lqr import weights_from_symmetric
+from lab.algorithms.evaluation import Rollout, final_states_inside
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
-from lab.evaluation import Rollout, final_states_inside
 from lab.experiments.base import Experiment
 from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold

@@ -14,12 +14,12 @@ import numpy as np
 from lab.algorithms import actor_critic
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment
+from lab.algorithms.problem import Problem, Transitions
 from lab.approximators import BASES, Grid, QFunction
 from lab.approximators.linear import greedy, q_rows
-from lab.colors import action_colors
+from lab.common.colors import action_colors
 from lab.compiled import ROLLOUT_PLANTS, pays
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
-from lab.problem import Problem, Transitions
 from lab.systems.held import Held
 from lab.systems.rewards import quadratic_reward_one
 
@@ -47,11 +47,11 @@ class QExperiment(Experiment):
 
     @cached_property
     def comparison(self):
-        """The run measured against its problem's exact Q* (lab/exact.py) when evaluation.reference asks for it;
+        """The run measured against its problem's exact Q* (lab/experiments/exact.py) when evaluation.reference asks for it;
         the reference is computed at the first use (then cached on disk)."""
         if not self.config.evaluation.reference:
             return None
-        from lab import exact
+        from lab.experiments import exact
 
         return exact.Comparison(self, exact.reference(self))
 
@@ -130,8 +130,8 @@ class QExperiment(Experiment):
             compiled = pays(steps * per_step)
         if not compiled or self.rollout_plan is None:
             return super().evaluate_iterates(its, x0)
+        from lab.algorithms.evaluation import judge
         from lab.compiled import call, rollouts
-        from lab.evaluation import judge
 
         plan = self.rollout_plan
         starts = np.tile(np.asarray(e.initial_state if x0 is None else x0, float), (len(its), 1))

@@ -5,10 +5,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from lab.config import make_config
-from lab.evaluation import batched_rewards
+from lab.algorithms.evaluation import batched_rewards
 from lab.experiments.lqr import LQRExperiment
 from lab.experiments.q import QExperiment
+from lab.spec.config import make_config
 
 
 @lru_cache(maxsize=2)

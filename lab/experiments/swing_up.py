@@ -13,8 +13,8 @@ import numpy as np
 
 from lab.algorithms import energy_swing_up
 from lab.algorithms.energy_swing_up import EnergySwingUp
+from lab.algorithms.evaluation import Rollout
 from lab.algorithms.iterate import Iterate
-from lab.evaluation import Rollout
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
 
 BALANCED_TOL = 1e-3  # |x − x_up|∞ at the end of the rollout, rad and rad/s

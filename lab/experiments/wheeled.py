@@ -2,7 +2,7 @@
 
 The run's iterates are NFQ's episodes (lab/algorithms/nfq.py); LQR (on the continuous linearization) and optSF
 (optimal trajectories regressed into a state feedback, lab/algorithms/optsf.py) depend only on the plant and the
-weights, so they are computed once per setting and kept on disk (lab/cache.py). Each controller is judged in
+weights, so they are computed once per setting and kept on disk (lab/experiments/cache.py). Each controller is judged in
 closed loop from each condition: LQR and optSF act in continuous time (the feedback evaluated at every stage of
 the 1 ms RK4 steps, as the source evaluates them; `comparison.feedback_hold_ms` samples and holds them instead),
 NFQ every 10 ms (its control period, a zero-order hold). The table's J = x(t_f)ᵀ S x(t_f) + ∫₀^{t_f} (xᵀQx + R u²) dt; a
@@ -19,8 +19,8 @@ import numpy as np
 from lab.algorithms import lqr, optsf, pontryagin
 from lab.algorithms.iterate import Iterate
 from lab.approximators.mlp import MLP
-from lab.cache import cached
-from lab.executor import map_jobs
+from lab.experiments.base import Jobs, serial_jobs
+from lab.experiments.cache import cached
 from lab.experiments.network import NetworkExperiment
 
 CONDITIONS = ((0.0, np.pi / 9), (0.0, 2 * np.pi / 9), (0.3, 0.0), (0.7, 0.0), (0.5, np.pi / 6), (0.5, np.pi / 4),
@@ -58,15 +58,14 @@ class ClosedLoop:
     u: np.ndarray
 
 
-def optimal_trajectories_on(executor, chunks: int | None = None) -> Callable:
-    """A `solve` for `WheeledStudyExperiment.optsf` that spreads the starts over the executor's workers (one job
-    per chunk of starts, `chunks` default: eight per worker, since a start that needs continuation takes
-    several times as long as one that does not)."""
+def optimal_trajectories_on(jobs: Jobs, chunks: int | None = None) -> Callable:
+    """A `solve` for `WheeledStudyExperiment.optsf` that spreads the starts over `jobs`' processes (one job per
+    chunk of starts, `chunks` default: eight per process, since a start that needs continuation takes several
+    times as long as one that does not)."""
 
     def solve(problem, starts, K, P) -> optsf.Dataset:
-        parts = np.array_split(starts, min(len(starts), chunks or 8 * executor.size))
-        return optsf.merge(map_jobs(executor, optsf.optimal_dataset, [(problem, part, K, P) for part in parts],
-                                    JOB_TIMEOUT_S))
+        parts = np.array_split(starts, min(len(starts), chunks or 8 * jobs.size))
+        return optsf.merge(jobs(optsf.optimal_dataset, [(problem, part, K, P) for part in parts], JOB_TIMEOUT_S))
 
     return solve
 
@@ -137,45 +136,35 @@ class WheeledStudyExperiment(NetworkExperiment):
                 "episodes": cfg.algorithm.max_iter, "online": cfg.online.model_dump(mode="json"),
                 "network": cfg.network.model_dump(mode="json"), "evaluation": cfg.evaluation.model_dump(mode="json")}
 
-    def nfq_curves(self, executor=None, wait: bool = True, compute: bool = True) -> dict[str, np.ndarray] | None:
+    def nfq_curves(self, jobs: Jobs = serial_jobs, wait: bool = True,
+                   compute: bool = True) -> dict[str, np.ndarray] | None:
         """NFQ's learning curve over `comparison.curve_seeds` seeds (the source's Fig. 6): each seed's episode costs
-        and failures, (seeds, episodes); from the disk cache, else computed (one job per seed on the executor, or
-        here). compute=False: None when not on disk yet."""
+        and failures, (seeds, episodes); from the disk cache, else computed (one job per seed on `jobs`).
+        compute=False: None when not on disk yet."""
         if not self.config.comparison.curve_seeds:
             return None
         settings = self.curve_settings()
         if not compute:
-            from lab.cache import cache_dir, key_of, load
+            from lab.experiments.cache import cache_dir, key_of, load
 
             return load(cache_dir() / "nfq_curves" / f"{key_of(settings)}.npz", settings)
 
         def work() -> dict[str, np.ndarray]:
             args = [(self.config, seed) for seed in curve_seeds(self.config)]
-            runs = map_jobs(executor, nfq_curve_job, args, JOB_TIMEOUT_S) if executor else [nfq_curve_job(*a)
-                                                                                            for a in args]
+            runs = jobs(nfq_curve_job, args, JOB_TIMEOUT_S)
             return {"cost": np.array([r[0] for r in runs]), "failed": np.array([r[1] for r in runs])}
 
         return cached("nfq_curves", settings, work, wait=wait)
 
-    def prepare(self) -> None:
-        """A headless run: optSF's trajectories and NFQ's curves over seeds on a LocalExecutor of one worker per
-        core, unless on disk."""
-        from lab.cache import cache_dir, key_of
+    def prepare(self, jobs: Jobs = serial_jobs) -> None:
+        """A headless run: optSF's trajectories and NFQ's curves over seeds, spread over `jobs` (`lab run` gives
+        one process per core), unless on disk."""
+        from lab.experiments.cache import cache_dir, key_of
 
-        optsf_ready = (cache_dir() / "optsf" / f"{key_of(self.optsf_settings())}.npz").exists()
-        curves_ready = self.nfq_curves(compute=False) is not None or not self.config.comparison.curve_seeds
-        if optsf_ready and curves_ready:
-            return
-        from lab.executor import LocalExecutor
-
-        executor = LocalExecutor()
-        try:
-            if not optsf_ready:
-                warm_optsf(self.config, executor)
-            if not curves_ready:
-                self.nfq_curves(executor)
-        finally:
-            executor.close()
+        if not (cache_dir() / "optsf" / f"{key_of(self.optsf_settings())}.npz").exists():
+            warm_optsf(self.config, jobs)
+        if self.config.comparison.curve_seeds and self.nfq_curves(compute=False) is None:
+            self.nfq_curves(jobs)
 
     def controller_policy(self, controller: str, nfq_theta: np.ndarray | None = None,
                           feedback: Feedback | None = None) -> tuple[Callable, float | None]:
@@ -258,12 +247,12 @@ def table_markdown(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def warm_optsf(config, executor) -> Feedback:
-    """optSF's feedback for the config, computed on the executor's workers when it is not on disk yet: the
-    optimal trajectories as parallel jobs, then the fit as one more job. The page calls this from a thread of its
-    own (it only waits for the jobs), so that neither its session nor the server computes."""
-    fit = lambda data: map_jobs(executor, fitted_optsf, [(config, data)], JOB_TIMEOUT_S)[0]  # noqa: E731
-    return WheeledStudyExperiment(config).optsf(solve=optimal_trajectories_on(executor), fit=fit)
+def warm_optsf(config, jobs: Jobs) -> Feedback:
+    """optSF's feedback for the config, computed on `jobs`' processes when it is not on disk yet: the optimal
+    trajectories as parallel jobs, then the fit as one more job. The page calls this from a thread of its own
+    (it only waits for the jobs on its executor's workers), so that neither its session nor the server computes."""
+    fit = lambda data: jobs(fitted_optsf, [(config, data)], JOB_TIMEOUT_S)[0]  # noqa: E731
+    return WheeledStudyExperiment(config).optsf(solve=optimal_trajectories_on(jobs), fit=fit)
 
 
 def fitted_optsf(config, data: optsf.Dataset) -> dict[str, np.ndarray]:

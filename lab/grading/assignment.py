@@ -14,11 +14,11 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from lab.config import ConfigError, field_paths
 from lab.grading.plugins import PLUGINS
 from lab.grading.rubric import CHECKS
 from lab.lessons import Lesson, find, read_named, resolve
 from lab.package import PACKAGE_DIR
+from lab.spec.config import ConfigError, field_paths
 
 ASSIGNMENTS_DIR = PACKAGE_DIR / "assignments"
 SLUG = re.compile(r"^[a-z0-9][a-z0-9-]*$")

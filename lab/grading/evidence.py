@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.config import ExperimentConfig
-from lab.recording import read_recording
+from lab.runs.recording import read_recording
+from lab.spec.config import ExperimentConfig
 from lab.systems import PLANTS
 
 

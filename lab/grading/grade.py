@@ -27,10 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lab import budget
 from lab.algorithms.plugins import replaced
-from lab.config import ConfigError
-from lab.executor import Failure, Finished, JobDone, RunRequest
+from lab.compute.executor import Failure, Finished, JobDone, RunRequest
 from lab.grading import handed_in
 from lab.grading.assignment import Assignment, Task
 from lab.grading.confined import said
@@ -40,8 +38,10 @@ from lab.grading.handed_in import NotHandedIn
 from lab.grading.plugins import PLUGINS, WrongAnswer
 from lab.grading.rubric import CHECKS, describe
 from lab.grading.sandbox import Limits, Sandbox, SandboxFault, isolation
-from lab.registry import estimate
-from lab.runner import run_lesson, versions
+from lab.runs.runner import run_lesson, versions
+from lab.spec import budget
+from lab.spec.config import ConfigError
+from lab.spec.registry import estimate
 
 COLUMNS = ("student", "task", "points", "max_points", "reason")
 STUDENT = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,79}$")
@@ -135,7 +135,7 @@ def refused(student: str, task: Task, reason: str) -> Result:
 
 def task_config(assignment: Assignment, task: Task, values: dict):
     """The config a settings task runs for the student's values; ConfigError if it cannot run within the task's
-    limits (estimated before it starts, lab/budget.py)."""
+    limits (estimated before it starts, lab/spec/budget.py)."""
     config = assignment.lesson_of(task).experiment_config({**task.set, **values})
     e = estimate(config)
     if e.seconds > 10 * task.time_limit_s or e.bytes > task.memory_mb * 2**20:
@@ -219,7 +219,7 @@ class Grader:
 
     # -- the whole class ------------------------------------------------------------------------------------------
     def grade(self) -> list[Result]:
-        from lab.cluster import open_executor
+        from lab.compute.cluster import open_executor
 
         names = students(self.submissions)
         self.out.mkdir(parents=True, exist_ok=True)
@@ -352,7 +352,7 @@ class Grader:
 
 def code_task(assignment: Assignment, name: str, task_id: str, submissions: Path, out: Path,
               reference: Path) -> Result:
-    """Grade one student's code task, in a worker of the executor (a job: lab.executor.Executor.call): the cases
+    """Grade one student's code task, in a worker of the executor (a job: lab.compute.executor.Executor.call): the cases
     against the reference function, then the lesson run with the student's function plugged in, each call of it
     in the student's sandbox (lab/grading/sandbox.py), and the rubric on what that run recorded."""
     task = next(t for t in assignment.tasks if t.id == task_id)

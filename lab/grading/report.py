@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.config import make_config
 from lab.grading.evidence import Evidence
+from lab.spec.config import make_config
 
 MAX_WHY = 600  # characters of one reason shown
 

@@ -8,7 +8,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from lab.evaluation import goal_region, time_to_goal
+from lab.algorithms.evaluation import goal_region, time_to_goal
 from lab.grading.evidence import Evidence
 
 Check = Callable[..., str | None]

@@ -6,13 +6,17 @@ file, the field and what is allowed.
 """
 
 import re
+import sys
 import tomllib
+import types
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from lab.config import (
+from lab.common.text import TextFileError, read_text_file
+from lab.package import LESSONS_DIR
+from lab.spec.config import (
     ConfigError,
     ExperimentConfig,
     choices,
@@ -20,9 +24,7 @@ from lab.config import (
     field_paths,
     make_config,
 )
-from lab.package import LESSONS_DIR
-from lab.sources import SourceEntry
-from lab.text import TextFileError, read_text_file
+from lab.spec.sources import SourceEntry
 
 NAME = re.compile(r"^(\d+)-([a-z0-9-]+)$")
 DEFAULT_LESSON = "pendulum-fuzzy-q-iteration"
@@ -113,9 +115,9 @@ class Lesson(BaseModel):
         "max", description="iterations per second the page runs at first (max = as fast as it can)")
     page_max_grid_points: int = Field(50_000, ge=4, description="largest basis grid the page accepts (keeps it live)")
     view: str | None = Field(None, description="the page's view of this lesson (lab/ui/views: VIEWS); default: the "
-                             "algorithm's (lab/registry.py)")
+                             "algorithm's (lab/spec/registry.py)")
     source: list[SourceEntry] = Field(default_factory=list, description="the course material's published numbers "
-                                      "this lesson reproduces ([[source]] tables: lab/sources.py)")
+                                      "this lesson reproduces ([[source]] tables: lab/spec/sources.py)")
     narrative: str = ""
     path: Path
 
@@ -180,3 +182,13 @@ def find(ref: str, folder: Path, load_file, what: str):
             return load_file(path)
     ids = [NAME.match(p.stem).group(2) for p in sorted(folder.glob("*.toml")) if NAME.match(p.stem)]
     raise ConfigError(f"unknown {what} {ref!r}; known {what}s: {', '.join(ids)}")
+
+
+class _Lessons(types.ModuleType):
+    """This package, callable: `lab.lessons()` is every lesson in the course's order (the lab from Python)."""
+
+    def __call__(self, folder: Path = LESSONS_DIR) -> list[Lesson]:
+        return all_lessons(folder)
+
+
+sys.modules[__name__].__class__ = _Lessons

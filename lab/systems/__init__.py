@@ -4,7 +4,7 @@ Adding a plant: its file here (a `Plant` subclass, lab/systems/base.py), its MJC
 lab/assets/mjcf/NAME.xml if the page animates it, and one entry in the tuple below.
 """
 
-from lab.names import Registry
+from lab.common.names import Registry
 from lab.systems.acrobot import Acrobot
 from lab.systems.aircraft import Aircraft
 from lab.systems.base import Binding, Plant, TargetFunction

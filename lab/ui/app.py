@@ -14,13 +14,13 @@ from pathlib import Path
 
 import viser
 
-from lab.config import ConfigError
-from lab.executor import Executor, LocalExecutor
+from lab.compute.executor import Executor, LocalExecutor
 from lab.lessons import DEFAULT_LESSON, all_lessons
-from lab.retention import MB, RunStore
+from lab.spec.config import ConfigError
 from lab.ui.classroom import Classroom
 from lab.ui.console import TeacherConsole
 from lab.ui.limits import Limits
+from lab.ui.retention import MB, RunStore
 from lab.ui.session import Session
 from lab.ui.views import VIEWS, view_name
 from lab.ui.wire import closed, guard_messages, quiet_loop_errors

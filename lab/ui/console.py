@@ -15,8 +15,8 @@ import numpy as np
 import viser
 
 from lab.charts.svg import Chart, Marker
-from lab.config import ConfigError, parse_sets
-from lab.text import cut
+from lab.common.text import cut
+from lab.spec.config import ConfigError, parse_sets
 from lab.ui.classroom import LESSON, Classroom
 from lab.ui.log import refusals
 from lab.ui.panels.controls import LABELS

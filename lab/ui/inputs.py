@@ -19,7 +19,7 @@ from typing import Any
 
 import viser
 
-from lab.text import cut
+from lab.common.text import cut
 from lab.ui.log import refusals
 
 MAX_TEXT = 500

@@ -2,7 +2,7 @@
 
 A day-long class server meets crafted messages, typos and buggy tabs; each refusal is told to the tab that sent
 it (beside the control), and the log gets one line naming the control and the reason, with the value cut to a
-few dozen characters (lab/text.py). The same refusal again within REPEAT_S is counted, not logged; the count
+few dozen characters (lab/common/text.py). The same refusal again within REPEAT_S is counted, not logged; the count
 is said on the next line of that refusal.
 """
 
@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 
-from lab.text import cut
+from lab.common.text import cut
 
 REPEAT_S = 60.0
 MAX_KINDS = 1000  # kinds of refusal remembered; the oldest go first

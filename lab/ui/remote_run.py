@@ -9,9 +9,9 @@ import threading
 import time
 from pathlib import Path
 
+from lab.algorithms.evaluation import Rollout
 from lab.algorithms.iterate import Iterate
-from lab.evaluation import Rollout
-from lab.executor import Batch, RunHandle, RunRequest
+from lab.compute.executor import Batch, RunHandle, RunRequest
 from lab.experiments import make_experiment
 
 

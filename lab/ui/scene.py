@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from lab.colors import action_colors, to_uint8, viridis
+from lab.common.colors import action_colors, to_uint8, viridis
 
 PLANT_ORIGIN = (-1.4, 0.0, 0.45)
 SURFACE_ORIGIN = (0.0, 0.0, 0.0)

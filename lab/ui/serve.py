@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from lab import signals
+from lab.common import signals
 from lab.lessons import DEFAULT_LESSON
 from lab.ui.limits import add_flags, from_args
 
@@ -34,10 +34,10 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
 
 
 def serve(args) -> int:
-    from lab.cluster import open_executor
-    from lab.config import ConfigError
-    from lab.executor import ExecutorUnavailable
-    from lab.files import prepare_runs_dir
+    from lab.common.files import prepare_runs_dir
+    from lab.compute.cluster import open_executor
+    from lab.compute.executor import ExecutorUnavailable
+    from lab.spec.config import ConfigError
     from lab.ui.app import LabApp, PortInUse
 
     try:

@@ -4,7 +4,7 @@ viser callbacks never do work themselves: they `post` a function to the session'
 The owner thread applies posted changes (at once when no run started in the last 300 ms,
 else 300 ms after the learner stops moving the control, so that a drag re-runs once),
 and redraws about 20 times a second inside `client.atomic()`. Runs compute in the server's
-worker processes (lab/executor.py): the session submits a run, tells its worker how fast to go
+worker processes (lab/compute/executor.py): the session submits a run, tells its worker how fast to go
 (the speed, pause, step), and draws the iterates the worker streams back, which the executor's
 reader thread posts to the queue like any other event.
 """
@@ -24,24 +24,24 @@ from pathlib import Path
 import numpy as np
 from viser import GuiFolderHandle
 
-from lab.config import ConfigError
-from lab.executor import Batch, Executor, Failure, Finished, RunRequest
+from lab.common.text import cut
+from lab.compute.executor import Batch, Executor, Failure, Finished, RunRequest
 from lab.lessons import Lesson
-from lab.narrative import to_html
-from lab.registry import GRID_BASES, estimate
-from lab.retention import RunStore
-from lab.runner import default_out_dir
+from lab.runs.runner import default_out_dir
+from lab.spec.config import ConfigError
+from lab.spec.registry import GRID_BASES, estimate
 from lab.systems import PLANTS
-from lab.text import cut
 from lab.ui import scene as sc
 from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
+from lab.ui.narrative import to_html
 from lab.ui.panels import source as source_panel
 from lab.ui.panels.assignment import AssignmentPanel, folder_name, result_html, tasks_of, write_submission
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
 from lab.ui.remote_run import RemoteRun
+from lab.ui.retention import RunStore
 from lab.ui.views import ORDER, View, view_for
 
 DEBOUNCE_S = 0.3

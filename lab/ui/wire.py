@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 from viser import _messages
 
-from lab.text import cut
+from lab.common.text import cut
 from lab.ui.log import refusals
 
 

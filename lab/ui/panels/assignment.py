@@ -14,7 +14,7 @@ from collections.abc import Callable
 from functools import cache
 from pathlib import Path
 
-from lab.files import write_atomic
+from lab.common.files import write_atomic
 from lab.grading import handed_in
 from lab.grading.assignment import Assignment, Task, all_assignments
 from lab.grading.grade import STUDENT, Result

@@ -9,8 +9,8 @@ was wrong with the last value typed there. Number boxes are text boxes read by t
 from collections.abc import Callable
 from typing import Any, get_args, get_origin
 
-from lab.config import choices, field_paths
 from lab.lessons import page_range
+from lab.spec.config import choices, field_paths
 from lab.ui.inputs import Guard, parse_number
 
 LABELS = {

@@ -1,7 +1,7 @@
 """The course material's numbers on the page: the Lesson tab's *source* panel (what the source publishes, where,
 with which settings) and the Lab tab's compact *source vs this run* table (summary.json's `source` block).
 
-Pure HTML from the lesson's entries and the run's summary (lab/sources.py): the session puts it in the page.
+Pure HTML from the lesson's entries and the run's summary (lab/spec/sources.py): the session puts it in the page.
 """
 
 import html
@@ -9,7 +9,7 @@ import html
 import numpy as np
 
 from lab.charts.svg import number
-from lab.sources import SourceEntry, setting_changes
+from lab.spec.sources import SourceEntry, setting_changes
 
 INLINE_ENTRIES = 8  # a vector up to this long is written out in the compact table; longer: its shape
 

@@ -1,7 +1,7 @@
 """Lesson views, registered by name: what a lesson draws in the scene and in its own panel.
 
 A lesson TOML may name its view (`view = "balance"`); otherwise the page shows the default view
-of its algorithm's registry entry (lab/registry.py). Adding a view: its module here (a `View`
+of its algorithm's registry entry (lab/spec/registry.py). Adding a view: its module here (a `View`
 subclass, lab/ui/views/base.py) and one line in VIEWS.
 """
 

@@ -4,7 +4,7 @@ import html
 
 import numpy as np
 
-from lab.colors import to_uint8, viridis
+from lab.common.colors import to_uint8, viridis
 from lab.ui import scene as sc
 from lab.ui.views.base import CAPTION_Y, ORDER
 from lab.ui.views.html import legend_html

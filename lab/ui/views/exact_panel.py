@@ -1,5 +1,5 @@
 """The "Exact reference" panel of the Q-function lessons: the distance of each snapshot to the exact V* against the
-theory's bound, and the readouts that say whether the bound tells the learner anything (lab/exact.py)."""
+theory's bound, and the readouts that say whether the bound tells the learner anything (lab/experiments/exact.py)."""
 
 import html
 

@@ -5,7 +5,7 @@ import html
 import numpy as np
 
 from lab.charts import svg
-from lab.colors import action_colors, to_uint8, viridis
+from lab.common.colors import action_colors, to_uint8, viridis
 
 
 def legend_html(lo: float, hi: float, actions: np.ndarray | None, label: str) -> str:

@@ -7,7 +7,7 @@ import html
 import numpy as np
 
 from lab.charts import svg
-from lab.colors import to_uint8, viridis
+from lab.common.colors import to_uint8, viridis
 from lab.ui.views.base import CAPTION_Y, ORDER, View
 from lab.ui.views.html import legend_html
 

@@ -99,7 +99,7 @@ class StateSpaceView(AnimatedPlantView):
 
     @property
     def exact_reference(self) -> dict | None:
-        """The exact Q*'s maps and bounds for this run (lab/exact.py), when it compares with it."""
+        """The exact Q*'s maps and bounds for this run (lab/experiments/exact.py), when it compares with it."""
         return None if self.run is None else self.run.extras.get("exact_reference")
 
     def shown_iterate(self, run):

@@ -1,4 +1,4 @@
-"""Recall: a slider over the snapshot iterates a run kept (lab/runner.py: `Run.snapshots`, θ as recorded in the
+"""Recall: a slider over the snapshot iterates a run kept (lab/runs/runner.py: `Run.snapshots`, θ as recorded in the
 .rrd), so that the learner can drag back to iteration 12 and see its surface, policy map and greedy rollout."""
 
 import html

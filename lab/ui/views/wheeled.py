@@ -9,6 +9,7 @@ import threading
 import numpy as np
 
 from lab.charts import svg
+from lab.compute.executor import ExecutorJobs
 from lab.experiments.wheeled import (
     CONDITIONS,
     CONTROLLERS,
@@ -78,7 +79,7 @@ class WheeledView(NetworkView):
 
         def work() -> None:  # a thread of its own: it only waits for the workers' jobs
             try:
-                curves, error = exp.nfq_curves(session.executor), None
+                curves, error = exp.nfq_curves(ExecutorJobs(session.executor)), None
             except Exception as err:  # shown, not raised: the rest of the page works without it
                 curves, error = None, str(err)
             session.post(lambda: self._curves_done(key, seeds, curves, error))
@@ -122,7 +123,7 @@ class WheeledView(NetworkView):
 
         def work() -> None:  # a thread of its own: it only waits for the workers' jobs
             try:
-                fb = warm_optsf(config, session.executor)
+                fb = warm_optsf(config, ExecutorJobs(session.executor))
                 text = (f"optSF ready: {fb.solved} optimal trajectories ({fb.failed} failed), {fb.samples:,} "
                         f"samples, {fb.model.w.size} weights, held-out error {fb.mse:.2g}")
             except Exception as err:  # shown, not raised: LQR and NFQ still work

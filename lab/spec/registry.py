@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 
-from lab import budget
 from lab.algorithms import (
     actor_critic,
     adp_lqr,
@@ -43,7 +42,8 @@ from lab.algorithms.errors import (
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Schedule
 from lab.approximators import BASES
-from lab.names import Registry
+from lab.common.names import Registry
+from lab.spec import budget
 from lab.systems import PLANTS
 
 GRID_BASES = tuple(BASES)  # every linear basis is built on approximator.grid, one size per state

@@ -30,7 +30,7 @@ import rerun.blueprint as rrb
 import rerun_bindings
 from rerun.recording_stream import RecordingStream
 
-from lab.colors import action_colors, image_of, to_uint8, viridis
+from lab.common.colors import action_colors, image_of, to_uint8, viridis
 
 FLUSH_EVERY_S = 0.25
 FULL_DISK_CLOSE_S = 3.0  # the SDK's time to finish a recording on a disk the run found full

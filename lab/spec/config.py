@@ -20,9 +20,9 @@ from pydantic import (
 )
 
 from lab.approximators import BASES, REGRESSORS
-from lab.registry import ALGORITHMS, Algorithm
+from lab.common.text import cut
+from lab.spec.registry import ALGORITHMS, Algorithm
 from lab.systems import PLANTS
-from lab.text import cut
 
 MAX_GRID_POINTS = 250_000
 MAX_WEIGHT = 1e6
@@ -75,7 +75,7 @@ def reads():
 
 
 class AlgorithmConfig(Strict):
-    name: str = Field(description="algorithm to run (lab/registry.py)")
+    name: str = Field(description="algorithm to run (lab/spec/registry.py)")
     tol: float = Field(1e-5, ge=0, le=1e6, description="stop when the algorithm's delta is at most this")
     max_iter: int = Field(1000, ge=1, le=1_000_000, description="stop after this many iterates")
     ridge: float = Field(1e-6, ge=0, le=1e3, description="ridge term λ of the least-squares fits (fitted Q-iteration)")
@@ -357,7 +357,7 @@ class ExperimentConfig(Strict):
 
     @model_validator(mode="after")
     def _fits_the_plant(self):
-        """The checks that span fields, as the algorithm's registry entry declares them (lab/registry.py)."""
+        """The checks that span fields, as the algorithm's registry entry declares them (lab/spec/registry.py)."""
         self.spec.validate(self, PLANTS[self.system]())
         return self
 

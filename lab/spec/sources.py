@@ -41,7 +41,7 @@ class SourceEntry(BaseModel):
                                           "word such as 'not stabilized'")
     unit: str = ""
     cite: str = Field(description="where the source publishes it: document, section, slide or table")
-    lab: str | None = Field(None, description="where the run has it: a path into summary.json (lab/sources.py); "
+    lab: str | None = Field(None, description="where the run has it: a path into summary.json (lab/spec/sources.py); "
                             "none when the run does not produce the quantity")
     tolerance: float | None = Field(None, ge=0, description="the run agrees when |lab − published| ≤ tolerance "
                                     "(the largest entry for arrays)")

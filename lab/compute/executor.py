@@ -1,7 +1,7 @@
 """Where runs compute: one small interface (submit a run, stream its iterates back, cancel it) and its local pool.
 
 The page, `lab sweep` and grading hand a `RunRequest` to an executor and get a `RunHandle`. The worker computing it
-(lab/worker.py) sends `Batch`es of iterates as it goes, then exactly one `Finished`; a `Failure` says why a run
+(lab/compute/worker.py) sends `Batch`es of iterates as it goes, then exactly one `Finished`; a `Failure` says why a run
 could not start or stopped early. Callbacks run on the executor's reader threads: they should only post the event
 to the consumer's own thread.
 
@@ -10,8 +10,8 @@ the consumer asked for: `limit`, `grant`), and at most `WINDOW` batches of it wa
 the request says the consumer only collects them (`acks=False`: a sweep, grading).
 
 `LocalExecutor` runs a fixed pool of worker processes on this machine (default: one per core). Each worker holds
-many runs and shares itself fairly between them (lab/worker.py says how); a new run goes to the worker with the
-fewest runs. `DaskExecutor` (lab/cluster.py) runs them on a Dask cluster instead; `lab.cluster.open_executor` picks.
+many runs and shares itself fairly between them (lab/compute/worker.py says how); a new run goes to the worker with the
+fewest runs. `DaskExecutor` (lab/compute/cluster.py) runs them on a Dask cluster instead; `lab.compute.cluster.open_executor` picks.
 """
 
 import functools
@@ -29,9 +29,9 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any, Protocol
 
+from lab.algorithms.evaluation import Rollout
 from lab.algorithms.iterate import Iterate
-from lab.config import ExperimentConfig
-from lab.evaluation import Rollout
+from lab.spec.config import ExperimentConfig
 
 
 class ExecutorUnavailable(RuntimeError):
@@ -53,7 +53,7 @@ class RunRequest:
     credit: float = math.inf  # iterates it may compute before the consumer asks for more
     acks: bool = True  # the consumer acknowledges each batch (a page that draws); False: it only collects them
     extras: tuple[str, ...] = ()  # names in lab.experiments.EXTRAS, evaluated once in the worker, sent with the first batch
-    source: tuple = ()  # the lesson's published numbers (lab/sources.py), compared in summary.json's `source`
+    source: tuple = ()  # the lesson's published numbers (lab/spec/sources.py), compared in summary.json's `source`
 
 
 @dataclass
@@ -108,7 +108,7 @@ Event = Batch | Failure | Finished | JobDone
 
 
 class Place(Protocol):
-    """Where a run computes, as its handle sees it: a worker process, or a cluster worker (lab/cluster.py)."""
+    """Where a run computes, as its handle sees it: a worker process, or a cluster worker (lab/compute/cluster.py)."""
 
     index: int
 
@@ -228,6 +228,28 @@ def map_jobs(executor: "Executor", fn: Callable, arg_tuples: list[tuple], timeou
     return results
 
 
+class ExecutorJobs:
+    """An experiment's `Jobs` (lab/experiments/base.py) on an executor's workers: the page's, or, given none, a
+    LocalExecutor of one worker per core started at the first call and stopped by `close()` (`lab run`)."""
+
+    def __init__(self, executor: "Executor | None" = None):
+        self._executor, self._own = executor, executor is None
+
+    @property
+    def size(self) -> int:
+        return self._executor.size if self._executor is not None else os.cpu_count() or 1
+
+    def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
+        if self._executor is None:
+            self._executor = LocalExecutor()
+        return map_jobs(self._executor, fn, arg_tuples, timeout)
+
+    def close(self) -> None:
+        if self._own and self._executor is not None:
+            self._executor.close()
+            self._executor = None
+
+
 _ids = itertools.count(1)
 
 
@@ -270,11 +292,11 @@ class LocalExecutor:
         self.workers = [self._start_worker(i) for i in range(self.size)]
 
     def _start_worker(self, index: int) -> Worker:
-        """`python -m lab.worker FD` on one end of a socket pair: a fresh interpreter (not a fork of a process with
+        """`python -m lab.compute.worker FD` on one end of a socket pair: a fresh interpreter (not a fork of a process with
         threads, and not a re-import of the caller's main module as multiprocessing's spawn does)."""
         ours, theirs = socket.socketpair()
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-        process = subprocess.Popen([sys.executable, "-m", "lab.worker", str(theirs.fileno()), *self.imports],
+        process = subprocess.Popen([sys.executable, "-m", "lab.compute.worker", str(theirs.fileno()), *self.imports],
                                    pass_fds=[theirs.fileno()], stdin=subprocess.DEVNULL, env=env)
         theirs.close()
         w = Worker(index, process, Connection(ours.detach()))

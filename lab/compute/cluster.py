@@ -4,7 +4,7 @@ Why Dask's distributed scheduler (and not Ray): a run here is a small stateful o
 and is asked for more as the page draws, which is exactly a Dask *actor*: it lives on one worker, and its method
 calls go straight from this process to that worker (not through the scheduler) and return their results. A
 worker runs all its actors' calls on one thread, in the order they come, so runs sharing a worker take turns
-slice by slice: the round-robin of the local pool (lab/worker.py), for free. distributed is pure Python (a
+slice by slice: the round-robin of the local pool (lab/compute/worker.py), for free. distributed is pure Python (a
 scheduler and a worker start in about a second with `dask scheduler` and `dask worker`), where Ray brings a C++
 runtime of several processes per node; Ray's streaming generators would push iterates well, but credit, acks
 and cancellation need a call back to the run all the same.
@@ -12,7 +12,7 @@ and cancellation need a call back to the run all the same.
 How one run goes (`ClusterRun`, on a cluster worker; `_Pump`, a thread here):
 1. the pump creates the actor on the worker with the fewest of this executor's runs;
 2. it calls `pull(credit)` whenever the run has credit and fewer than WINDOW batches unacknowledged: the actor
-   computes one slice (lab.worker.Scheduler's, SLICE_S long, the first iterate always) and returns its events;
+   computes one slice (lab.compute.worker.Scheduler's, SLICE_S long, the first iterate always) and returns its events;
 3. `cancel` finishes the run as interrupted at the next turn (after the slice computing, if one is);
 4. a worker that dies, or an actor call that fails, ends the run with a Failure saying so.
 
@@ -30,7 +30,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from lab.executor import (
+from lab.compute.executor import (
     WINDOW,
     Batch,
     Event,
@@ -45,7 +45,7 @@ from lab.executor import (
     RunRequest,
     next_run_id,
 )
-from lab.worker import Scheduler, warm_up_compiled
+from lab.compute.worker import Scheduler, warm_up_compiled
 
 CONNECT_S = 10.0
 

@@ -1,4 +1,4 @@
-"""A worker process: computes the runs its executor sends (lab/executor.py), each a `runner.Run`, fairly.
+"""A worker process: computes the runs its executor sends (lab/compute/executor.py), each a `runner.Run`, fairly.
 
 Scheduling, between slices:
 1. every message from the executor is applied (new runs, credit, acks, cancellations: a cancelled run stops
@@ -11,7 +11,7 @@ Scheduling, between slices:
    computes for one slice of SLICE_S seconds (at least one iterate), then the next run's turn.
 So with R runs on a worker, a run gets about 1/R of it, whatever the others' sizes. A single iterate is never
 split: a run whose one iterate takes seconds (a huge grid's sweep) holds its worker that long; the page's grid cap
-and the budget (lab/budget.py) bound it before it starts.
+and the budget (lab/spec/budget.py) bound it before it starts.
 
 The worker ignores Ctrl-C and SIGTERM (its server decides when to stop and finishes the runs through it); when
 its pipe closes it finishes every run as interrupted and exits.
@@ -27,11 +27,11 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 
 from lab.algorithms.errors import AlgorithmError
+from lab.algorithms.evaluation import Rollout
 from lab.algorithms.iterate import Iterate
-from lab.evaluation import Rollout
-from lab.executor import WINDOW, Batch, Failure, Finished, JobDone, RunRequest
+from lab.compute.executor import WINDOW, Batch, Failure, Finished, JobDone, RunRequest
 from lab.experiments import EXTRAS
-from lab.runner import STOPS, Run
+from lab.runs.runner import STOPS, Run
 
 SLICE_S = 0.03
 
@@ -266,10 +266,10 @@ def warm_up_compiled() -> None:
     import numpy as np
 
     from lab.algorithms import q_iteration
+    from lab.algorithms.problem import Problem
     from lab.approximators import Grid, Interpolation
     from lab.compiled import ROLLOUT_PLANTS
     from lab.compiled.rollouts import greedy_rollouts, rollout_plan
-    from lab.problem import Problem
     from lab.systems import PLANTS
 
     for name in ROLLOUT_PLANTS:
@@ -292,7 +292,7 @@ def main(conn) -> None:
     conn.close()
 
 
-if __name__ == "__main__":  # python -m lab.worker FD [MODULE...]: started by lab.executor.LocalExecutor
+if __name__ == "__main__":  # python -m lab.compute.worker FD [MODULE...]: started by lab.compute.executor.LocalExecutor
     for module in sys.argv[2:]:
         importlib.import_module(module)
     main(Connection(int(sys.argv[1])))

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.cluster import open_executor
-from lab.config import ConfigError, ExperimentConfig, parse_value
-from lab.executor import Failure, Finished, RunHandle, RunRequest
+from lab.compute.cluster import open_executor
+from lab.compute.executor import Failure, Finished, RunHandle, RunRequest
+from lab.spec.config import ConfigError, ExperimentConfig, parse_value
 
 MAX_RUNS = 256
 COLUMNS = ("iterations", "converged", "return", "success", "time_to_goal_s", "wall_time_s", "stopped", "folder")

@@ -15,12 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from lab import sources
+from lab.spec import sources
 from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.iterate import Iterate
-from lab.evaluation import Rollout
+from lab.algorithms.evaluation import Rollout
 from lab.experiments import make_experiment
-from lab.files import (
+from lab.experiments.base import Jobs, serial_jobs
+from lab.common.files import (
     OutputError,
     npz_bytes,
     prepare_output,
@@ -29,10 +30,10 @@ from lab.files import (
     write_atomic,
 )
 from lab.package import __version__
-from lab.progress import Progress
-from lab.recording import CLOSE_TIMEOUT_S, FULL_DISK_CLOSE_S, RunRecorder
-from lab.signals import check as check_signals
-from lab.signals import deferred_signals, exit_code, stop_behind
+from lab.runs.progress import Progress
+from lab.runs.recording import CLOSE_TIMEOUT_S, FULL_DISK_CLOSE_S, RunRecorder
+from lab.common.signals import check as check_signals
+from lab.common.signals import deferred_signals, exit_code, stop_behind
 
 # Snapshot iterates held for one batched rollout at most this many bytes of θ (then rolled out at once).
 UNEVALUATED_BYTES = 64 << 20
@@ -103,7 +104,7 @@ class Run:
     def __init__(self, lesson_id: str, config, out_dir: Path, recall: bool = False, source: tuple = ()):
         """recall: keep the snapshot iterates (and record their θ) for a page's timeline; a headless run has no use
         for them (they would cost a grading run ~20 % more time and 2.5 × the recording).
-        source: the lesson's published numbers (lab/sources.py), set beside the run's in summary.json's `source`."""
+        source: the lesson's published numbers (lab/spec/sources.py), set beside the run's in summary.json's `source`."""
         self.lesson_id, self.config, self.recall, self.source = lesson_id, config, recall, tuple(source)
         self._wanted_iterates = sources.wanted_iterates(self.source)
         self.kept_iterates: dict[int, Iterate] = {}  # the iterates the source entries read
@@ -122,7 +123,7 @@ class Run:
         self.summary: dict | None = None
         self.t0 = time.perf_counter()
         self._next_disk_check = 0.0
-        self.disk_full = False  # found full: the recording is given little time to finish (lab/recording.py)
+        self.disk_full = False  # found full: the recording is given little time to finish (lab/runs/recording.py)
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
                                         versions=versions(), layout=self.exp.layout, plant=config.system,
@@ -325,15 +326,17 @@ class Interrupted(Exception):
         self.reason = "terminated (SIGTERM)" if self.code == 143 else "interrupted"
 
 
-def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True, source: tuple = ()) -> Run:
-    """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C and SIGTERM."""
+def run_lesson(lesson_id: str, config, out_dir: Path, show_progress: bool = True, source: tuple = (),
+               jobs: Jobs = serial_jobs) -> Run:
+    """Run to the stopping rule as fast as possible; raises Interrupted on Ctrl-C and SIGTERM. `jobs`: where the
+    experiment's `prepare` spreads its work (`lab run` passes a pool of one process per core)."""
     try:
         run = Run(lesson_id, config, out_dir, source=source)
     except KeyboardInterrupt as stop:
         raise Interrupted(None, stop) from None
     progress = Progress(lesson_id, enabled=show_progress)
     try:
-        run.exp.prepare()
+        run.exp.prepare(jobs)
         while (it := run.step()) is not None:
             progress.update(it.k, it.delta)
             check_signals()

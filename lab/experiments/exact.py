@@ -3,7 +3,7 @@ approximate solutions measure against it.
 
 Fuzzy Q-iteration on 401 × 201 centers, iterated until ‖θ_{ℓ+1} − θ_ℓ‖∞ ≤ 1e-6, stands in for Q* of the lesson's
 problem: the same plant (and action hold), reward, γ and actions. It is computed once per problem and kept on disk
-(lab/cache.py: one .npz with its settings), so that every run, tab and worker of a server shares it.
+(lab/experiments/cache.py: one .npz with its settings), so that every run, tab and worker of a server shares it.
 
 The bounds of the theory (Buşoniu, Ernst, De Schutter, Babuška, "Approximate dynamic programming with a fuzzy
 parameterization", Automatica 46(5), 2010, Thm. 8; the course's Part II): if some θ' represents Q* within ε,
@@ -26,10 +26,10 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from lab.algorithms.problem import Problem
 from lab.algorithms.q_iteration import bellman_backup_t, transition_model
 from lab.approximators import Grid, Interpolation
-from lab.cache import cached, key_of
-from lab.problem import Problem
+from lab.experiments.cache import cached, key_of
 
 REFERENCE_SHAPE = (401, 201)
 REFERENCE_TOL = 1e-6
@@ -104,7 +104,7 @@ def settings_of(exp) -> dict:
 
 def reference(exp) -> Reference:
     """The exact reference of the experiment's problem: from this process's memory, else from the disk cache, else
-    computed (and cached; lab/cache.py). One process computes a given reference at a time."""
+    computed (and cached; lab/experiments/cache.py). One process computes a given reference at a time."""
     reason = unavailable(exp)
     if reason:
         raise ValueError(reason)
@@ -259,7 +259,7 @@ class Comparison:
     @cached_property
     def exact_rollout(self):
         """The exact greedy policy's rollout from the lesson's start, on the plant the lesson rolls out on."""
-        from lab.evaluation import evaluate_many
+        from lab.algorithms.evaluation import evaluate_many
 
         exp, ref, e = self.exp, self.ref, self.exp.config.evaluation
         actions = exp.problem.actions

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.files import npz_bytes, write_atomic
+from lab.common.files import npz_bytes, write_atomic
 
 MAX_CACHED = 64
 

@@ -1,0 +1,1 @@
+"""What every layer may use and none of the lab: names, bounded text, colours, files and signals."""
