@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from lab.common.colors import action_colors, to_uint8
+from lab.experiments.q import SWATCH_PX
 from lab.lessons import resolve
-from lab.runs.recording import SWATCH_PX, read_blueprint, read_recording
+from lab.runs.recording import read_blueprint, read_recording
 from lab.runs.runner import run_lesson
 
 
@@ -182,6 +183,11 @@ def test_pendulum_balance_recording_draws_the_region_of_attraction(tmp_path):
 def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
     """Each kind of default blueprint keeps one stream (2 native threads) for the life of a server: bounded."""
     from lab.experiments import make_experiment
+    from lab.experiments.base import Q_LAYOUT
+    from lab.experiments.lqr import LQR_LAYOUT
+    from lab.experiments.q import Q_REFERENCE_LAYOUT
+    from lab.experiments.study import StudyExperiment
+    from lab.experiments.swing_up import SwingUpExperiment
     from lab.lessons import all_lessons
     from lab.runs.recording import blueprint_kind
     from lab.runs.runner import rollout_signals
@@ -192,9 +198,11 @@ def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
         timeline = "episode" if config.is_online else "iteration"
         exp = make_experiment(config)
         kinds.add(blueprint_kind(exp.layout, config.system, timeline, rollout_signals(exp.system)))
-    assert len(kinds) <= 20, sorted(kinds)  # a layout, and a plant's signals for its rollout charts
+    assert len(kinds) <= 20, [kind[1:] for kind in kinds]  # a layout, and a plant's signals for its rollout charts
     assert len({kind[:3] for kind in kinds}) <= 8
-    assert ("q", "", "iteration") in {kind[:3] for kind in kinds}  # plants without an eye of their own share one
+    assert (Q_LAYOUT, "", "iteration") in {kind[:3] for kind in kinds}  # plants without an eye of their own share one
+    families = {Q_LAYOUT, Q_REFERENCE_LAYOUT, LQR_LAYOUT, StudyExperiment.layout, SwingUpExperiment.layout}
+    assert {kind[0] for kind in kinds} <= families and len({kind[0] for kind in kinds}) >= 4  # the families' own
 
 
 def test_only_a_pages_run_keeps_its_snapshots_and_records_their_theta(tmp_path):

@@ -7,6 +7,7 @@ import numpy as np
 
 from lab.algorithms.iterate import Iterate
 from lab.approximators import BASES, REGRESSORS, LinearModel
+from lab.common.colors import image_of, to_uint8, viridis
 from lab.experiments.base import Experiment
 
 
@@ -39,7 +40,9 @@ class ApproximationExperiment(Experiment):
         return self.system.validation_grid(self.validation_shape[0])
 
     def record_iterate(self, rec, it: Iterate) -> None:
-        rec.log_approximation(it.label, it.values, self.validation_shape, it.delta)
+        """One approximator's fitted surface on the validation grid, with its validation error."""
+        rec.picture(f"approximation/{it.label}", to_uint8(viridis(image_of(it.values.reshape(self.validation_shape)))))
+        rec.document(f"approximation/{it.label}/mse", None, f"validation MSE = {it.delta:.6g}")
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:
         return {}

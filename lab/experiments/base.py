@@ -9,13 +9,14 @@ An experiment turns a validated ExperimentConfig into the pure objects that run 
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Protocol
+from typing import ClassVar, Protocol
 
 import numpy as np
 
 from lab.algorithms.evaluation import GoalRegion, Rollout, evaluate_many, goal_region
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
+from lab.experiments import viewer
 from lab.spec.config import ExperimentConfig
 from lab.systems import PLANTS
 
@@ -70,11 +71,32 @@ def slice_grid(system, cut: Slice, shape: tuple[int, int] = SLICE_SHAPE) -> tupl
 
 
 def record_map_axes(rec, system, shape: tuple[int, int], axes, entities) -> None:
-    """The states along a surface image's axes (state axes[0] to the right, axes[1] up), for each image entity."""
+    """The states along a surface image's axes (state axes[0] to the right, axes[1] up), for each image entity,
+    once: named just outside the image in its pixel frame (Rerun draws a label under its point), state 0's range
+    under it, state 1's above it."""
     axes = list(axes) if len(system.x_low) > 2 else [0, 1]
+
+    def axis(i: int, direction: str) -> str:
+        unit = system.state_units[i]
+        unit = f" {unit}" if unit and unit != "–" else ""
+        return f"{system.state_names[i]}: {float(system.x_low[i]):.3g} → {float(system.x_high[i]):.3g}{unit} ({direction})"
+
+    h, w = shape[1], shape[0]
+    pad = 0.04 * max(h, w)
     for entity in entities:
-        rec.log_map_axes(entity, (shape[1], shape[0]), [system.state_names[i] for i in axes],
-                         [system.state_units[i] for i in axes], system.x_low[axes], system.x_high[axes])
+        if rec.first(f"{entity}/axes"):
+            rec.points2d(f"{entity}/axes", None, [[w / 2, h + pad], [w / 2, -4 * pad]], colors=[[0, 0, 0]] * 2,
+                         labels=[axis(axes[0], "left to right"), axis(axes[1], "bottom to top")])
+
+
+Q_LAYOUT = viewer.row(  # the Q family's and the default: convergence, the surfaces, the plant
+    viewer.column(viewer.log_series("/convergence/log10_delta", "δ per iteration"),
+                  viewer.series("/convergence/return", "return of the greedy policy"),
+                  viewer.rollout("final greedy rollout")),
+    viewer.column(viewer.picture("/surfaces/V", "V = max_u Q"), viewer.picture("/surfaces/policy", "greedy policy"),
+                  viewer.picture("/surfaces/policy_colours", "the greedy policy's colours"),
+                  viewer.text("/surfaces/legend", "legend"), shares=(3, 3, 1.5, 1)),
+    viewer.plant("plant: the final rollout's path (red); it moves on sim_time"))
 
 
 @dataclass(eq=False)
@@ -82,7 +104,7 @@ class Experiment:
     """The base of every family's experiment; subclasses give `iterates` and what they record."""
 
     config: ExperimentConfig
-    layout = "q"  # the recording's blueprint (lab/runs/recording.py)
+    layout: ClassVar[viewer.Split] = Q_LAYOUT  # what the viewer shows first (lab/experiments/viewer.py)
 
     @property
     def is_control(self) -> bool:

@@ -17,6 +17,8 @@ from lab.algorithms.adp_lqr import weights_from_symmetric
 from lab.algorithms.evaluation import Rollout, final_states_inside
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
+from lab.common.colors import image_of
+from lab.experiments import viewer
 from lab.experiments.base import Experiment
 from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold
@@ -31,9 +33,33 @@ def _gain_curve(n: int, m: int, A: bytes, B: bytes, Q: bytes, R: bytes, gammas: 
     return np.array([lqr.discounted_dlqr(a, b, q, r, g)[0][0, 0] for g in np.frombuffer(gammas)])
 
 
+LQR_LAYOUT = viewer.row(  # the LQR family's, and the MPC, PID and RL + MPC families'
+    viewer.column(viewer.log_series("/diagnostics/log10_error", "‖P_j − P*‖_F"),
+                  viewer.log_series("/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
+                  viewer.series("/diagnostics/spectral_radius", "spectral radius of A − BK_j"),
+                  viewer.rollout("closed-loop rollout")),
+    viewer.column(viewer.tensor("/lqr/P", "P_j"), viewer.tensor("/lqr/K", "K_j")),
+    viewer.column(viewer.picture("/lqr/eigenvalues", "eigenvalues of A − BK_j (unit circle)"),
+                  viewer.picture("/lqr/region_of_attraction", "region of attraction (green: caught)")))
+
+
+def record_matrices(rec, k: int, P: np.ndarray, K: np.ndarray, eigenvalues: np.ndarray) -> None:
+    """P_j, K_j and the closed-loop eigenvalues (points in the complex plane, green inside the unit circle, which is
+    drawn once)."""
+    if rec.first("lqr/eigenvalues/unit_circle"):
+        t = np.linspace(0, 2 * np.pi, 129)
+        rec.lines2d("lqr/eigenvalues/unit_circle", None, [np.column_stack([np.cos(t), -np.sin(t)])])
+    rec.tensor("lqr/P", k, P, ["row", "column"])
+    rec.tensor("lqr/K", k, K, ["input", "state"])
+    z = np.asarray(eigenvalues)
+    inside = np.abs(z) < 1
+    rec.points2d("lqr/eigenvalues/closed_loop", k, np.column_stack([z.real, -z.imag]), radii=0.03,
+                 colors=np.where(inside[:, None], [[40, 160, 80]], [[200, 40, 40]]))
+
+
 @dataclass(eq=False)
 class LQRExperiment(Experiment):
-    layout = "lqr"  # the recording's blueprint
+    layout = LQR_LAYOUT
 
     @cached_property
     def reward(self):
@@ -217,7 +243,7 @@ class LQRExperiment(Experiment):
 
     # -- what the run records ---------------------------------------------------------------
     def record_iterate(self, rec, it: Iterate) -> None:
-        rec.log_matrices(it.k, it.P, it.K, self.closed_loop_eigenvalues(it.K))
+        record_matrices(rec, it.k, it.P, it.K, self.closed_loop_eigenvalues(it.K))
 
     def record_final(self, rec, it: Iterate, rollout: Rollout | None = None) -> dict:
         """The summary's `lqr` entry (and the region of attraction of the final gain, where there is one)."""
@@ -231,7 +257,9 @@ class LQRExperiment(Experiment):
             out["stabilizing_discount"] = self.system.stabilizing_discount(self.config.reward.q[0], self.config.reward.r)
         if self.has_region_of_attraction:
             inside = self.region_of_attraction(self.policy(it.K))
-            rec.log_region_of_attraction(inside)
+            img = np.where(image_of(inside)[..., None], np.array([60, 170, 90], np.uint8),
+                           np.array([200, 70, 60], np.uint8))  # the starts that end in the goal green, others red
+            rec.picture("lqr/region_of_attraction", img)
             out["region_of_attraction"] = {"grid": list(ROA_SHAPE), "fraction": float(inside.mean()),
                                            "state_names": [self.system.state_names[i] for i in self.roa_axes]}
         return {"lqr": out}

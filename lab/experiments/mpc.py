@@ -15,13 +15,14 @@ import numpy as np
 from lab.algorithms import lqr, mpc
 from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
+from lab.experiments.lqr import LQR_LAYOUT
 
 MAP_SHAPE = (41, 41)
 
 
 @dataclass(eq=False)
 class MPCExperiment(Experiment):
-    layout = "lqr"
+    layout = LQR_LAYOUT
 
     @cached_property
     def weights(self) -> tuple[np.ndarray, np.ndarray]:
@@ -94,7 +95,7 @@ class MPCExperiment(Experiment):
         return points, u_mpc.reshape(MAP_SHAPE), u_lqr.reshape(MAP_SHAPE)
 
     def record_iterate(self, rec, it: Iterate) -> None:
-        rec.log_document("mpc/step", it.k, f"step {it.k}: u = {it.diagnostics['u0']:.4g}, "
+        rec.document("mpc/step", it.k, f"step {it.k}: u = {it.diagnostics['u0']:.4g}, "
                                            f"{'feasible' if it.diagnostics['feasible'] else 'INFEASIBLE'}, "
                                            f"{it.diagnostics['osqp_iterations']} OSQP iterations")
 

@@ -17,13 +17,14 @@ from lab.algorithms import nmpc
 from lab.algorithms.errors import MissingExtra
 from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
+from lab.experiments.lqr import LQR_LAYOUT
 
 UP_BOX = (0.3, 3.0)  # "up": |α| ≤ 0.3 rad and |α̇| ≤ 3 rad/s (the swing-up lessons' goal region)
 
 
 @dataclass(eq=False)
 class NMPCExperiment(Experiment):
-    layout = "lqr"
+    layout = LQR_LAYOUT
     terminal_weight: np.ndarray | None = field(default=None, init=False)  # the run's NMPC's P, once it is built
 
     @property
@@ -91,7 +92,7 @@ class NMPCExperiment(Experiment):
     def record_iterate(self, rec, it: Iterate) -> None:
         self.loop.append(Iterate(k=it.k, delta=it.delta, diagnostics=it.diagnostics))
         d = it.diagnostics
-        rec.log_document("mpc/step", it.k, f"period {it.k}: u = {d['u0']:.4g} V, IPOPT "
+        rec.document("mpc/step", it.k, f"period {it.k}: u = {d['u0']:.4g} V, IPOPT "
                                            f"{'solved' if d['success'] else 'FAILED'} in {d['ipopt_iterations']} "
                                            "iterations")
 

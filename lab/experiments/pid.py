@@ -20,6 +20,7 @@ import numpy as np
 from lab.algorithms import pid
 from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
+from lab.experiments.lqr import LQR_LAYOUT
 from lab.systems.integrators import wrap_angle
 
 
@@ -44,7 +45,7 @@ def finite_or_none(v) -> float | None:
 
 @dataclass(eq=False)
 class PIDExperiment(Experiment):
-    layout = "lqr"
+    layout = LQR_LAYOUT
 
     @cached_property
     def rows(self) -> list[tuple[str, float, float, float, str]]:
@@ -134,7 +135,7 @@ class PIDExperiment(Experiment):
         for i, ((name, kp, ki, kd, mode), lin) in enumerate(zip(self.rows, linear["rows"])):
             rows.append({"controller": name, "kp": kp, "ki": ki, "kd": kd, "anti_windup": mode, **self.figures(i),
                          **{k: v for k, v in lin.items() if k not in ("controller", "linear_y")}})
-        rec.log_document("pid/rows", it.k, "\n".join(
+        rec.document("pid/rows", it.k, "\n".join(
             f"{r['controller']}: overshoot {r['overshoot_pct']:.1f} %, steady-state error "
             f"{r['steady_state_error']:.4f} rad" for r in rows))
         return {"pid": {"setpoint": c.setpoint, "disturbance": c.disturbance, "anti_windup": c.anti_windup,

@@ -17,15 +17,44 @@ from lab.algorithms.online import Environment
 from lab.algorithms.problem import Problem, Transitions
 from lab.approximators import BASES, Grid, QFunction
 from lab.approximators.linear import greedy, q_rows
-from lab.common.colors import action_colors
+from lab.common.colors import action_colors, image_of, to_uint8, viridis
 from lab.compiled import ROLLOUT_PLANTS, pays
-from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
+from lab.experiments import viewer
+from lab.experiments.base import Q_LAYOUT, Experiment, Slice, record_map_axes, slice_grid
 from lab.systems.held import Held
 from lab.systems.rewards import quadratic_reward_one
 
 _PLOT_FEATURES: OrderedDict = OrderedDict()  # (plant, basis, plot grid, slice) → φ of the drawn points
 _PLOT_FEATURES_LOCK = threading.Lock()  # the page's tabs share it
 SMALL_TABLE = 64  # Q entries: a table that summary.json holds at every iterate
+SWATCH_PX = 8  # a swatch cell's side in the policy-colours image (the view scales it up)
+Q_REFERENCE_LAYOUT = viewer.row(*Q_LAYOUT.children[:2], viewer.column(
+    viewer.log_series("/reference/log10_error_v", "‖V̂ − V*‖∞ (exact reference)"),
+    viewer.picture("/reference/error", "|V̂ − V*| (viridis from 0)"),
+    viewer.picture("/reference/policy_differs", "greedy ≠ exact (dark)")), *Q_LAYOUT.children[2:])
+
+
+def record_surfaces(rec, k: int, V: np.ndarray, policy_rgb: np.ndarray, policy: np.ndarray | None = None) -> None:
+    """V over a 2-D slice (viridis over its range) and the policy's picture at iterate k; their values beside
+    them as tensors (the policy's where it is a continuous action, the actor's)."""
+    rec.image("surfaces/V", k, to_uint8(viridis(image_of(V))))
+    rec.image("surfaces/policy", k, policy_rgb)
+    rec.tensor("surfaces/V/values", k, image_of(V), ["state 1", "state 0"])
+    if policy is not None:
+        rec.tensor("surfaces/policy/values", k, image_of(policy), ["state 1", "state 0"])
+
+
+def record_action_swatches(rec, labels: list[str], rgb: np.ndarray) -> None:
+    """What the colours of the greedy-policy picture mean: a strip of swatches, each action's colour a cell with
+    its name on it, once, in a view of its own (`surfaces/policy_colours`)."""
+    if not rec.first("surfaces/policy_colours"):
+        return
+    n = len(labels)
+    strip = np.repeat(np.repeat(to_uint8(rgb)[None], SWATCH_PX, axis=0), SWATCH_PX, axis=1)  # n cells in a row
+    rec.picture("surfaces/policy_colours", strip)
+    rec.points2d("surfaces/policy_colours/names", None, np.c_[(np.arange(n) + 0.5) * SWATCH_PX,
+                                                              np.full(n, 0.3 * SWATCH_PX)],
+                 colors=[[0, 0, 0]] * n, labels=labels)
 
 
 @dataclass(eq=False)
@@ -42,8 +71,9 @@ class QExperiment(Experiment):
         return Problem(self.system, self.reward, self.config.gamma, actions)
 
     @property
-    def layout(self) -> str:  # type: ignore[override]
-        return "q_reference" if self.config.evaluation.reference else "q"
+    def layout(self) -> viewer.Split:  # type: ignore[override]
+        """Q_LAYOUT, with the exact reference's column before the plant when evaluation.reference asks for it."""
+        return Q_REFERENCE_LAYOUT if self.config.evaluation.reference else Q_LAYOUT
 
     @cached_property
     def comparison(self):
@@ -221,23 +251,23 @@ class QExperiment(Experiment):
         if self.is_actor_critic:
             V, h = self.critic_and_actor(it.theta)
             u_lo, u_hi = float(self.system.u_low[0]), float(self.system.u_high[0])
-            rec.log_critic_actor(it.k, V, h, u_lo, u_hi)
+            record_surfaces(rec, it.k, V, to_uint8(viridis(image_of(h), u_lo, u_hi)), h)
             record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
-            rec.log_legend(it.k, f"**critic V̂(x)**: viridis, dark violet = {V.min():.4g}, yellow = {V.max():.4g}\n\n"
+            rec.document("surfaces/legend", it.k, f"**critic V̂(x)**: viridis, dark violet = {V.min():.4g}, yellow = {V.max():.4g}\n\n"
                                  f"**actor ĥ(x)**: viridis, dark violet = {u_lo:g}, yellow = {u_hi:g} "
                                  f"{self.system.input_units[0]}")
         elif len(self.system.x_low) >= 2:
             V, h = self.surfaces(it.theta)  # on the default slice for plants of more than 2 states
-            rec.log_surfaces(it.k, V, h, self.problem.actions)
+            record_surfaces(rec, it.k, V, to_uint8(action_colors(self.problem.actions)[image_of(h)]))
             record_map_axes(rec, self.system, V.shape, self.default_slice.axes, ("surfaces/V", "surfaces/policy"))
             unit = self.system.input_units[0]
-            rec.log_action_swatches([f"u = {a:g} {unit}" for a in self.problem.actions.ravel()],
-                                    action_colors(self.problem.actions))
-            rec.log_legend(it.k, f"**V = max_u Q** (iteration {it.k}): viridis, dark violet = {V.min():.4g}, "
+            record_action_swatches(rec, [f"u = {a:g} {unit}" for a in self.problem.actions.ravel()],
+                                   action_colors(self.problem.actions))
+            rec.document("surfaces/legend", it.k, f"**V = max_u Q** (iteration {it.k}): viridis, dark violet = {V.min():.4g}, "
                                  f"yellow = {V.max():.4g}\n\n**greedy policy**: the action of each colour is named "
                                  "in the view above")
         else:
-            rec.log_table(it.k, "surfaces/Q", it.theta, ["state", "action"])
+            rec.tensor("surfaces/Q", it.k, it.theta, ["state", "action"])
 
     def compare_to_reference(self, rec, it: Iterate) -> dict[str, float]:
         """‖Q̂ − Q*‖∞, ‖V̂ − V*‖∞ and the share of states where the greedy actions differ; on the plot grid, the
@@ -246,10 +276,16 @@ class QExperiment(Experiment):
         if c is None:
             return {}
         errors = c.errors(it.theta)
-        rec.log_reference(it.k, errors)
+        for name, value in errors.items():  # the sup errors also as log₁₀: they fall over decades
+            rec.scalar(f"reference/{name}", it.k, value)
+            if name.startswith("error") and value > 0:
+                rec.scalar(f"reference/log10_{name}", it.k, np.log10(value))
         q = self.q_on_plot_grid(it.theta)
         v_star, h_star = c.on_plot_grid
-        rec.log_reference_maps(it.k, np.abs(q.max(axis=2) - v_star), q.argmax(axis=2) != h_star)
+        error = np.abs(q.max(axis=2) - v_star)
+        rec.image("reference/error", it.k, to_uint8(viridis(image_of(error), 0.0, max(float(error.max()), 1e-12))))
+        shade = np.where(image_of(q.argmax(axis=2) != h_star), 0.15, 0.95)  # dark where the greedy actions differ
+        rec.image("reference/policy_differs", it.k, to_uint8(np.repeat(shade[..., None], 3, axis=2)))
         return errors
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:

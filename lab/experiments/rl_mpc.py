@@ -21,6 +21,7 @@ import numpy as np
 from lab.algorithms import mpc, rl_mpc
 from lab.algorithms.iterate import Iterate
 from lab.experiments.base import Experiment
+from lab.experiments.lqr import LQR_LAYOUT
 
 TRIAL_SEED = 20_170_101  # the fixed starts do not move with the run's seed
 SLICE_SHAPE = (41, 41)
@@ -29,7 +30,7 @@ LEARNED = "RL + MPC N = 1"  # the learned controller's name in the comparison
 
 @dataclass(eq=False)
 class RLMPCExperiment(Experiment):
-    layout = "lqr"
+    layout = LQR_LAYOUT
 
     @cached_property
     def model(self) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +165,7 @@ class RLMPCExperiment(Experiment):
         for name, b in self.baselines.items():
             rows.append({"controller": name, **self.figures(b["x"], b["u"], b["infeasible"], b["mean_return"])})
         c = self.config.rl_mpc
-        rec.log_document("mpc/comparison", it.k, "\n".join(f"{r['controller']}: mean return {r['mean_return']:.2f}"
+        rec.document("mpc/comparison", it.k, "\n".join(f"{r['controller']}: mean return {r['mean_return']:.2f}"
                                                           for r in rows))
         out = {"mpc": {**learned, "horizon": 1, "terminal": "learned V_θ", "epsilon": c.epsilon,
                        "model": {"stiffness": c.model_stiffness, "mass": c.model_mass}, "relabel": c.relabel,

@@ -8,6 +8,7 @@ import numpy as np
 
 from lab.algorithms import grid_cost
 from lab.algorithms.iterate import Iterate
+from lab.experiments import viewer
 from lab.experiments.base import Experiment
 from lab.systems import PLANTS
 from lab.systems.linear import zero_order_hold
@@ -17,7 +18,10 @@ MEASURED = ("pendulum", "cartpole", "acrobot")  # 2, 4 and 4 states
 
 @dataclass(eq=False)
 class StudyExperiment(Experiment):
-    layout = "study"
+    layout = viewer.row(
+        viewer.column(viewer.series("/diagnostics/sweep_ms", "ms per sweep, per row of the study"),
+                      viewer.series("/diagnostics/memory_mb", "MiB of Φ′, per row of the study")),
+        viewer.text("/study/row", "the row (timeline: row of the study)"))
 
     def rows(self) -> Iterator[Iterate]:
         """The study's rows as iterates (the registry's run for grid_cost)."""
@@ -35,7 +39,7 @@ class StudyExperiment(Experiment):
     def record_iterate(self, rec, it: Iterate) -> None:
         d = it.diagnostics
         how = "measured" if d["measured"] else "computed from the measured rate"
-        rec.log_document("study/row", it.k, f"**{it.label}**: {d['points']:.4g} points × {d['actions']} actions, "
+        rec.document("study/row", it.k, f"**{it.label}**: {d['points']:.4g} points × {d['actions']} actions, "
                                             f"{d['memory_mb']:.4g} MiB, {d['sweep_ms']:.4g} ms per sweep ({how})")
 
     def record_final(self, rec, it: Iterate, rollout=None) -> dict:

@@ -15,14 +15,22 @@ from lab.algorithms import energy_swing_up
 from lab.algorithms.energy_swing_up import EnergySwingUp
 from lab.algorithms.evaluation import Rollout
 from lab.algorithms.iterate import Iterate
+from lab.common.colors import image_of, to_uint8, viridis
+from lab.experiments import viewer
 from lab.experiments.base import Experiment, Slice, record_map_axes, slice_grid
+from lab.experiments.lqr import record_matrices
 
 BALANCED_TOL = 1e-3  # |x − x_up|∞ at the end of the rollout, rad and rad/s
 
 
 @dataclass(eq=False)
 class SwingUpExperiment(Experiment):
-    layout = "swing_up"
+    layout = viewer.row(
+        viewer.rollout("swing-up and catch"),
+        viewer.column(viewer.picture("/surfaces/energy", "E − E_top on the slice"),
+                      viewer.picture("/surfaces/policy", "controller τ(x)"), viewer.text("/surfaces/legend", "legend")),
+        viewer.column(viewer.tensor("/lqr/K", "catching LQR gain K"),
+                      viewer.picture("/lqr/eigenvalues", "eigenvalues of A − BK")))
 
     @cached_property
     def system(self):
@@ -48,14 +56,18 @@ class SwingUpExperiment(Experiment):
 
     def record_iterate(self, rec, it: Iterate) -> None:
         A, B = energy_swing_up.sampled_linearization(self.system)
-        rec.log_matrices(it.k, it.P, it.K, np.linalg.eigvals(A - B @ it.K))
+        record_matrices(rec, it.k, it.P, it.K, np.linalg.eigvals(A - B @ it.K))
 
     def record_snapshot(self, rec, it: Iterate) -> None:
         energy, tau = self.energy_and_torque(it)
-        rec.log_energy_and_torque(it.k, energy, tau, self.system.max_torque)
+        span, tau_max = float(np.abs(energy).max()) or 1.0, self.system.max_torque
+        rec.image("surfaces/energy", it.k, to_uint8(viridis(image_of(energy), -span, span)))  # centred on E_top
+        rec.image("surfaces/policy", it.k, to_uint8(viridis(image_of(tau), -tau_max, tau_max)))
+        rec.tensor("surfaces/energy/values", it.k, image_of(energy), ["state 1", "state 0"])
+        rec.tensor("surfaces/policy/values", it.k, image_of(tau), ["state 1", "state 0"])
         record_map_axes(rec, self.system, energy.shape, self.default_slice.axes, ("surfaces/energy", "surfaces/policy"))
         span = float(np.abs(energy).max())
-        rec.log_legend(it.k, f"**E − E_top** (J): viridis, dark violet = {-span:.4g}, yellow = {span:.4g}\n\n"
+        rec.document("surfaces/legend", it.k, f"**E − E_top** (J): viridis, dark violet = {-span:.4g}, yellow = {span:.4g}\n\n"
                              f"**τ(x)** (N m): viridis, dark violet = {-self.system.max_torque:g}, "
                              f"yellow = {self.system.max_torque:g}")
 

@@ -211,7 +211,7 @@ class WheeledStudyExperiment(NetworkExperiment):
         extra = super().record_final(rec, it, rollout)
         feedback = self.optsf(wait=False)
         table = self.cost_table(None if it is None else it.theta, feedback)
-        rec.log_document("study/cost_table", 0 if it is None else it.k, table_markdown(table))
+        rec.document("study/cost_table", 0 if it is None else it.k, table_markdown(table))
         K, _ = self.lqr_solution
         extra["cost_table"] = table
         extra["optsf"] = {"trajectories": feedback.solved, "failed": feedback.failed, "samples": feedback.samples,

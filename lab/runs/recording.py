@@ -30,14 +30,14 @@ import rerun.blueprint as rrb
 import rerun_bindings
 from rerun.recording_stream import RecordingStream
 
-from lab.common.colors import action_colors, image_of, to_uint8, viridis
+from lab.experiments import viewer
+from lab.experiments.viewer import Split
 
 FLUSH_EVERY_S = 0.25
 FULL_DISK_CLOSE_S = 3.0  # the SDK's time to finish a recording on a disk the run found full
 CLOSE_TIMEOUT_S = 120.0  # the SDK's flush waits forever by default; a stuck file writer must not hang the run
 LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
-SWATCH_PX = 8  # a swatch cell's side in the policy-colours image (the view scales it up)
 # the rollout charts' colours, a state or input each (Tableau's ten: told apart, and none of them the viewer's grey)
 SIGNAL_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
                  (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
@@ -47,20 +47,21 @@ class RecordingError(OSError):
     """The recording could not be written (e.g. the disk is full); the partial file has been removed."""
 
 
-_blueprint_streams: dict[tuple[str, str, str], RecordingStream] = {}
+_blueprint_streams: dict[tuple, RecordingStream] = {}
 _blueprint_lock = threading.Lock()
 
 
-def blueprint_kind(layout: str, plant: str, timeline: str, signals: tuple = ()) -> tuple:
-    """What a default blueprint depends on: the plant only for the layout that frames it in 3-D; the rollout's
-    signals ((name, unit) of each state and input) for its charts."""
-    return layout, (plant if layout in ("q", "q_reference") and plant in PLANT_EYES else ""), timeline, tuple(signals)
+def blueprint_kind(layout: Split, plant: str, timeline: str, signals: tuple = ()) -> tuple:
+    """What a default blueprint depends on: the family's layout, the plant only where the layout frames it in
+    3-D with an eye of its own, the run's timeline, and the rollout's signals ((name, unit) of each state and
+    input) for its charts."""
+    framed = any(v.kind == "plant" for v in viewer.views(layout)) and plant in PLANT_EYES
+    return layout, (plant if framed else ""), timeline, tuple(signals)
 
 
-def _blueprint_storage(layout: str, plant: str = "", timeline: str = "iteration", signals: tuple = ()):
+def _blueprint_storage(layout: Split, plant: str = "", timeline: str = "iteration", signals: tuple = ()):
     """The layout's default blueprint as in-memory storage, drawn from one long-lived blueprint stream per kind of
-    blueprint: the layout, the run's timeline and, for the one layout that frames a plant, a plant with its own
-    eye. A handful of such streams (2 native threads each) for the life of the process."""
+    blueprint (`blueprint_kind`). A handful of such streams (2 native threads each) for the life of the process."""
     kind = blueprint_kind(layout, plant, timeline, signals)
     with _blueprint_lock:
         stream = _blueprint_streams.get(kind)
@@ -88,15 +89,10 @@ def flatten(d: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-PLANT_EYES = {  # the 3-D plant view's camera (position, look-at), framed on each plant's recorded model
+PLANT_EYES = {  # the 3-D plant view's camera (a layout's `plant` view) (position, look-at), framed on each plant's recorded model
     "pendulum": ((0.0, -0.16, 0.0), (0.0, 0.0, 0.0)),
     "cleaning_robot": ((2.5, -5.5, 3.5), (2.5, 0.0, 0.0)),
 }
-
-
-def _log_series(entity: str, title: str) -> rrb.TimeSeriesView:
-    """A log-scale plot (Rerun's plots have linear axes only): the series' base-10 log, on the iteration timeline."""
-    return rrb.TimeSeriesView(origin=entity, name=f"log₁₀ {title}")
 
 
 def _rollout_view(title: str, signals: tuple) -> rrb.Tabs:
@@ -108,95 +104,41 @@ def _rollout_view(title: str, signals: tuple) -> rrb.Tabs:
     return rrb.Tabs(*charts, rrb.TimeSeriesView(origin="/rollout/signals", name=f"{title} (timeline sim_time)"))
 
 
-def default_blueprint(layout: str = "q", plant: str = "", timeline: str = "iteration",
+def _view(v: viewer.View, plant: str, signals: tuple):
+    """One view of a layout as Rerun's (a log-scale series is its base-10 log: Rerun's plots have linear axes)."""
+    if v.kind == "rollout":
+        return _rollout_view(v.name, signals)
+    if v.kind == "plant":
+        eye = PLANT_EYES.get(plant)
+        return rrb.Spatial3DView(origin=v.origin, name=v.name, eye_controls=rrb.EyeControls3D(
+            position=eye[0], look_target=eye[1], eye_up=(0, 0, 1)) if eye else None)
+    name = f"log₁₀ {v.name}" if v.kind == "log_series" else v.name
+    kind = {"series": rrb.TimeSeriesView, "log_series": rrb.TimeSeriesView, "tensor": rrb.TensorView,
+            "picture": rrb.Spatial2DView, "text": rrb.TextDocumentView}[v.kind]
+    return kind(origin=v.origin, name=name)
+
+
+def _part(node: "viewer.View | Split", plant: str, signals: tuple):
+    if isinstance(node, viewer.View):
+        return _view(node, plant, signals)
+    parts = [_part(child, plant, signals) for child in node.children]
+    if node.horizontal:
+        return rrb.Horizontal(*parts, column_shares=list(node.shares) if node.shares else None)
+    return rrb.Vertical(*parts, row_shares=list(node.shares) if node.shares else None)
+
+
+def default_blueprint(layout: Split, plant: str = "", timeline: str = "iteration",
                       signals: tuple = ()) -> rrb.Blueprint:
-    """The viewer's first layout. It opens on the run's timeline (`iteration`, `episode` for the online learners), where the convergence plots (δ and the
-    errors as log₁₀, each on its own axis), the surfaces and the matrices live; the final rollout and the plant are
-    on `sim_time` (their view names say so), the rollout also as static charts against t that every timeline shows.
-    Surfaces come with their axes' ranges beside them and the actions' colours as swatches."""
+    """The viewer's first layout: the family's views (lab/experiments/viewer.py) above a time panel on the run's
+    timeline (`iteration`, `episode` for the online learners), where the convergence plots, the surfaces and the
+    matrices live; the final rollout and the plant are on `sim_time` (their view names say so), the rollout also
+    as static charts against t that every timeline shows."""
     time_panel = rrb.TimePanel(timeline=timeline, state="expanded", play_state="following")  # shows the whole run
-    if layout == "lqr":
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Vertical(
-                    _log_series("/diagnostics/log10_error", "‖P_j − P*‖_F"),
-                    _log_series("/convergence/log10_delta", "δ = ‖P_j − P_j−1‖"),
-                    rrb.TimeSeriesView(origin="/diagnostics/spectral_radius", name="spectral radius of A − BK_j"),
-                    _rollout_view("closed-loop rollout", signals),
-                ),
-                rrb.Vertical(
-                    rrb.TensorView(origin="/lqr/P", name="P_j"),
-                    rrb.TensorView(origin="/lqr/K", name="K_j"),
-                ),
-                rrb.Vertical(
-                    rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK_j (unit circle)"),
-                    rrb.Spatial2DView(origin="/lqr/region_of_attraction", name="region of attraction (green: caught)"),
-                ),
-            ),
-            time_panel,
-            collapse_panels=True,
-        )
-    if layout == "study":
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Vertical(
-                    rrb.TimeSeriesView(origin="/diagnostics/sweep_ms", name="ms per sweep, per row of the study"),
-                    rrb.TimeSeriesView(origin="/diagnostics/memory_mb", name="MiB of Φ′, per row of the study"),
-                ),
-                rrb.TextDocumentView(origin="/study/row", name="the row (timeline: row of the study)"),
-            ),
-            time_panel,
-            collapse_panels=True,
-        )
-    if layout == "swing_up":
-        return rrb.Blueprint(
-            rrb.Horizontal(
-                _rollout_view("swing-up and catch", signals),
-                rrb.Vertical(
-                    rrb.Spatial2DView(origin="/surfaces/energy", name="E − E_top on the slice"),
-                    rrb.Spatial2DView(origin="/surfaces/policy", name="controller τ(x)"),
-                    rrb.TextDocumentView(origin="/surfaces/legend", name="legend"),
-                ),
-                rrb.Vertical(
-                    rrb.TensorView(origin="/lqr/K", name="catching LQR gain K"),
-                    rrb.Spatial2DView(origin="/lqr/eigenvalues", name="eigenvalues of A − BK"),
-                ),
-            ),
-            time_panel,
-            collapse_panels=True,
-        )
-    eye = PLANT_EYES.get(plant)
-    reference = (rrb.Vertical(
-        _log_series("/reference/log10_error_v", "‖V̂ − V*‖∞ (exact reference)"),
-        rrb.Spatial2DView(origin="/reference/error", name="|V̂ − V*| (viridis from 0)"),
-        rrb.Spatial2DView(origin="/reference/policy_differs", name="greedy ≠ exact (dark)"),
-    ),) if layout == "q_reference" else ()
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            rrb.Vertical(
-                _log_series("/convergence/log10_delta", "δ per iteration"),
-                rrb.TimeSeriesView(origin="/convergence/return", name="return of the greedy policy"),
-                _rollout_view("final greedy rollout", signals),
-            ),
-            rrb.Vertical(
-                rrb.Spatial2DView(origin="/surfaces/V", name="V = max_u Q"),
-                rrb.Spatial2DView(origin="/surfaces/policy", name="greedy policy"),
-                rrb.Spatial2DView(origin="/surfaces/policy_colours", name="the greedy policy's colours"),
-                rrb.TextDocumentView(origin="/surfaces/legend", name="legend"),
-                row_shares=[3, 3, 1.5, 1],
-            ),
-            *reference,
-            rrb.Spatial3DView(origin="/rollout/plant", name="plant: the final rollout's path (red); it moves on sim_time",
-                              eye_controls=rrb.EyeControls3D(position=eye[0], look_target=eye[1], eye_up=(0, 0, 1))
-                              if eye else None),
-        ),
-        time_panel,
-        collapse_panels=True,
-    )
+    return rrb.Blueprint(_part(layout, plant, signals), time_panel, collapse_panels=True)
 
 
 class RunRecorder:
-    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: str = "q",
+    def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: Split,
                  timeline: str = "iteration", plant: str = "", signals: tuple = ()):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
@@ -265,116 +207,49 @@ class RunRecorder:
                 texts.clear()
         self._last_flush = time.monotonic()
 
-    # -- surfaces -------------------------------------------------------------------
-    def log_surfaces(self, k: int, V: np.ndarray, policy: np.ndarray, actions: np.ndarray) -> None:
-        """V (n0, n1) and greedy action indices over a 2-D grid, as color images."""
-        self.image("surfaces/V", k, to_uint8(viridis(image_of(V))))
-        self.image("surfaces/policy", k, to_uint8(action_colors(actions)[image_of(policy)]))
-        self.rec.set_time(self.timeline, sequence=int(k))
-        self.rec.log("surfaces/V/values", rr.Tensor(image_of(V), dim_names=["state 1", "state 0"]))
-        self.rec.reset_time()
-
-    def log_reference(self, k: int, errors: dict[str, float]) -> None:
-        """A snapshot's distances to the exact reference (and the sup errors as log₁₀)."""
-        for name, value in errors.items():
-            self.scalar(f"reference/{name}", k, value)
-            if name.startswith("error") and value > 0:
-                self.scalar(f"reference/log10_{name}", k, np.log10(value))
-
-    def log_reference_maps(self, k: int, error: np.ndarray, differs: np.ndarray) -> None:
-        """|V̂ − V*| (viridis from 0) and where the greedy policy differs from the exact one (dark), as images."""
-        self.image("reference/error", k, to_uint8(viridis(image_of(error), 0.0, max(float(error.max()), 1e-12))))
-        shade = np.where(image_of(differs), 0.15, 0.95)
-        self.image("reference/policy_differs", k, to_uint8(np.repeat(shade[..., None], 3, axis=2)))
-
-    def log_critic_actor(self, k: int, V: np.ndarray, h: np.ndarray, u_low: float, u_high: float) -> None:
-        """Actor-critic: the critic V̂ as the V image, the actor's continuous action as the policy image."""
-        self.image("surfaces/V", k, to_uint8(viridis(image_of(V))))
-        self.image("surfaces/policy", k, to_uint8(viridis(image_of(h), u_low, u_high)))
-        self.rec.set_time(self.timeline, sequence=int(k))
-        self.rec.log("surfaces/V/values", rr.Tensor(image_of(V), dim_names=["state 1", "state 0"]))
-        self.rec.log("surfaces/policy/values", rr.Tensor(image_of(h), dim_names=["state 1", "state 0"]))
-        self.rec.reset_time()
-
-    def log_energy_and_torque(self, k: int, energy: np.ndarray, tau: np.ndarray, tau_max: float) -> None:
-        """The swing-up baseline on a slice: E − E_top (centred colour scale) and the controller's torque."""
-        span = float(np.abs(energy).max()) or 1.0
-        self.image("surfaces/energy", k, to_uint8(viridis(image_of(energy), -span, span)))
-        self.image("surfaces/policy", k, to_uint8(viridis(image_of(tau), -tau_max, tau_max)))
-        self.rec.set_time(self.timeline, sequence=int(k))
-        self.rec.log("surfaces/energy/values", rr.Tensor(image_of(energy), dim_names=["state 1", "state 0"]))
-        self.rec.log("surfaces/policy/values", rr.Tensor(image_of(tau), dim_names=["state 1", "state 0"]))
-        self.rec.reset_time()
-
-    def log_map_axes(self, entity: str, shape: tuple[int, int], names, units, low, high) -> None:
-        """The axes of a state-space image (state 0 to the right, state 1 up) in its pixel frame, named just outside
-        it (Rerun draws a label under its point): state 0's range under the image, state 1's above. Once per entity."""
-        def axis(i, direction):
-            unit = f" {units[i]}" if units[i] and units[i] != "–" else ""
-            return f"{names[i]}: {float(low[i]):.3g} → {float(high[i]):.3g}{unit} ({direction})"
+    # -- what a family records, in Rerun's archetypes ------------------------------------------------------------
+    # k is the iterate on the run's timeline; k=None logs the entity once, static (every timeline shows it).
+    def first(self, entity: str) -> bool:
+        """True the first time it is asked for `entity`: for what a run logs once (an image's axes, a legend)."""
         if entity in self._static_logged:
-            return
+            return False
         self._static_logged.add(entity)
-        h, w = shape
-        pad = 0.04 * max(h, w)
-        self.rec.log(f"{entity}/axes", rr.Points2D([[w / 2, h + pad], [w / 2, -4 * pad]], radii=0.0,
-                                                     colors=[[0, 0, 0]] * 2,
-                                                     labels=[axis(0, "left to right"), axis(1, "bottom to top")],
-                                                     show_labels=True), static=True)
+        return True
 
-    def log_action_swatches(self, labels: list[str], rgb: np.ndarray) -> None:
-        """What the colours of the greedy-policy image mean: a strip of swatches, each action's colour a cell with
-        its name on it. Static, in a view of its own (`surfaces/policy_colours`)."""
-        if "surfaces/policy_colours" in self._static_logged:
+    def _at(self, k: int | None, entity: str, archetype) -> None:
+        if k is None:
+            self.rec.log(entity, archetype, static=True)
             return
-        self._static_logged.add("surfaces/policy_colours")
-        n = len(labels)
-        strip = np.repeat(np.repeat(to_uint8(rgb)[None], SWATCH_PX, axis=0), SWATCH_PX, axis=1)  # n cells in a row
-        self.rec.log("surfaces/policy_colours", rr.Image(strip), static=True)
-        self.rec.log("surfaces/policy_colours/names", rr.Points2D(np.c_[(np.arange(n) + 0.5) * SWATCH_PX,
-                                                                        np.full(n, 0.3 * SWATCH_PX)],
-                                                                  radii=0.0, colors=[[0, 0, 0]] * n, labels=labels,
-                                                                  show_labels=True), static=True)
+        self.rec.set_time(self.timeline, sequence=int(k))
+        self.rec.log(entity, archetype)
+        self.rec.reset_time()
 
-    def log_legend(self, k: int, markdown: str) -> None:
-        """What the surfaces' colours mean at this iterate (their value range, the actions' colours)."""
-        self.log_document("surfaces/legend", k, markdown)
-
-    def log_document(self, entity: str, k: int, markdown: str) -> None:
+    def document(self, entity: str, k: int | None, markdown: str) -> None:
         """A markdown text at iterate k (buffered like the scalars)."""
+        if k is None:
+            self.rec.log(entity, rr.TextDocument(markdown, media_type=rr.MediaType.MARKDOWN), static=True)
+            return
         ks, texts = self._texts.setdefault(entity, ([], []))
         ks.append(int(k))
         texts.append(markdown)
 
-    def log_table(self, k: int, entity: str, table: np.ndarray, dim_names: list[str]) -> None:
-        self.rec.set_time(self.timeline, sequence=int(k))
-        self.rec.log(entity, rr.Tensor(np.asarray(table), dim_names=dim_names))
-        self.rec.reset_time()
+    def tensor(self, entity: str, k: int | None, values: np.ndarray, dim_names: list[str]) -> None:
+        """A matrix (or any array) with its dimensions named."""
+        self._at(k, entity, rr.Tensor(np.asarray(values), dim_names=dim_names))
 
-    def log_matrices(self, k: int, P: np.ndarray, K: np.ndarray, eigenvalues: np.ndarray) -> None:
-        """P_j, K_j and the closed-loop eigenvalues (as points in the complex plane, with the unit circle)."""
-        if k == 1:
-            t = np.linspace(0, 2 * np.pi, 129)
-            self.rec.log("lqr/eigenvalues/unit_circle", rr.LineStrips2D([np.column_stack([np.cos(t), -np.sin(t)])]),
-                         static=True)
-        self.rec.set_time(self.timeline, sequence=int(k))
-        self.rec.log("lqr/P", rr.Tensor(np.asarray(P), dim_names=["row", "column"]))
-        self.rec.log("lqr/K", rr.Tensor(np.asarray(K), dim_names=["input", "state"]))
-        z = np.asarray(eigenvalues)
-        inside = np.abs(z) < 1
-        self.rec.log("lqr/eigenvalues/closed_loop", rr.Points2D(np.column_stack([z.real, -z.imag]), radii=0.03,
-                                                                colors=np.where(inside[:, None], [[40, 160, 80]], [[200, 40, 40]])))
-        self.rec.reset_time()
+    def points2d(self, entity: str, k: int | None, positions: np.ndarray, colors, radii: float = 0.0,
+                 labels: list[str] | None = None) -> None:
+        """Points in a picture's frame, RGB colours, with their labels shown where given."""
+        self._at(k, entity, rr.Points2D(np.asarray(positions, float), radii=radii, colors=colors, labels=labels,
+                                        show_labels=labels is not None))
 
-    def log_region_of_attraction(self, inside: np.ndarray) -> None:
-        """Starts (state 0 along x, state 1 along y) that end in the goal: green, the others red."""
-        img = np.where(image_of(inside)[..., None], np.array([60, 170, 90], np.uint8), np.array([200, 70, 60], np.uint8))
-        self.rec.log("lqr/region_of_attraction", rr.Image(img.astype(np.uint8)), static=True)
+    def lines2d(self, entity: str, k: int | None, strips: list[np.ndarray]) -> None:
+        """Polylines in a picture's frame."""
+        self._at(k, entity, rr.LineStrips2D(strips))
 
-    def log_approximation(self, label: str, values: np.ndarray, shape: tuple[int, int], mse: float) -> None:
-        """One approximator's fitted surface on the validation grid (function-approximation lesson)."""
-        self.rec.log(f"approximation/{label}", rr.Image(to_uint8(viridis(image_of(values.reshape(shape))))), static=True)
-        self.rec.log(f"approximation/{label}/mse", rr.TextDocument(f"validation MSE = {mse:.6g}"), static=True)
+    def picture(self, entity: str, rgb: np.ndarray) -> None:
+        """An RGB uint8 image (h, w, 3), once, static (a per-iterate image is `image`)."""
+        self.rec.log(entity, rr.Image(np.ascontiguousarray(rgb, np.uint8)), static=True)
 
     # -- rollouts -------------------------------------------------------------------
     def log_rollout(self, rollout, state_names, input_names, system_name: str) -> None:

@@ -207,7 +207,7 @@ class Run:
         self._unevaluated.append((self.history[-1], it))
         self._unevaluated_bytes += 0 if it.theta is None else it.theta.nbytes
         if self.recall and it.theta is not None and self._snapshot_bytes + it.theta.nbytes <= RECALL_BYTES:
-            self.recorder.log_table(it.k, "snapshots/theta", it.theta, ["feature", "column"])
+            self.recorder.tensor("snapshots/theta", it.k, it.theta, ["feature", "column"])
             self.snapshots.append(Iterate(k=it.k, delta=it.delta, theta=it.theta, diagnostics=it.diagnostics))
             self._snapshot_bytes += it.theta.nbytes
 
