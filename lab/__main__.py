@@ -22,11 +22,13 @@ from lab.common import signals
 
 
 class Parser(argparse.ArgumentParser):
+    """argparse's parser, with a usage error said in one line that points to `lab --help` (exit code 2)."""
     def error(self, message):
         self.exit(2, f"lab: {message} (see lab --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The `lab` command line: run, lessons, sweep, grade, assignments and view, with their options."""
     parser = Parser(prog="lab", description="Bellman Lab: ADP, RL and optimal control lessons")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     run = sub.add_parser("run", help="run a lesson headless and record it")
@@ -76,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_lessons() -> int:
+    """`lab lessons`: every lesson's id and title, in the course's order."""
     from lab.lessons import all_lessons
 
     for lesson in all_lessons():
@@ -84,6 +87,8 @@ def cmd_lessons() -> int:
 
 
 def cmd_run(args) -> int:
+    """`lab run LESSON`: configure through the Python API, run headless into the output folder, say what ran; an
+    interruption or a typed stop of the algorithm is reported in one line with its exit code."""
     import numpy as np
 
     from lab.algorithms.errors import AlgorithmError
@@ -147,6 +152,8 @@ def _ran(args, lesson, overrides: dict, read: set[str], result, out) -> None:
 
 
 def cmd_grade(args) -> int:
+    """`lab grade ASSIGNMENT SUBMISSIONS`: grade the class and print each student's total and where the grades and
+    the report are."""
     from pathlib import Path
 
     from lab.grading.assignment import resolve_assignment
@@ -177,6 +184,7 @@ def cmd_grade(args) -> int:
 
 
 def cmd_assignments() -> int:
+    """`lab assignments`: every assignment with its tasks and their points."""
     from lab.grading.assignment import all_assignments
 
     for a in all_assignments():
@@ -186,6 +194,8 @@ def cmd_assignments() -> int:
 
 
 def cmd_sweep(args) -> int:
+    """`lab sweep LESSON --set key=v1,v2 …`: the cross product in parallel through the Python API (lab.sweep), one line
+    per run, and the runs that did not run said on stderr (exit code 1)."""
     from lab.api import sweep, sweep_folder
     from lab.compute.sweep import parse_sweep
     from lab.lessons import resolve
@@ -269,6 +279,9 @@ def cmd_view(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The `lab` command: parse, run the subcommand and return its exit code. A bad value (a ConfigError, a bad
+    output folder) is one line on stderr and exit code 2; a disk that fails the run, exit code 1; a stop signal is
+    held while the command ends, and gives 130 (Ctrl-C) or 143 (SIGTERM)."""
     signals.install()
     codes: list[int] = []
     try:

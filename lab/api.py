@@ -29,10 +29,12 @@ class Result:
 
     @property
     def converged(self) -> bool:
+        """The run stopped by its stopping rule (not by its iteration limit)."""
         return bool(self.summary["converged"])
 
     @property
     def iterations(self) -> int:
+        """The iterates the run computed (episodes, for an online learner)."""
         return int(self.summary["iterations"])
 
     @property
@@ -57,10 +59,12 @@ class Result:
 
     @property
     def P(self) -> np.ndarray | None:
+        """The last value matrix of an LQR-family run (the cost x' P x)."""
         return self.params.get("P")
 
     @property
     def recording(self) -> Path:
+        """The run's Rerun recording (open it with `lab view`)."""
         return self.folder / "run.rrd"
 
 

@@ -28,9 +28,11 @@ class PlantEnv(gym.Env):
         self.state = None
 
     def initial_state(self) -> np.ndarray:
+        """A state to start an episode from, drawn with the environment's generator (`self.np_random`)."""
         raise NotImplementedError
 
     def terminated(self, x: np.ndarray) -> bool:
+        """The episode has ended in this state (the pole has fallen, the body has left its box); False by default."""
         return False
 
     def reset(self, *, seed=None, options=None):
@@ -104,6 +106,7 @@ class AcrobotEnv(PlantEnv):
         return -np.cos(x[..., 0]) - np.cos(x[..., 0] + x[..., 1])
 
     def sparse(self, x, u, x_next):
+        """Sutton and Barto's reward: 0 once the tip is above the line one link length over the hinge, −1 before."""
         return np.where(self.tip_height(x_next) > 1.0, 0.0, -1.0)
 
     def initial_state(self) -> np.ndarray:

@@ -49,6 +49,23 @@ def test_normalized_rbfs_sum_to_one(rng):
     assert np.all(phi > 0)
 
 
+def test_normalized_rbfs_far_from_every_center_are_the_nearest_centers_feature_not_nan():
+    """Where every Gaussian underflows (a state far outside the box: exp(−z²) = 0 for z > 27), the normalized
+    features are their limit, 1 at the nearest center: on a 3 × 2 grid over [0, 1]², x = (−100, 0.9) is nearest
+    to the center (0, 1), feature 0 · 2 + 1 = 1; a state just inside keeps its Gaussians."""
+    basis = RBF(Grid(np.array([0.0, 0.0]), np.array([1.0, 1.0]), (3, 2)), width=0.7)
+    far = basis.features(np.array([[-100.0, 0.9], [0.4, 0.2]]))
+    np.testing.assert_array_equal(far[0], [0, 1, 0, 0, 0, 0])
+    assert np.all(far[1] > 0) and far[1].sum() == pytest.approx(1.0)
+    np.testing.assert_array_equal(basis.features_one(np.array([-100.0, 0.9])), far[0])
+    from lab.compiled.online import basis_record, weights
+
+    record = basis_record(basis)
+    cols, w = np.zeros(basis.n_features, np.int64), np.zeros(basis.n_features)
+    weights(record, np.array([-100.0, 0.9]), cols, w, np.zeros(2))
+    np.testing.assert_array_equal(w, far[0])  # the compiled features agree there
+
+
 @pytest.mark.parametrize("kind", ["tabular", "interpolation", "rbf"])
 def test_least_squares_recovers_theta_in_the_span(rng, kind):
     grid = Grid(np.array([-1.0, -1.0]), np.array([1.0, 1.0]), (5, 4))

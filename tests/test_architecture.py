@@ -176,3 +176,18 @@ def test_the_charts_and_the_reports_import_nothing_of_the_page():
         assert not page, f"{module} imports {sorted(page)}"
     assert all(m.startswith("lab.charts") for m in reachable(graph, "lab.charts.svg")), "the charts stand alone"
     assert "lab.charts.svg" in reachable(graph, "lab.ui.plots") and "lab.charts.svg" in reachable(graph, "lab.compute.sweep")
+
+
+def test_every_folder_of_lab_is_a_package_git_keeps():
+    """A folder of modules without an __init__.py is a namespace package, which the wheel leaves out; a file of
+    lab/ that .gitignore matches is left out of every clone (`runs/` once hid lab/runs/__init__.py)."""
+    import shutil
+    import subprocess
+
+    folders = {p.parent for p in PACKAGE.rglob("*.py") if "__pycache__" not in p.parts}
+    assert [str(f) for f in folders if not (f / "__init__.py").exists() and f.name != "reference"] == []
+    if shutil.which("git") is None or not (PACKAGE.parent / ".git").exists():
+        pytest.skip("not a git checkout")
+    ignored = subprocess.run(["git", "ls-files", "--others", "--ignored", "--exclude-standard", "lab"],
+                             cwd=PACKAGE.parent, capture_output=True, text=True, check=True).stdout.split()
+    assert [f for f in ignored if "__pycache__" not in f and not f.endswith((".pyc", ".nbi", ".nbc"))] == []

@@ -1,6 +1,8 @@
 """Online Q-learning and SARSA on the pendulum: the learner swings up, its Q̂ moves towards fuzzy Q-iteration's,
 SARSA improves its episodes, the same seed gives the same learning curve, and the fast paths equal the batched ones."""
 
+from itertools import islice
+
 import numpy as np
 import pytest
 
@@ -74,6 +76,44 @@ def test_same_seed_same_learning_curve_and_another_seed_another():
 def test_an_online_learner_on_a_basis_it_cannot_use_is_refused():
     with pytest.raises(ConfigError, match="q_learning needs interpolation, rbf or tiles"):
         QL.experiment_config({"approximator.type": "mlp"})
+
+
+def online_on(plant_name: str, algorithm: str, **more):
+    """The Q-learning lesson's settings moved to another plant: its goal, start and weights sized to it."""
+    from lab.systems import PLANTS
+
+    p = PLANTS[plant_name]()
+    n, upright = len(p.state_names), [float(v) for v in p.upright]
+    return QL.experiment_config({"system": plant_name, "algorithm.name": algorithm, "reward.q": [1.0] * n,
+                                 "approximator.grid": [5] * n, "evaluation.initial_state": upright,
+                                 "evaluation.goal_center": upright, "evaluation.goal_radius": [0.1] * n,
+                                 "actions": [float(p.u_low[0]), 0.0, float(p.u_high[0])],
+                                 **({"approximator.type": "rbf"} if algorithm == "actor_critic" else {}), **more})
+
+
+@pytest.mark.parametrize("plant", ["cartpole", "acrobot", "cart", "wheeled_pendulum"])
+def test_the_online_learners_run_on_every_plant_of_one_input_readable_where_no_compiled_episode_exists(plant):
+    """Declared features, not the plant's name: only the pendulum's compiled step is the online episodes' (the
+    acrobot has a compiled step too, for the greedy rollouts: its online episodes are the readable loop's)."""
+    from lab.compiled import ONLINE_STEPS
+
+    assert ONLINE_STEPS == ("pendulum",)
+    for algorithm in ("q_learning", "sarsa", "actor_critic"):
+        exp = QExperiment(online_on(plant, algorithm, seed=2))
+        assert exp.environment.compiled is None, f"{algorithm} on {plant} would run the pendulum's kernel"
+        returns = [it.diagnostics["episode_return"] for it in islice(exp.iterates(), 2)]
+        again = [it.diagnostics["episode_return"]
+                 for it in islice(QExperiment(online_on(plant, algorithm, seed=2)).iterates(), 2)]
+        assert returns == again and all(np.isfinite(r) and r <= 0 for r in returns), (algorithm, returns)
+    assert QExperiment(QL.experiment_config()).environment.compiled is not None  # the pendulum's own
+
+
+def test_an_online_learner_on_a_plant_or_reward_it_cannot_use_is_refused_in_words():
+    with pytest.raises(ConfigError, match="q_learning needs a nonlinear plant of one bounded input with a quadratic"):
+        online_on("cleaning_robot", "q_learning")
+    with pytest.raises(ConfigError, match="reward.type: the online learners learn from the quadratic reward "
+                                          r"\(got 'height'\)"):
+        online_on("acrobot", "sarsa", **{"reward.type": "height"})
 
 
 def test_sarsas_replay_targets_use_the_stored_next_action_and_q_learnings_the_best():

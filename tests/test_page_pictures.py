@@ -155,7 +155,7 @@ def one_change(session):
             continue
         lesson_control = session.lesson.controls[list(session.controls).index(key)]
         lo, hi = lesson_control.bounds()
-        value = session._value_of(key)
+        value = session.value_of(key)
         if control.integer:
             new = value + 1 if hi is None or value + 1 <= hi else value - 1
         elif lo is None or hi is None:
@@ -209,7 +209,7 @@ def test_every_lesson_draws_its_charts_keeps_its_panel_order_and_its_captions_ap
     type_into(box, f"{value:g}")
     wait_until(lambda: session.run is not run, timeout=60, what=f"{lesson_id}: a run with {control.label} = {value:g}")
     wait_for_pictures(page, session, run)
-    assert session._value_of(control.key) == pytest.approx(value)
+    assert session.value_of(control.key) == pytest.approx(value)
     check_charts(page, session)
     check_captions(session)
     ARTIFACTS.mkdir(exist_ok=True)

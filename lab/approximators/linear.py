@@ -10,10 +10,16 @@ import scipy.sparse as sp
 class Basis(Protocol):
     """A linear basis: Q̂(x, u_j) = φ(x)ᵀ θ[:, j], φ(x) dense or sparse (N, n_features)."""
 
+    kind: str  # its approximator.type (what lab/compiled's `basis_record` reads)
     n_features: int
     centers: np.ndarray | None  # the grid points of a grid basis (tabular, interpolation, RBF); None otherwise
 
     def features(self, x: np.ndarray): ...
+
+    def q_rows(self, x: np.ndarray, thetas: np.ndarray) -> np.ndarray:
+        """Row s of x under its own θ_s, [φ(x_s)ᵀ θ_s]_s, thetas stacked (S, n_features, m): several iterates'
+        Q̂ in one batch (a run's snapshots rolled out together)."""
+        ...
 
 
 def least_squares(phi, y: np.ndarray, ridge: float = 0.0) -> np.ndarray:
@@ -57,15 +63,6 @@ class QFunction:
     def policy(self, x: np.ndarray) -> np.ndarray:
         return self.actions[self.greedy(x)]
 
-
-def q_rows(basis, x: np.ndarray, thetas: np.ndarray) -> np.ndarray:
-    """Row s of x under its own θ_s, [φ(x_s)ᵀ θ_s]_s, thetas stacked (S, n_features, m): several iterates' Q̂ in
-    one batch (a run's snapshots rolled out together). Bases with features of all rows at once give `q_rows`;
-    the others are asked row by row."""
-    rows = getattr(basis, "q_rows", None)
-    if rows is not None:
-        return rows(x, thetas)
-    return np.concatenate([basis.q(x[s : s + 1], theta) for s, theta in enumerate(thetas)])
 
 
 def greedy(q: np.ndarray) -> np.ndarray:

@@ -27,7 +27,22 @@ class RBF(GridBasis):
         for d, c in enumerate(self.grid.axes):
             g = np.exp(-(((x[:, d : d + 1] - c[None, :]) / self.sigma[d]) ** 2))
             phi = (phi[:, :, None] * g[:, None, :]).reshape(x.shape[0], -1)
-        return phi / phi.sum(axis=1, keepdims=True) if self.normalized else phi
+        if not self.normalized:
+            return phi
+        total = phi.sum(axis=1, keepdims=True)
+        far = total[:, 0] == 0.0  # every Gaussian underflowed: the normalized features' limit, the nearest center
+        if far.any():
+            phi[far], total[far] = self._nearest(x[far]), 1.0
+        return phi / total
+
+    def _nearest(self, x: np.ndarray) -> np.ndarray:
+        """The limit of the normalized features far from every center, (rows, n_features): 1 at the nearest center
+        (along each axis the nearest, as the Gaussians are separable), 0 elsewhere."""
+        index = np.ravel_multi_index([np.abs(x[:, d : d + 1] - c[None, :]).argmin(axis=1)
+                                      for d, c in enumerate(self.grid.axes)], self.grid.shape)
+        out = np.zeros((len(x), self.n_features))
+        out[np.arange(len(x)), index] = 1.0
+        return out
 
     def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
         return self.features(x) @ theta
@@ -41,7 +56,10 @@ class RBF(GridBasis):
         phi = np.ones(1)
         for xd, c, s in zip(x, self.grid.axes, self.sigma):
             phi = np.multiply.outer(phi, np.exp(-(((xd - c) / s) ** 2))).ravel()
-        return phi / phi.sum() if self.normalized else phi
+        if not self.normalized:
+            return phi
+        total = phi.sum()
+        return phi / total if total > 0.0 else self._nearest(np.asarray(x, float)[None])[0]
 
     def weights_one(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Every feature is active: (all columns, φ(x)), so that the online learners treat RBFs like a local basis."""

@@ -15,8 +15,8 @@ import sys
 
 from lab.common.signals import deferred_signals
 
-PLANTS = ("pendulum",)  # plants with a compiled step for the online learners
-ROLLOUT_PLANTS = ("pendulum", "acrobot")  # plants with compiled greedy rollouts (lab/compiled/rollouts.py)
+ONLINE_STEPS = ("pendulum",)  # the plants' compiled steps (Plant.compiled_step) the online episodes have
+ROLLOUT_STEPS = ("pendulum", "acrobot")  # those the greedy rollouts have (lab/compiled/rollouts.py)
 BASES = ("interpolation", "tiles", "rbf")  # bases with compiled features
 
 STARTUP_S = 0.6  # what numba costs a process before its first compiled call returns: import 0.25 s, first call 0.34 s

@@ -47,7 +47,7 @@ def basis_record(basis) -> tuple | None:
                    B = their flat offsets; tiles: F = (low, high, width), I = (tiles + 1, strides), A = the tilings'
                    offsets (T, d), B = (T, tiles per tiling); RBF: F = (σ,), I = (centers per axis,), A = the centers
                    per axis (padded)."""
-    kind = getattr(basis, "kind", "")
+    kind = basis.kind
     if kind == "interpolation":
         g = basis.grid
         return (INTERPOLATION, np.stack([g.low, g.high, g.spacing]),
@@ -147,6 +147,17 @@ def weights(basis, x, cols, w, scratch):
         total = 0.0
         for i in range(n):
             total += w[i]
+        if total == 0.0:  # every Gaussian underflowed: RBF._nearest, 1 at the nearest center
+            nearest = 0
+            for k in range(d):
+                best = 0
+                for i in range(I[0, k]):
+                    if abs(x[k] - A[k, i]) < abs(x[k] - A[k, best]):
+                        best = i
+                nearest = nearest * I[0, k] + best
+            for i in range(n):
+                w[i] = 0.0
+            w[nearest], total = 1.0, 1.0
         for i in range(n):
             cols[i] = i
             w[i] /= total

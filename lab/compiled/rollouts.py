@@ -32,12 +32,10 @@ class RolloutPlan:
 
 def rollout_plan(system, basis) -> RolloutPlan | None:
     """What `greedy_rollouts` needs for this plant (or a plant held for several steps) and basis, or None."""
-    from lab.systems.held import Held
-
-    plant, hold = (system.system, system.steps) if isinstance(system, Held) else (system, 1)
-    kind = {"pendulum": PENDULUM, "acrobot": ACROBOT}.get(getattr(plant, "name", ""))
+    plant, hold = system.held
+    kind = {"pendulum": PENDULUM, "acrobot": ACROBOT}.get(plant.compiled_step or "")
     record = basis_record(basis)
-    if kind is None or record is None or not hasattr(plant, "compiled_params"):
+    if kind is None or record is None:
         return None
     active = {0: len(record[5]), 1: int(record[5][0]), 2: basis.n_features}[record[0]]
     return RolloutPlan(kind, np.asarray(plant.compiled_params(), float), int(hold), record, active)

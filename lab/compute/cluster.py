@@ -100,6 +100,7 @@ class ClusterRun:
         return self._drain(), slot.credit
 
     def cancel(self) -> list[Event]:
+        """Cancel the run on its node and return the events it had left to deliver."""
         self.scheduler.apply(("cancel", self.id))
         return self._drain()
 
@@ -236,6 +237,7 @@ class DaskExecutor:
         self.jobs: dict[int, Any] = {}  # job id → its Dask future
 
     def submit(self, request: RunRequest, on_event: Callable[[Event], None]) -> RunHandle:
+        """Start the run on the node with the fewest runs; its events come to `on_event` from a pump thread of its own."""
         with self.lock:
             if self.closing:
                 raise ExecutorUnavailable("the executor is closed")
@@ -273,6 +275,7 @@ class DaskExecutor:
 
     @property
     def runs(self) -> int:
+        """The runs in progress on every node."""
         return sum(len(n.handles) for n in self.nodes)
 
     def _forget(self, node: _Node, run_id: int) -> None:

@@ -113,9 +113,13 @@ class Place(Protocol):
     index: int
 
     @property
-    def handles(self) -> Mapping[int, object]: ...  # what it computes: runs (and jobs)
+    def handles(self) -> Mapping[int, object]:
+        """What it computes: runs (and jobs), by id."""
+        ...
 
-    def send(self, message: tuple) -> None: ...
+    def send(self, message: tuple) -> None:
+        """A message to the process that computes them (dropped once it has gone)."""
+        ...
 
 
 class RunHandle:
@@ -148,6 +152,7 @@ class RunHandle:
             self.worker.send(("cancel", self.id))
 
     def wait(self, timeout: float | None = None) -> bool:
+        """Wait for the run's Finished event; False if `timeout` seconds passed first."""
         return self.finished.wait(timeout)
 
     def _lost(self, reason: str) -> None:
@@ -188,16 +193,22 @@ class JobHandle:
 
 
 class Executor(Protocol):
+    """Where runs and jobs compute: the local pool of worker processes (LocalExecutor) or a Dask cluster
+    (lab/compute/cluster.py)."""
     size: int  # runs it computes at once
 
-    def submit(self, request: RunRequest, on_event: Callable[[Event], None]) -> RunHandle: ...
+    def submit(self, request: RunRequest, on_event: Callable[[Event], None]) -> RunHandle:
+        """Start the run on a worker; on_event gets its batches of iterates, a Failure if it fails, and Finished."""
+        ...
 
     def call(self, fn: Callable, args: tuple, on_done: Callable[[JobDone], None]) -> JobHandle:
         """Call fn(*args) in a worker (fn importable by name, args and result picklable); on_done gets its
         JobDone. A worker takes its jobs in turn with the slices of its runs, one job at a time."""
         ...
 
-    def close(self, timeout: float = 30.0) -> None: ...
+    def close(self, timeout: float = 30.0) -> None:
+        """End every run (its files written) and stop the workers within `timeout` seconds."""
+        ...
 
 
 def map_jobs(executor: "Executor", fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
@@ -237,6 +248,7 @@ class ExecutorJobs:
 
     @property
     def size(self) -> int:
+        """The processes the jobs are spread over: the executor's workers (one per core before it starts)."""
         return self._executor.size if self._executor is not None else os.cpu_count() or 1
 
     def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
@@ -245,6 +257,7 @@ class ExecutorJobs:
         return map_jobs(self._executor, fn, arg_tuples, timeout)
 
     def close(self) -> None:
+        """Stop the workers this started; an executor it was given is left running."""
         if self._own and self._executor is not None:
             self._executor.close()
             self._executor = None
@@ -254,6 +267,7 @@ _ids = itertools.count(1)
 
 
 def next_run_id() -> int:
+    """A run id unique in this process."""
     return next(_ids)
 
 
@@ -269,6 +283,7 @@ class Worker:
     alive: bool = True
 
     def send(self, message: tuple) -> None:
+        """Send a message to the worker process, dropped if it has died (its reader reports its runs)."""
         with self.lock:
             if not self.alive:
                 return
@@ -306,6 +321,8 @@ class LocalExecutor:
         return w
 
     def submit(self, request: RunRequest, on_event: Callable[[Event], None]) -> RunHandle:
+        """Start the run on the worker with the fewest runs; its events come to `on_event` from that worker's reader
+        thread."""
         with self.lock:
             if self.closing:
                 raise RuntimeError("the executor is closed")
@@ -316,6 +333,7 @@ class LocalExecutor:
         return handle
 
     def call(self, fn: Callable, args: tuple, on_done: Callable[[JobDone], None]) -> JobHandle:
+        """Call fn(*args) on the worker with the fewest runs and jobs (see Executor.call)."""
         with self.lock:
             if self.closing:
                 raise RuntimeError("the executor is closed")

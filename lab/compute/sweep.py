@@ -68,6 +68,7 @@ def combinations(lesson, axes: dict[str, list], base: dict) -> list[tuple[dict, 
 
 
 def folder_name(i: int, combo: dict) -> str:
+    """The run folder of combination i: its number and its settings, made safe for a file name."""
     text = "-".join(f"{k.split('.')[-1]}{v}" for k, v in combo.items())
     return f"{i:03d}-" + re.sub(r"[^A-Za-z0-9.=_-]+", "_", text).strip("_")[:80]
 
@@ -143,6 +144,7 @@ def run_sweep(lesson, axes: dict[str, list], base: dict, out: Path, workers: int
 
 
 def write_table(path: Path, keys: list[str], rows: list[dict]) -> None:
+    """sweep.csv: one row per run, the swept keys then COLUMNS."""
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys + list(COLUMNS), extrasaction="ignore")
         w.writeheader()

@@ -51,9 +51,12 @@ class Slot:
 
     @property
     def kind(self) -> tuple[str, str]:
+        """(lesson, algorithm): what the scheduler learns a run's start-up time by."""
         return self.request.lesson_id, self.request.config.algorithm.name
 
     def may_compute(self) -> bool:
+        """The run may take a slice now: it has not started, or it has credit from its page, room in its window of
+        unacknowledged batches and has not stopped."""
         window = self.in_flight < WINDOW or not self.request.acks
         return self.run is None or (self.credit >= 1 and window and not self.run.stopped)
 
@@ -69,6 +72,8 @@ def _reason(err: BaseException, config) -> tuple[str, str | None, bool]:
 
 
 class Scheduler:
+    """One worker's runs and jobs, over the pipe to its executor: messages applied as they come, jobs and runs' slices
+    taking turns, the runs in a fair rotation."""
     def __init__(self, conn):
         self.conn = conn
         self.slots: dict[int, Slot] = {}
@@ -104,10 +109,13 @@ class Scheduler:
         return True
 
     def send(self, event) -> None:
+        """An event to the executor."""
         self.conn.send(event)
 
     # -- computing ----------------------------------------------------------------------------
     def next_slot(self) -> Slot | None:
+        """The run to compute next: a run not yet started (the one expected to start soonest), else the next in the
+        rotation that may compute; None when none may."""
         now = time.perf_counter()
         waiting = [slot for slot in self.slots.values() if slot.run is None]
         if waiting:
@@ -121,6 +129,8 @@ class Scheduler:
         return None
 
     def start(self, slot: Slot) -> None:
+        """Create the run (an error is reported as a Failure and a Finished) and compute its first slice; the time it
+        took updates the start-up estimate of its kind."""
         r = slot.request
         t0 = time.perf_counter()
         try:
@@ -214,11 +224,13 @@ class Scheduler:
         self.send(Finished(slot.id, summary, error))
 
     def drop(self, slot: Slot) -> None:
+        """Forget a run (it has ended or failed)."""
         self.slots.pop(slot.id, None)
         if slot.id in self.turns:
             self.turns.remove(slot.id)
 
     def close(self) -> None:
+        """The worker stops: waiting jobs are answered with an error and every run is ended with its files written."""
         for job_id, *_ in self.jobs:
             try:
                 self.send(JobDone(job_id, error="the worker was stopped before it ran this"))
@@ -232,6 +244,7 @@ class Scheduler:
 
     # -- the loop -------------------------------------------------------------------------------
     def serve(self) -> None:
+        """The worker's loop until the stop message: read the messages, call a job, compute a slice of the next run."""
         try:
             while True:
                 busy = bool(self.jobs) or any(s.may_compute() for s in self.slots.values())
@@ -268,12 +281,11 @@ def warm_up_compiled() -> None:
     from lab.algorithms import q_iteration
     from lab.algorithms.problem import Problem
     from lab.approximators import Grid, Interpolation
-    from lab.compiled import ROLLOUT_PLANTS
+    from lab.compiled import ROLLOUT_STEPS
     from lab.compiled.rollouts import greedy_rollouts, rollout_plan
     from lab.systems import PLANTS
 
-    for name in ROLLOUT_PLANTS:
-        plant = PLANTS[name]()
+    for plant in [P() for P in PLANTS.values() if P.compiled_step in ROLLOUT_STEPS]:
         basis = Interpolation(Grid(plant.x_low, plant.x_high, (3,) * len(plant.x_low)))
         actions = np.array([[float(plant.u_low[0])], [0.0]])
         problem = Problem(plant, lambda x, u, x_next: np.zeros(len(x)), 0.9, actions)
@@ -285,6 +297,8 @@ def warm_up_compiled() -> None:
 
 
 def main(conn) -> None:
+    """A worker process: deaf to Ctrl-C and SIGTERM (its executor stops it), the compiled code warmed up, then its
+    scheduler."""
     for s in (signal.SIGINT, signal.SIGTERM):
         signal.signal(s, signal.SIG_IGN)
     warm_up_compiled()  # once per worker: its runs' sweeps and rollouts then take the compiled paths

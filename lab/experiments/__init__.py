@@ -33,11 +33,13 @@ EXPERIMENTS: dict[str, str] = {
 
 
 def experiment_class(key: str) -> type[Experiment]:
+    """The experiment class of a family's key (EXPERIMENTS: 'module:Class'), imported when first asked for."""
     module, name = EXPERIMENTS[key].split(":")
     return getattr(import_module(module), name)
 
 
 def make_experiment(config: ExperimentConfig) -> Experiment:
+    """The experiment of a config: its algorithm's experiment class (the family's, or the algorithm's own) built on it."""
     return experiment_class(config.spec.experiment_key)(config)
 
 
@@ -57,8 +59,7 @@ def _reference_return(exp):
 
 def _exact_reference(exp):
     """The exact Q*'s maps and bounds for the page (lab/experiments/exact.py), None when the run does not compare with it."""
-    comparison = getattr(exp, "comparison", None)
-    return None if comparison is None else comparison.page_data()
+    return None if exp.comparison is None else exp.comparison.page_data()
 
 
 # What a page may ask a run's worker to evaluate once (View.extras): name → function of the experiment.

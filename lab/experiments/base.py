@@ -104,6 +104,19 @@ class Experiment:
     """The base of every family's experiment; subclasses give `iterates` and what they record."""
 
     config: ExperimentConfig
+
+    # Declared features, with their defaults; a family that has one says so.
+    discrete_problem: ClassVar[bool] = False  # `problem`: a discrete-action Problem (the Q family)
+
+    @property
+    def is_actor_critic(self) -> bool:
+        """The iterate's θ holds a critic and an actor, not a Q-function."""
+        return False
+
+    @property
+    def comparison(self):
+        """The run measured against its problem's exact Q* (lab/experiments/exact.py), where it is."""
+        return None
     layout: ClassVar[viewer.Split] = Q_LAYOUT  # what the viewer shows first (lab/experiments/viewer.py)
 
     @property

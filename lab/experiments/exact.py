@@ -43,11 +43,11 @@ _MEMORY_LOCK = threading.Lock()
 def unavailable(exp) -> str | None:
     """Why the lesson's problem has no exact reference (None when it has one)."""
     system = exp.system
-    if not exp.config.spec.family.controls or not hasattr(exp, "problem"):
+    if not exp.config.spec.family.controls or not exp.discrete_problem:
         return "the exact reference is for the Q-function lessons"
     if len(system.x_low) != 2:
         return f"the exact reference needs a plant of 2 states ({exp.config.system} has {len(system.x_low)})"
-    if getattr(exp, "is_actor_critic", False):
+    if exp.is_actor_critic:
         return "actor-critic's actions are continuous: its policy has no Q-function to compare"
     if not exp.config.gamma < 1:
         return "the exact reference needs γ < 1"
@@ -93,10 +93,9 @@ class Reference:
 def settings_of(exp) -> dict:
     """What the reference of an experiment's problem depends on (its cache key)."""
     cfg, system = exp.config, exp.system
-    plant = getattr(system, "system", system)  # under a Held wrapper, the plant
-    params = plant.compiled_params() if hasattr(plant, "compiled_params") else ()
-    return {"format": FORMAT, "plant": cfg.system, "plant_params": [float(p) for p in params],
-            "dt": float(system.dt), "hold": int(getattr(system, "steps", 1)),
+    plant, hold = system.held
+    return {"format": FORMAT, "plant": cfg.system, "plant_params": [float(p) for p in plant.compiled_params()],
+            "dt": float(system.dt), "hold": int(hold),
             "reward": cfg.reward.model_dump(mode="json"), "gamma": float(cfg.gamma),
             "actions": [float(a) for a in cfg.actions], "grid": list(REFERENCE_SHAPE), "tol": REFERENCE_TOL,
             "low": [float(v) for v in system.x_low], "high": [float(v) for v in system.x_high]}

@@ -253,8 +253,9 @@ class LQRExperiment(Experiment):
                "gain_scale": self.config.lqr.gain_scale,
                "closed_loop_eigenvalues": [[float(z.real), float(z.imag)] for z in eig],
                "spectral_radius": float(np.abs(eig).max()), "stabilizing": bool(np.abs(eig).max() < 1)}
-        if hasattr(self.system, "stabilizing_discount"):  # the scalar plant: where discounting costs stability
-            out["stabilizing_discount"] = self.system.stabilizing_discount(self.config.reward.q[0], self.config.reward.r)
+        gamma_star = self.system.stabilizing_discount(self.config.reward.q[0], self.config.reward.r)
+        if gamma_star is not None:  # where discounting costs stability, where the plant knows it in closed form
+            out["stabilizing_discount"] = gamma_star
         if self.has_region_of_attraction:
             inside = self.region_of_attraction(self.policy(it.K))
             img = np.where(image_of(inside)[..., None], np.array([60, 170, 90], np.uint8),

@@ -16,9 +16,9 @@ from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment
 from lab.algorithms.problem import Problem, Transitions
 from lab.approximators import BASES, Grid, QFunction
-from lab.approximators.linear import greedy, q_rows
+from lab.approximators.linear import greedy
 from lab.common.colors import action_colors, image_of, to_uint8, viridis
-from lab.compiled import ROLLOUT_PLANTS, pays
+from lab.compiled import ONLINE_STEPS, ROLLOUT_STEPS, pays
 from lab.experiments import viewer
 from lab.experiments.base import Q_LAYOUT, Experiment, Slice, record_map_axes, slice_grid
 from lab.systems.held import Held
@@ -59,6 +59,7 @@ def record_action_swatches(rec, labels: list[str], rgb: np.ndarray) -> None:
 
 @dataclass(eq=False)
 class QExperiment(Experiment):
+    discrete_problem = True
     @cached_property
     def system(self):
         plant = super().system
@@ -107,9 +108,9 @@ class QExperiment(Experiment):
         else:
             fixed = tuple(float(v) for v in cfg.evaluation.initial_state)
             reset = lambda rng: fixed  # noqa: E731
-        plant, hold = (s.system, s.steps) if isinstance(s, Held) else (s, 1)
+        plant, hold = s.held
         compiled = (plant.compiled_params(), hold, tuple(cfg.reward.q), float(cfg.reward.r)) \
-            if hasattr(plant, "compiled_params") and cfg.reward.type == "quadratic" else None
+            if plant.compiled_step in ONLINE_STEPS and cfg.reward.type == "quadratic" else None
         return Environment(reset=reset, step=s.step_one, reward=quadratic_reward_one(cfg.reward.q, cfg.reward.r),
                            steps=int(round(cfg.online.episode_s / s.dt)), u_low=float(s.u_low[0]),
                            u_high=float(s.u_high[0]), compiled=compiled)
@@ -153,7 +154,7 @@ class QExperiment(Experiment):
         e = self.config.evaluation
         steps = int(round(e.duration_s / self.system.dt))
         compiled = self.compiled_rollouts
-        if self.is_actor_critic or self.system.name not in ROLLOUT_PLANTS:
+        if self.is_actor_critic or self.system.compiled_step not in ROLLOUT_STEPS:
             compiled = False
         elif compiled is None:
             per_step = self.ROLLOUT_STEP_S[self.system.name] + (self.ROLLOUT_ROW_S - self.COMPILED_ROW_S) * len(its)
@@ -179,7 +180,7 @@ class QExperiment(Experiment):
         if self.is_actor_critic or len(its) == 1:
             return super().controllers(its)
         thetas, actions = np.stack([it.theta for it in its]), self.problem.actions
-        return lambda x: actions[greedy(q_rows(self.basis, x, thetas))]
+        return lambda x: actions[greedy(self.basis.q_rows(x, thetas))]
 
     def evaluate(self, theta: np.ndarray, x0=None):
         """Greedy closed-loop rollout on the numpy model from the lesson's initial state (or x0)."""

@@ -33,6 +33,8 @@ class RubricItem(BaseModel):
 
     @property
     def params(self) -> dict[str, Any]:
+        """The item's parameters: every key of its TOML entry besides `check` and `points` (e.g. `seconds` of
+        time_to_goal)."""
         return dict(self.model_extra or {})
 
     @model_validator(mode="after")
@@ -46,6 +48,8 @@ class RubricItem(BaseModel):
 
 
 class Task(BaseModel):
+    """One task of an assignment: the student's settings for a lesson (kind "settings", in settings.toml) or a function
+    they write (kind "code", in NAME.py), with its limits and its rubric."""
     model_config = ConfigDict(extra="forbid")
     id: str
     title: str
@@ -62,6 +66,7 @@ class Task(BaseModel):
 
     @property
     def points(self) -> float:
+        """The points of its rubric, all items together."""
         return sum(item.points for item in self.rubric)
 
     @model_validator(mode="after")
@@ -82,6 +87,8 @@ class Task(BaseModel):
 
 
 class Assignment(BaseModel):
+    """An assignment as lab/assignments/NN-slug.toml gives it: its lesson, its tasks and its handout (NN-slug.md); its
+    reference solutions in NN-slug/reference/."""
     model_config = ConfigDict(extra="forbid")
     id: str
     number: int
@@ -94,13 +101,16 @@ class Assignment(BaseModel):
 
     @property
     def points(self) -> float:
+        """The points of every task together."""
         return sum(t.points for t in self.tasks)
 
     @property
     def reference(self) -> Path:
+        """The folder of the lab's own solutions (a student folder that earns full marks)."""
         return self.path.with_suffix("") / "reference"
 
     def lesson_of(self, task: Task) -> Lesson:
+        """The lesson the task's runs are of (its own, else the assignment's), read once."""
         ref = task.lesson or self.lesson
         if ref not in self._lessons:
             self._lessons[ref] = resolve(ref)
@@ -115,6 +125,8 @@ class Assignment(BaseModel):
 
 
 def load(path: Path) -> Assignment:
+    """The assignment of a TOML file, its handout beside it; every task's `set` is checked against its lesson's config
+    (ConfigError naming the file, the task and the key)."""
     path = Path(path)
     a = read_named(path, Assignment, "handout", "01-fuzzy-q-iteration.toml")
     for task in a.tasks:
@@ -126,6 +138,7 @@ def load(path: Path) -> Assignment:
 
 
 def all_assignments(folder: Path = ASSIGNMENTS_DIR) -> list[Assignment]:
+    """Every assignment of `folder`, in the order of their numbers."""
     return sorted((load(p) for p in folder.glob("*.toml")), key=lambda a: a.number)
 
 

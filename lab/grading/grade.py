@@ -59,6 +59,8 @@ class Result:
 
 
 def students(submissions: Path) -> list[str]:
+    """The student folders of `submissions` (hidden ones aside), sorted; a name that is not letters, digits, '.', '_'
+    and '-' is refused."""
     names = sorted(p.name for p in submissions.iterdir() if p.is_dir() and not p.name.startswith("."))
     bad = [n for n in names if not STUDENT.match(n)]
     if bad:
@@ -67,6 +69,8 @@ def students(submissions: Path) -> list[str]:
 
 
 def fingerprint(assignment: Assignment, submissions: Path, student: str) -> str:
+    """What a student's grade depends on, hashed: the assignment's file, the lab's versions and each task's handed-in
+    file (or why it is missing). A regrade skips a student whose fingerprint has not changed."""
     h = hashlib.sha256(assignment.path.read_bytes())
     h.update(json.dumps(versions(), sort_keys=True).encode())
     for task in assignment.tasks:
@@ -209,6 +213,8 @@ def check_settings(pool, assignment: Assignment, task: Task, values: dict, folde
 
 
 class Grader:
+    """Grades a class: each student's tasks on an executor's workers (student code in the sandbox), the results written
+    per student and for the class (feedback.md, grades.json, report.html), progress on stderr."""
     def __init__(self, assignment: Assignment, submissions: Path, out: Path, jobs: int = 2,
                  executor: str | None = None, show_progress: bool = True):
         self.a, self.submissions, self.out = assignment, Path(submissions), Path(out)
@@ -219,6 +225,8 @@ class Grader:
 
     # -- the whole class ------------------------------------------------------------------------------------------
     def grade(self) -> list[Result]:
+        """Grade every student whose submission changed since the last grading (the others keep their results) and
+        write the class's grades and report; the results per student, in order."""
         from lab.compute.cluster import open_executor
 
         names = students(self.submissions)
@@ -405,4 +413,6 @@ def _get(config, key: str):
 
 def grade(assignment: Assignment, submissions: Path, out: Path, jobs: int = 2, executor: str | None = None,
           show_progress: bool = True) -> list[Result]:
+    """Grade the class in `submissions` into `out` (see Grader): `jobs` local workers, or the Dask cluster at the
+    address `executor`."""
     return Grader(assignment, submissions, out, jobs, executor, show_progress).grade()

@@ -15,6 +15,8 @@ MAX_WHY = 600  # characters of one reason shown
 
 
 def one_line(text: str) -> str:
+    """A student's text as one line of at most MAX_WHY characters (whitespace folded, the rest cut with '…'): what
+    feedback shows of it."""
     line = " ".join(str(text).split())
     return line if len(line) <= MAX_WHY else line[:MAX_WHY - 1] + "…"
 

@@ -17,13 +17,18 @@ WORDS: dict[str, str] = {}
 
 
 def check(name: str, words: str):
+    """Register a rubric check under `name` (the `check` of an assignment's rubric item), with the words that say
+    what it holds (its parameters in braces); they are also its docstring. A check returns None when it holds,
+    else why not, in words."""
     def add(fn: Check) -> Check:
         CHECKS[name], WORDS[name] = fn, words
+        fn.__doc__ = fn.__doc__ or f"Rubric check `{name}`: {words.replace('{{', '{').replace('}}', '}')}. None when it holds, else why not."
         return fn
     return add
 
 
 def describe(name: str, params: dict) -> str:
+    """The words of check `name` with its parameters filled in (what feedback says the item asks)."""
     return WORDS[name].format(**params)
 
 

@@ -224,6 +224,7 @@ class Sandbox:
         return f"the process running it exited (code {code}) before it answered"
 
     def kill(self) -> None:
+        """Kill the sandboxed process and its group, and reap it."""
         if self.process.poll() is None:
             try:
                 os.killpg(self.process.pid, signal.SIGKILL)
@@ -232,6 +233,7 @@ class Sandbox:
         self.process.wait(10)
 
     def close(self) -> None:
+        """Kill the process, remove its cgroup and cut its log to MAX_LOG bytes (through the open descriptor)."""
         self.kill()
         if self.log.closed:
             return

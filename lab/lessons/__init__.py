@@ -104,6 +104,8 @@ def field_bounds(info) -> tuple[float | None, float | None]:
 
 
 class Lesson(BaseModel):
+    """A lesson as NN-slug.toml gives it (its config, the controls the page shows, its view and its published numbers)
+    with its narrative from NN-slug.md."""
     model_config = ConfigDict(extra="forbid")
     id: str
     number: int
@@ -122,6 +124,8 @@ class Lesson(BaseModel):
     path: Path
 
     def experiment_config(self, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
+        """The lesson's config with `overrides` (dotted keys, as `--set`) applied and checked (ConfigError naming the
+        key)."""
         return make_config(self.config, overrides)
 
 
@@ -151,6 +155,8 @@ def read_named(path: Path, model: type[BaseModel], text_field: str, example: str
 
 
 def load(path: Path) -> Lesson:
+    """The lesson of a TOML file, its narrative beside it, its config checked (ConfigError naming the file and the
+    key)."""
     path = Path(path)
     lesson = read_named(path, Lesson, "narrative", "03-pendulum-fuzzy-q-iteration.toml")
     try:
@@ -161,6 +167,7 @@ def load(path: Path) -> Lesson:
 
 
 def all_lessons(folder: Path = LESSONS_DIR) -> list[Lesson]:
+    """Every lesson of `folder`, in the course's order (their numbers)."""
     return sorted((load(p) for p in folder.glob("*.toml")), key=lambda lesson: lesson.number)
 
 

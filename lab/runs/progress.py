@@ -16,6 +16,7 @@ class Progress:
         self.shown = False
 
     def update(self, k: int, delta: float) -> None:
+        """Show iteration k and its δ, at most every `every_s` seconds and only once the run has taken `after_s`."""
         now = time.monotonic()
         if not self.enabled or now - self.t0 < self.after_s or now - self.last < self.every_s:
             return
@@ -29,6 +30,7 @@ class Progress:
         self.shown = True
 
     def close(self) -> None:
+        """End the progress line (on a terminal)."""
         if self.shown and self.stream.isatty():
             self.stream.write("\n")
             self.stream.flush()

@@ -138,6 +138,9 @@ def default_blueprint(layout: Split, plant: str = "", timeline: str = "iteration
 
 
 class RunRecorder:
+    """One run's Rerun recording: its config and versions as properties, the family's layout as its default blueprint,
+    scalars and pictures per iterate, the final rollout; written as run.rrd.part and renamed run.rrd once
+    finalized."""
     def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: Split,
                  timeline: str = "iteration", plant: str = "", signals: tuple = ()):
         self.path = Path(path)
@@ -170,6 +173,7 @@ class RunRecorder:
             self.flush()
 
     def log_iterate(self, it) -> None:
+        """δ of an iterate (and log₁₀ δ) and its diagnostics (the errors that fall over decades also as log₁₀)."""
         self.scalar("convergence/delta", it.k, it.delta)
         if it.delta > 0:
             self.scalar("convergence/log10_delta", it.k, np.log10(it.delta))
@@ -187,6 +191,7 @@ class RunRecorder:
                                                  channel_datatype="U8"))
 
     def flush(self) -> None:
+        """Send the buffered scalars, images and texts, one column per entity."""
         for name, (ks, vs) in self._series.items():
             if ks:
                 self.rec.send_columns(name, indexes=[rr.TimeColumn(self.timeline, sequence=ks)],
@@ -253,6 +258,8 @@ class RunRecorder:
 
     # -- rollouts -------------------------------------------------------------------
     def log_rollout(self, rollout, state_names, input_names, system_name: str) -> None:
+        """The final rollout: each state, input and the reward on sim_time (the states and inputs also as static charts
+        against t), and the plant moving along it where the recording draws that plant."""
         for i, name in enumerate(state_names):
             self.log_signal(f"rollout/signals/{name}", rollout.t, rollout.x[:, i], chart=i)
         for i, name in enumerate(input_names):
@@ -290,6 +297,7 @@ class RunRecorder:
                          static=True)
 
     def log_evaluation(self, k: int, rollout) -> None:
+        """The greedy policy's discounted return at iterate k."""
         self.scalar("convergence/return", k, rollout.discounted_return)
 
     # -- lifetime -------------------------------------------------------------------

@@ -49,7 +49,7 @@ DISK_RESERVE_BYTES = 8 << 20  # below this free, a run stops while its summary a
 def rollout_signals(system) -> tuple[tuple[str, str], ...]:
     """(name, unit) of each state and input of the plant: the recording's rollout charts, one each (none for a
     problem that is not a plant, e.g. the function-approximation lesson's Rosenbrock)."""
-    if not hasattr(system, "input_units"):
+    if not system.rollouts:
         return ()
     return (*zip(system.state_names, system.state_units), *zip(system.input_names, system.input_units))
 
@@ -94,6 +94,7 @@ def snapshot_schedule(k: int) -> bool:
 
 
 def default_out_dir(lesson_id: str, runs_dir: Path = Path("runs"), tag: str = "") -> Path:
+    """runs/<time>-<lesson>[-tag]: where a run goes when no folder is given."""
     stamp = time.strftime("%Y%m%d-%H%M%S")
     return runs_dir / f"{stamp}-{lesson_id}{'-' + tag if tag else ''}"
 
@@ -141,6 +142,7 @@ class Run:
 
     @property
     def recording(self) -> Path:
+        """Where the run's .rrd file is (written as run.rrd.part, renamed to it once finalized)."""
         return self.recorder.path
 
     def step(self) -> Iterate | None:

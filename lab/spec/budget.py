@@ -87,9 +87,11 @@ def approximation_cost(config, system) -> Estimate:
 
 def is_compiled(config) -> bool:
     """The online learner will run its compiled episodes (lab/compiled: the plant and the basis have them)."""
-    from lab.compiled import BASES, PLANTS
+    from lab.compiled import BASES, ONLINE_STEPS
+    from lab.systems import PLANTS
 
-    return config.system in PLANTS and config.approximator.type in BASES and config.reward.type == "quadratic"
+    return PLANTS[config.system].compiled_step in ONLINE_STEPS and config.approximator.type in BASES \
+        and config.reward.type == "quadratic"
 
 
 def online_cost(config, system) -> Estimate:

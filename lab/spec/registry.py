@@ -62,6 +62,16 @@ LINEAR_MODEL = Needs("a plant with a linear model", lambda p: p.linearizable)
 LINEAR_PLANT = Needs("a linear plant", lambda p: p.linear)
 NONLINEAR_PLANT = Needs("a nonlinear plant (the linear ones are the LQR family's)", lambda p: not p.linear)
 TARGET_FUNCTION = Needs("a target function", lambda p: callable(p) and not p.input_names)
+ONE_INPUT = Needs("a nonlinear plant of one bounded input with a quadratic reward (the online learners' actions "
+                  "are numbers, their reward quadratic)", lambda p: not p.linear and len(p.input_names) == 1
+                  and p.u_low is not None and "quadratic" in p.rewards)
+
+
+def _check_quadratic_reward(config, plant) -> None:
+    """The online learners' environment gives the quadratic reward (lab/experiments/q.py: `environment`)."""
+    if config.reward.type != "quadratic":
+        raise ValueError(f"reward.type: the online learners learn from the quadratic reward (got "
+                         f"{config.reward.type!r})")
 
 
 @dataclass(frozen=True)
@@ -286,18 +296,20 @@ register(Algorithm("q_learning", ONLINE,
                    lambda e, rng: td_control.q_learning(e.environment, e.basis, e.problem.actions, e.config.gamma,
                                                         rng=rng, replay_batch=e.config.online.replay_batch
                                                         if e.config.online.replay else 0, **_td_schedules(e)),
-                   view="online", bases=ONLINE_BASES, plants=("pendulum",), doc="approximate Q-learning"))
+                   view="online", bases=ONLINE_BASES, needs=(ONE_INPUT,), check=_check_quadratic_reward,
+                   doc="approximate Q-learning"))
 register(Algorithm("sarsa", ONLINE,
                    lambda e, rng: td_control.sarsa(e.environment, e.basis, e.problem.actions, e.config.gamma,
                                                    rng=rng, replay_batch=e.config.online.replay_batch
                                                    if e.config.online.replay else 0, **_td_schedules(e)),
-                   view="online", bases=ONLINE_BASES, plants=("pendulum",),
+                   view="online", bases=ONLINE_BASES, needs=(ONE_INPUT,), check=_check_quadratic_reward,
                    doc="approximate SARSA"))
 register(Algorithm("actor_critic", ONLINE,
                    lambda e, rng: actor_critic.run(e.environment, e.basis, e.config.gamma,
                                                    Schedule(e.config.online.alpha_critic),
                                                    Schedule(e.config.online.alpha_actor), e.config.online.sigma, rng),
-                   view="actor_critic", bases=("rbf",), plants=("pendulum",), policy="actor",
+                   view="actor_critic", bases=("rbf",), needs=(ONE_INPUT,), check=_check_quadratic_reward,
+                   policy="actor",
                    doc="actor-critic with a Gaussian policy on normalized RBFs"))
 register(Algorithm("lqr", LQR, lambda e, rng: e.solution(), view="lqr", needs=(LINEAR_MODEL,), iterative=False,
                    doc="the discounted Riccati solution"))

@@ -73,6 +73,7 @@ class Acrobot(Plant):
     max_torque: float = 1.0
 
     name = "acrobot"
+    compiled_step = "acrobot"
     linearizable = True
     mujoco = Binding(positions=("shoulder", "elbow"), velocities=("shoulder", "elbow"), actuators=("elbow",),
                      angles=("shoulder", "elbow"))

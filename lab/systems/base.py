@@ -55,6 +55,22 @@ class Plant:
     roa_half_width: tuple[float, float] | None = None  # slice around `upright` (None = the whole state box)
     scene_scale = 10.0  # MuJoCo model units per scene unit
     scene_follow: str | None = None  # a body the page keeps in view (a cart on its track)
+    compiled_step: str | None = None  # the step lab/compiled has for it ("pendulum", "acrobot"): see compiled_params
+    rollouts = True  # a rollout of states and inputs against t (a target function has none)
+
+    def compiled_params(self) -> tuple[float, ...]:
+        """The constants of the compiled step (`compiled_step`), in the order its kernel reads them."""
+        return ()
+
+    @property
+    def held(self) -> tuple["Plant", int]:
+        """(the plant that steps, the steps of it per input): (self, 1); a `Held` plant says otherwise."""
+        return self, 1
+
+    def stabilizing_discount(self, q: float = 1.0, r: float = 1.0) -> float | None:
+        """The γ below which the discounted-optimal LQR gain stops stabilizing the plant, where the lab knows it in
+        closed form (the scalar plant); None otherwise."""
+        return None
 
     @property
     def x_low(self) -> np.ndarray:
@@ -126,6 +142,8 @@ class TargetFunction:
     u_low: np.ndarray | None = None
     u_high: np.ndarray | None = None
     state_units: tuple[str, ...] = ("–", "–")
+    rollouts = False  # nothing to roll out: the lesson fits f, it controls nothing
+    compiled_step: str | None = None
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError

@@ -16,6 +16,11 @@ class Held:
     def __getattr__(self, name):
         return getattr(self.system, name)
 
+    @property
+    def held(self) -> tuple:
+        """(the wrapped plant, the steps of it per input)."""
+        return self.system, self.steps
+
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         for _ in range(self.steps):
             x = self.system.step(x, u)

@@ -61,6 +61,7 @@ class Pendulum(Plant):
     max_voltage: float = 3.0
 
     name = "pendulum"
+    compiled_step = "pendulum"
     linearizable = True
     mujoco = Binding(positions=("hinge",), velocities=("hinge",), actuators=("motor",), angles=("hinge",))
     state_names = ("alpha", "alpha_dot")

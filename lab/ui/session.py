@@ -24,7 +24,6 @@ from pathlib import Path
 import numpy as np
 from viser import GuiFolderHandle
 
-from lab.common.text import cut
 from lab.compute.executor import Batch, Executor, Failure, Finished, RunRequest
 from lab.lessons import Lesson
 from lab.runs.runner import default_out_dir
@@ -32,12 +31,13 @@ from lab.spec.config import ConfigError
 from lab.spec.registry import GRID_BASES, estimate
 from lab.systems import PLANTS
 from lab.ui import scene as sc
+from lab.ui.assignment_work import AssignmentWork
 from lab.ui.classroom import LESSON, Classroom, Preset
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
 from lab.ui.narrative import to_html
 from lab.ui.panels import source as source_panel
-from lab.ui.panels.assignment import AssignmentPanel, folder_name, result_html, tasks_of, write_submission
+from lab.ui.panels.assignment import AssignmentPanel, tasks_of
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
 from lab.ui.remote_run import RemoteRun
@@ -119,7 +119,6 @@ class Session:
         self.client = client
         self.submissions = submissions
         self.assignment: AssignmentPanel | None = None
-        self.checked: tuple | None = None  # (assignment id, task id, values, run folder) of the last check
         self.executor = executor
         self.classroom = classroom or Classroom()
         self.student_name = ""  # what the student typed for the teacher's console
@@ -213,9 +212,9 @@ class Session:
     def _finished(self, run: RemoteRun) -> None:  # the reader thread or the owner thread
         """A run's files are written and no tab shows it: it joins the disk budget (the tab may be gone)."""
         self.store.end(run.out_dir)
-        self._enforce_budget()
+        self.enforce_budget()
 
-    def _enforce_budget(self) -> None:
+    def enforce_budget(self) -> None:
         """Over the disk budget, the oldest recordings that are neither kept nor shown in a tab are deleted."""
         try:
             self.store.enforce()
@@ -341,7 +340,7 @@ class Session:
         self.pending = {}
         self.config = self.lesson.experiment_config(preset.overrides)
         for key, control in self.controls.items():
-            control.set(self._value_of(key))
+            control.set(self.value_of(key))
             control.show_error(None)
         self._apply_locks()
         self._start_run(self.config, dict(preset.overrides), [])
@@ -395,20 +394,21 @@ class Session:
         state_names = self._state_names()
         with params_folder:
             rewards = list(self._system().rewards)
-            self.controls = {c.key: ControlView(self.client.gui, c, self._value_of(c.key), state_names, self._changed,
+            self.controls = {c.key: ControlView(self.client.gui, c, self.value_of(c.key), state_names, self._changed,
                                                 self.guard,
                                                 options=c.options or (rewards if c.key == "reward.type" else None))
                              for c in lesson.controls}
         self._apply_locks()
         if self.assignment is not None:
             self.assignment.remove()
-            self.assignment, self.checked = None, None
+            self.assignment = None
         tasks = tasks_of(lesson.id)
         if tasks:
+            work = AssignmentWork(self)
             with self.lab_tab:
-                self.assignment = AssignmentPanel(self.client.gui, tasks, self.submissions is not None, self.guard,
-                                                  lambda a, t: self.post(lambda: self._check(a, t)),
-                                                  lambda a, t: self.post(lambda: self._submit(a, t)))
+                self.assignment = work.panel = AssignmentPanel(
+                    self.client.gui, tasks, self.submissions is not None, self.guard,
+                    lambda a, t: self.post(lambda: work.check(a, t)), lambda a, t: self.post(lambda: work.submit(a, t)))
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
         self._show_plots(self.config)
@@ -468,11 +468,18 @@ class Session:
     def _state_names(self) -> tuple[str, ...]:
         return self._system().state_names
 
-    def _value_of(self, key: str):
-        node = self.config
-        for part in key.split("."):
-            node = getattr(node, part)
-        return node
+    def value_of(self, key: str):
+        """The value of a dotted config key in the tab's config."""
+        return _value(self.config, key)
+
+    def run_tag(self, kind: str = "") -> str:
+        """The tag of a new run's folder of this tab: its client and a number of the server's ('-check-': a task's)."""
+        return f"tab{self.client.client_id}-{next(_run_numbers)}" + (f"-{kind}-" if kind else "")
+
+    @staticmethod
+    def value_in(config, key: str):
+        """The value of a dotted config key in `config`."""
+        return _value(config, key)
 
     # -- controls --------------------------------------------------------------------------
     def _changed(self, key: str, value) -> None:  # viser thread
@@ -507,67 +514,8 @@ class Session:
         if control is not None:
             message = labelled(control.label, key, message)
             control.show_error(message + " — kept the previous value; the previous run goes on.")
-            control.set(self.overrides.get(key, self._value_of(key)))
+            control.set(self.overrides.get(key, self.value_of(key)))
         self.status.content = f"⚠ {html.escape(message)}"
-
-    # -- assignments -------------------------------------------------------------------------
-    def _task_values(self, task) -> tuple[dict, list[str]]:
-        """The current values of the task's keys, and the keys changed from the lesson that it does not allow."""
-        values = {key: self._value_of(key) for key in task.allowed}
-        default = self.lesson.experiment_config()
-        other = [key for key in self.overrides if key not in task.allowed and key not in task.set
-                 and self._value_of(key) != _value(default, key)]
-        return values, other
-
-    def _check(self, a, task) -> None:
-        """Check my work: the task's runs for the current settings, computed in the workers, then its rubric."""
-        from lab.grading.grade import check_settings, refused
-
-        values, other = self._task_values(task)
-        if other:
-            self.assignment.show(result_html(refused("you", task, f"you changed {', '.join(other)}, which this task "
-                                                     f"does not let you set (allowed: {', '.join(task.allowed)})")))
-            return
-        self.assignment.show('<div id="assignment-result" style="font-size:12px">checking: the task\'s runs '
-                             "compute in the workers…</div>")
-        tag = f"tab{self.client.client_id}-{next(_run_numbers)}-check-"
-        dirs: dict[str, Path] = {}
-
-        def done(result) -> None:  # the executor's thread
-            self.post(lambda: self._checked(a, task, values, dirs, result))
-
-        dirs.update(check_settings(self.executor, a, task, values, self.runs_dir, done, "you", prefix=tag))
-        for d in dirs.values():
-            self.store.begin(d)
-
-    def _checked(self, a, task, values: dict, dirs: dict[str, Path], result) -> None:
-        for d in dirs.values():
-            self.store.end(d)
-        self._enforce_budget()
-        if self.assignment is None or self.assignment.current != (a, task):
-            return  # another task or lesson meanwhile
-        self.checked = (a.id, task.id, values, dirs.get("run"))
-        self.assignment.show(result_html(result))
-
-    def _submit(self, a, task) -> None:
-        """Submit: the checked settings and the check's recording, into the submissions folder under the name."""
-        if self.submissions is None:
-            return
-        name = folder_name(self.student_name)
-        if name is None:
-            self.status.content = "⚠ Submit: type your name first (under the lesson picker): your folder's name"
-            return
-        values, _ = self._task_values(task)
-        if self.checked is None or self.checked[:3] != (a.id, task.id, values):
-            self.status.content = "⚠ Submit: check your work first (the check records the run you submit)"
-            return
-        run_dir = self.checked[3]
-        try:
-            path = write_submission(self.submissions / name, task, values, run_dir / "run.rrd" if run_dir else None)
-        except OSError as err:  # a full disk, or a folder a student replaced by a link
-            self.status.content = f"⚠ Submit: not written ({html.escape(cut(str(err), 200))}); ask the teacher"
-            return
-        self.status.content = f"submitted {task.id} for {html.escape(name)}: {html.escape(str(path))}"
 
     # -- runs ------------------------------------------------------------------------------
     def _mode(self) -> str:
@@ -579,7 +527,7 @@ class Session:
         if self.starting is not None:
             self._drop(self.starting.run)
             self.starting = None
-        tag = f"tab{self.client.client_id}-{next(_run_numbers)}"
+        tag = self.run_tag()
         mode = self._mode()
         request = RunRequest(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag),
                              max_run_s=self.limits.max_run_s, every_iterate=self.view.every_iterate,
@@ -667,7 +615,7 @@ class Session:
             if key not in self.controls:
                 continue
             if failure.remedy in self.controls and key != failure.remedy:  # told beside the control that can avoid
-                self.controls[key].set(self.overrides.get(key, self._value_of(key)))  # it only; this one put back
+                self.controls[key].set(self.overrides.get(key, self.value_of(key)))  # it only; this one put back
             else:
                 self._show_error(key, f"{key}: {reason}")
 

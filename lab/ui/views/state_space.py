@@ -145,7 +145,7 @@ class StateSpaceView(AnimatedPlantView):
         """The session's pinned run, when this view can compare with it (a Q-function of the same plant)."""
         p = self.session.pinned
         if p is None or p is self.run or p.config.system != self.config.system or p.last is None \
-                or getattr(p.exp, "is_actor_critic", False) or p.last.theta is None:
+                or p.exp.is_actor_critic or p.last.theta is None:
             return None
         return p
 
@@ -213,7 +213,7 @@ class StateSpaceView(AnimatedPlantView):
         # New nodes under the same names: measured faster in the browser than updating glb_data/image in place.
         self.put(s.add_mesh_trimesh("/surface", mesh, position=sc.SURFACE_ORIGIN))
         self.put(s.add_image("/policy/map", img, render_width=1.0, render_height=1.0, position=sc.POLICY_ORIGIN))
-        if self.show_centers.value and getattr(exp.basis, "centers", None) is not None and self.cut is None:
+        if self.show_centers.value and exp.basis.centers is not None and self.cut is None:
             pts = np.column_stack([sc.normalize(exp.basis.centers, self.plant_scene.low, self.plant_scene.high), np.full(len(exp.basis.centers), 0.004)])
             self.put(s.add_point_cloud("/policy/centers", pts, colors=(20, 20, 20), point_size=0.012,
                                                 point_shape="circle", position=sc.POLICY_ORIGIN))
