@@ -85,6 +85,11 @@ MUTANTS = [
            ("tests/test_rubric.py",)),
     Mutant("the rubric's reference check lets any difference pass", "lab/grading/rubric.py",
            "        if not err <= tol:\n", "        if not err <= tol + 1.0:\n", ("tests/test_rubric.py",)),
+    Mutant("the online episodes take any plant's compiled step (the acrobot's into the pendulum's kernel)",
+           "lab/experiments/q.py", "if plant.compiled_step in ONLINE_STEPS and", "if plant.compiled_step and",
+           ("tests/test_online.py",)),
+    Mutant("normalized RBFs divide by a sum that underflowed to 0 far from every centre", "lab/approximators/rbf.py",
+           "        if far.any():\n", "        if False:\n", ("tests/test_approximators.py",)),
 ]
 
 

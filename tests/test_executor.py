@@ -207,9 +207,9 @@ def test_a_tab_waiting_for_its_worker_says_so(tmp_path):
         wait_until(lambda: a.starting is not None, what="A's slow start submitted")
         time.sleep(0.5)
         students[1].send_value(b.controls["gamma"].handles[0], 0.95)
-        notice = wait_until(lambda: b.waiting.content, timeout=10, what="B's page saying it waits")
+        notice = wait_until(lambda: b.readouts.waiting.content, timeout=10, what="B's page saying it waits")
         assert 'id="waiting-notice"' in notice and "waiting for a worker: 1 other run shares it" in notice
-        wait_until(lambda: b.run.config.gamma == 0.95 and b.waiting.content == "", timeout=30,
+        wait_until(lambda: b.run.config.gamma == 0.95 and b.readouts.waiting.content == "", timeout=30,
                    what="B's run started, the notice gone")
         wait_until(lambda: a.run.config.gamma == 0.902, timeout=30, what="A's slow run started too")
         assert "worker 1 of 1" in b._where(b.run) or b.run.summary is not None

@@ -17,8 +17,10 @@ ROOT = Path(__file__).resolve().parent.parent
 def test_the_wheel_installed_outside_the_checkout_runs_a_lesson_and_loads_every_model(tmp_path):
     wheels = tmp_path / "wheels"
     source = tmp_path / "source"  # a copy: building writes build/ and *.egg-info into the tree it builds
-    shutil.copytree(ROOT, source, ignore=shutil.ignore_patterns(".venv", ".git", "build", "runs", "*.egg-info",
-                                                                "__pycache__", ".*_cache", "test-artifacts"))
+    anywhere = shutil.ignore_patterns("__pycache__", ".*_cache", "*.egg-info")
+    at_top = {".venv", ".git", "build", "runs", "test-artifacts"}  # the checkout's own folders (lab/runs is code)
+    shutil.copytree(ROOT, source, ignore=lambda folder, names: set(anywhere(folder, names)) | (
+        at_top & set(names) if Path(folder) == ROOT else set()))
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", str(source), "-w", str(wheels)],
                    check=True, capture_output=True, text=True, timeout=600)
     wheel = next(wheels.glob("bellman_lab-*.whl"))

@@ -15,12 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lab.spec import sources
 from lab.algorithms.errors import AlgorithmError
-from lab.algorithms.iterate import Iterate
 from lab.algorithms.evaluation import Rollout
-from lab.experiments import make_experiment
-from lab.experiments.base import Jobs, serial_jobs
+from lab.algorithms.iterate import Iterate
 from lab.common.files import (
     OutputError,
     npz_bytes,
@@ -29,11 +26,14 @@ from lab.common.files import (
     strict_json,
     write_atomic,
 )
+from lab.common.signals import check as check_signals
+from lab.common.signals import deferred_signals, exit_code, stop_behind
+from lab.experiments import make_experiment
+from lab.experiments.base import Jobs, serial_jobs
 from lab.package import __version__
 from lab.runs.progress import Progress
 from lab.runs.recording import CLOSE_TIMEOUT_S, FULL_DISK_CLOSE_S, RunRecorder
-from lab.common.signals import check as check_signals
-from lab.common.signals import deferred_signals, exit_code, stop_behind
+from lab.spec import sources
 
 # Snapshot iterates held for one batched rollout at most this many bytes of θ (then rolled out at once).
 UNEVALUATED_BYTES = 64 << 20

@@ -40,6 +40,7 @@ from lab.ui.panels import source as source_panel
 from lab.ui.panels.assignment import AssignmentPanel, tasks_of
 from lab.ui.panels.controls import ControlView, labelled
 from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
+from lab.ui.readouts import RunReadouts, run_rows
 from lab.ui.remote_run import RemoteRun
 from lab.ui.retention import RunStore
 from lab.ui.views import ORDER, View, view_for
@@ -47,7 +48,6 @@ from lab.ui.views import ORDER, View, view_for
 DEBOUNCE_S = 0.3
 FRAME_S = 0.05
 MAX_NAME = 40
-WAITING_NOTICE_S = 0.25  # a run not started after this long: the page says it waits for a worker
 RESIZE_REFRAMED = 0.02  # a canvas whose aspect moved by this fraction is framed again
 SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
@@ -150,9 +150,6 @@ class Session:
         self.credit = 0.0
         self.started_at = self.changed_at = 0.0
         self.frames = 0
-        self._readout_html: str | None = None
-        self._source_html: str | None = None
-        self._source_of: tuple | None = None  # (run, has its summary) the source table was drawn for
         self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)), f"tab {client.client_id}")
@@ -280,9 +277,7 @@ class Session:
             self.pinned_text = gui.add_html("")
             self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
                                               hint="how fast the algorithm runs, so that you can watch it converge")
-            self.readout = gui.add_html("")
-            self.source_table = gui.add_html("")
-            self.waiting = gui.add_html("")
+            self.readouts = RunReadouts(gui)
             self.status = gui.add_markdown("")
         self.params_folder: GuiFolderHandle | None = None  # made again for each lesson (_load)
         with self.lab_tab, gui.add_folder("Plots", order=ORDER["Plots"]) as self.plots_folder:
@@ -389,8 +384,6 @@ class Session:
         self.narrative.content = (f'<div class="lab-narrative" style="font-size:13px;padding:0 6px;overflow-wrap:anywhere">'
                                   f'{to_html(lesson.narrative)}</div>')
         self.source_panel.content = source_panel.lesson_panel(lesson.source, self.config.model_dump(mode="json"))
-        self._source_html = self.source_table.content = ""
-        self._source_of = None
         state_names = self._state_names()
         with params_folder:
             rewards = list(self._system().rewards)
@@ -431,8 +424,8 @@ class Session:
 
     def _clear_readouts(self) -> None:
         """Nothing of the previous lesson's run stays on the page: its readouts, messages and curves."""
-        self._readout_html = self.readout.content = ""
-        self.status.content = self.waiting.content = ""
+        self.readouts.clear()
+        self.status.content = ""
         self._charts = Redraw()
         for plot in (self.delta_plot, self.return_plot, self.changes_plot):
             plot.set(np.zeros(0), *[np.zeros(0)] * len(plot.series))
@@ -591,7 +584,7 @@ class Session:
         self.runs_started += 1
         self.credit = 0.0
         self.status.content = ""
-        self.waiting.content = ""
+        self.readouts.waiting.content = ""
         self._show_plots(run.config)
         iterates = run.apply(first)  # as a view always found it: the first iterate (and the extras) in
         self.view.on_run(run)
@@ -608,7 +601,7 @@ class Session:
 
     def _start_failed(self, start: Starting, failure: Failure) -> None:
         """The run could not start: the reason in the page, beside the controls that asked for it."""
-        self.waiting.content = ""
+        self.readouts.waiting.content = ""
         reason = self._explain(failure)
         self._refused(reason)
         for key in start.started_by:
@@ -688,7 +681,7 @@ class Session:
             self.view.frame(dt)
             self._plots()
             self._readout()
-            self._waiting_notice()
+            self.readouts.show_waiting(self.starting)
 
     def _where(self, run: RemoteRun) -> str:
         h = run.handle
@@ -696,19 +689,6 @@ class Session:
             return "–"
         shared = f", shared with {h.ahead} other run{'s' if h.ahead != 1 else ''}" if h.ahead else ""
         return f"worker {h.worker.index + 1} of {self.executor.size}{shared}"
-
-    def _waiting_notice(self) -> None:
-        """A run submitted and not started within WAITING_NOTICE_S: the page says that it waits, and for what."""
-        start = self.starting
-        text = ""
-        if start is not None and time.monotonic() - start.at > WAITING_NOTICE_S:
-            ahead = start.run.handle.ahead
-            text = (f'<div id="waiting-notice" style="font-size:12px">⏳ waiting for a worker: {ahead} other '
-                    f'run{"s" if ahead != 1 else ""} share{"" if ahead != 1 else "s"} it; yours starts after at most '
-                    f'one slice of each</div>' if ahead else
-                    '<div id="waiting-notice" style="font-size:12px">⏳ starting the run in a worker…</div>')
-        if self.waiting.content != text:
-            self.waiting.content = text
 
     def _plots(self) -> None:
         if self.run is None or not self._charts.due(self.run):
@@ -725,30 +705,9 @@ class Session:
         run = self.run
         if run is None:
             return
-        s = run.summary
         state, why = self._state(run)
-        wall = s["wall_time_s"] if s else time.perf_counter() - run.t0
-        rows = [("state", "readout-state", state)]
-        rows += [("why it stopped", "readout-stopped-by", html.escape(why))] if why else []
-        rows += self.view.progress_rows(run)
-        rows += self.view.evaluation_rows(run, gamma_changed="gamma" in self.overrides)
-        rows += self.view.readout_rows()
-        rows += [
-            ("drawn", "readout-drawn", html.escape(self.view.drawn)),
-            ("wall time", "readout-wall", f"{wall:.2f} s"),
-            *([("computed on", "readout-worker", where)] if (where := self._where(run)) != "–" else []),
-            ("recording", "readout-recording", html.escape(str(run.recording))),
-        ]
-        content = '<table style="font-size:12px">' + "".join(
-            f'<tr><td>{name}</td><td id="{i}" style="overflow-wrap:anywhere">{v}</td></tr>' for name, i, v in rows) + "</table>"
-        if content != self._readout_html:
-            self._readout_html = content
-            self.readout.content = content
-        if self.lesson is not None and self.lesson.source and self._source_of != (id(run), s is not None):
-            self._source_of = (id(run), s is not None)  # the table changes only when the run's summary arrives
-            table = source_panel.run_table(self.lesson.source, s.get("source") if s else None)
-            if table != self._source_html:
-                self._source_html = self.source_table.content = table
+        self.readouts.show(run, run_rows(run, state, why, self.view, "gamma" in self.overrides, self._where(run)),
+                           self.lesson)
         self._publish(run, state)
 
     def _state(self, run: RemoteRun) -> tuple[str, str | None]:
