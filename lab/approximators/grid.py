@@ -42,6 +42,7 @@ class Grid:
 
     @property
     def size(self) -> int:
+        """The number of grid points, the product of the shape."""
         return int(np.prod(self.shape))
 
     @cached_property

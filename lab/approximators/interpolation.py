@@ -15,6 +15,8 @@ from lab.approximators.local import LocalBasis
 
 
 class Interpolation(GridBasis, LocalBasis):
+    """Multilinear interpolation on a grid (the fuzzy partition of triangular memberships): the 2^d corners of the cell
+    that holds x, each weighted by the product of its 1-D hat functions, so that the features sum to 1."""
     kind = "interpolation"
 
     def __init__(self, grid: Grid):

@@ -14,7 +14,9 @@ class Basis(Protocol):
     n_features: int
     centers: np.ndarray | None  # the grid points of a grid basis (tabular, interpolation, RBF); None otherwise
 
-    def features(self, x: np.ndarray): ...
+    def features(self, x: np.ndarray):
+        """φ(x), (rows, n_features), dense or sparse."""
+        ...
 
     def q_rows(self, x: np.ndarray, thetas: np.ndarray) -> np.ndarray:
         """Row s of x under its own θ_s, [φ(x_s)ᵀ θ_s]_s, thetas stacked (S, n_features, m): several iterates'
@@ -42,6 +44,7 @@ class LinearModel:
         return self.basis.q(x, self.theta)
 
     def fit(self, x: np.ndarray, y: np.ndarray) -> "LinearModel":
+        """The model refitted to (x, y) by least squares on this basis's features."""
         return LinearModel(self.basis, least_squares(self.basis.features(x), y))
 
 
@@ -61,6 +64,7 @@ class QFunction:
         return greedy(self(x))
 
     def policy(self, x: np.ndarray) -> np.ndarray:
+        """The greedy action at each row of x (the action itself, not its index)."""
         return self.actions[self.greedy(x)]
 
 

@@ -10,6 +10,8 @@ from scipy.spatial import cKDTree
 
 
 class LocalLinearRegression:
+    """Local linear regression: f̂(x) is the least-squares plane through the k samples nearest to x (in the box scaled
+    to the unit cube), fitted when asked."""
     kind = "llr"
     theta = None  # a nonlinear regressor has no linear weights θ (the lesson shows its values)
 
@@ -20,6 +22,7 @@ class LocalLinearRegression:
         return (x - self.low) / (self.high - self.low)
 
     def fit(self, x: np.ndarray, y: np.ndarray) -> "LocalLinearRegression":
+        """Keep the samples and index them for nearest-neighbour queries (at least k of them)."""
         if len(x) < self.k:
             raise ValueError(f"local linear regression needs at least k={self.k} samples, got {len(x)}")
         self.x, self.y = np.asarray(x, float), np.asarray(y, float)

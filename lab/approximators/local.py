@@ -5,10 +5,13 @@ import scipy.sparse as sp
 
 
 class LocalBasis:
+    """A basis with a few active features at each x (interpolation, tile coding): `weights` gives their columns and
+    values, from which the features, Q̂ and the online learners' updates are gathered without a dense φ."""
     n_features: int
     centers: np.ndarray | None = None  # a grid basis's centers; None for a basis without (tile coding)
 
     def weights(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The active features of each row of x: their columns and their values, two (rows, active) arrays."""
         raise NotImplementedError
 
     def features(self, x: np.ndarray) -> sp.csr_matrix:

@@ -10,6 +10,8 @@ import numpy as np
 
 
 class MLP:
+    """A one-hidden-layer perceptron regressor (tanh or ReLU) on the box scaled to [-1, 1], trained by
+    Levenberg-Marquardt on the standardized targets (see the module)."""
     kind = "mlp"
     theta = None  # a nonlinear regressor has no linear weights θ (the lesson shows its values)
 
@@ -43,6 +45,8 @@ class MLP:
         return np.concatenate([dW1, da, a, np.ones((len(s), 1))], axis=1)
 
     def fit(self, x: np.ndarray, y: np.ndarray) -> "MLP":
+        """Train the weights on (x, y) for `epochs` Levenberg-Marquardt steps from a seeded start; the loss per epoch
+        is kept in `loss`."""
         rng = np.random.default_rng(self.seed)
         s = self._scale(x)
         self.y_mean, self.y_std = float(np.mean(y)), float(np.std(y)) or 1.0

@@ -46,6 +46,7 @@ class Network:
         return twin
 
     def load(self, other: "Network") -> None:
+        """Copy another network's weights into this one (a target network's update)."""
         self.w[:] = other.w
 
     def forward(self, x: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -106,6 +107,9 @@ class Rprop:
         self.last = np.zeros_like(net.w)
 
     def step(self, grad: np.ndarray) -> None:
+        """One Rprop step on the gradient: each weight's step grows by eta_plus while its gradient keeps its sign and
+        shrinks by eta_minus when it flips (that step then skipped); the weight moves by its step against
+        the gradient's sign."""
         sign = np.sign(grad * self.last)
         self.step_size = np.clip(np.where(sign > 0, self.step_size * self.eta_plus,
                                           np.where(sign < 0, self.step_size * self.eta_minus, self.step_size)),
@@ -123,6 +127,7 @@ class Adam:
         self.m, self.v, self.t = np.zeros_like(net.w), np.zeros_like(net.w), 0
 
     def step(self, grad: np.ndarray) -> None:
+        """One Adam step: the bias-corrected first and second moments of the gradient, w -= lr m̂ / (√v̂ + eps)."""
         self.t += 1
         self.m = self.beta1 * self.m + (1 - self.beta1) * grad
         self.v = self.beta2 * self.v + (1 - self.beta2) * grad**2

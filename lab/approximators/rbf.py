@@ -12,6 +12,7 @@ from lab.approximators.grid import Grid, GridBasis
 
 
 class RBF(GridBasis):
+    """Gaussian RBFs, one per grid point, normalized by default (see the module's formula)."""
     kind = "rbf"
 
     def __init__(self, grid: Grid, width: float = 1.0, normalized: bool = True):
@@ -21,6 +22,8 @@ class RBF(GridBasis):
         self._all_columns = np.arange(self.n_features)
 
     def features(self, x: np.ndarray) -> np.ndarray:
+        """φ(x), (rows, n_features): the separable Gaussians' outer product per row, normalized to sum to 1 (their
+        limit, the nearest centre's feature, where they all underflow)."""
         x = np.atleast_2d(x)
         # Gaussians are separable: build the product over axes as an outer product per row.
         phi = np.ones((x.shape[0], 1))
@@ -45,9 +48,11 @@ class RBF(GridBasis):
         return out
 
     def q(self, x: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Q̂(x, ·) = φ(x)ᵀθ, (rows, m)."""
         return self.features(x) @ theta
 
     def q_rows(self, x: np.ndarray, thetas) -> np.ndarray:
+        """Row s of x under its own θ_s (see Basis.q_rows): the features once, then one product per row."""
         phi = self.features(x)
         return np.concatenate([phi[s : s + 1] @ theta for s, theta in enumerate(thetas)])
 

@@ -15,6 +15,7 @@ from lab.approximators.local import LocalBasis
 
 
 class TileCoding(LocalBasis):
+    """Tile coding over the box: `tilings` offset tilings of `tiles` tiles per axis (see the module's formula)."""
     kind = "tiles"
 
     def __init__(self, low, high, tiles: tuple[int, ...], tilings: int = 8):

@@ -35,6 +35,7 @@ def nice_step(span: float, count: int = 5) -> float:
 
 
 def linear_ticks(lo: float, hi: float, count: int = 5, integer: bool = False) -> np.ndarray:
+    """About `count` ticks at a round step (1, 2 or 5 × 10^k) within [lo, hi]; whole numbers only if `integer`."""
     step = nice_step(hi - lo, count)
     if integer:
         step = max(step, 1.0)
@@ -163,10 +164,12 @@ class Chart:
             self._ly = (np.log10(self.ylim[0]), np.log10(self.ylim[1]))
 
     def sx(self, x):
+        """x in data units to the SVG's x (the plot area between the left and right pads)."""
         x0, x1 = self.xlim
         return PAD_L + (np.asarray(x, float) - x0) / (x1 - x0) * (self.width - PAD_L - PAD_R)
 
     def sy(self, y):
+        """y in data units to the SVG's y (down from the top; a log axis in decades)."""
         y = np.asarray(y, float)
         if self.log_y:
             y0, y1 = self._ly

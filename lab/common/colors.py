@@ -32,6 +32,7 @@ def action_colors(actions: np.ndarray) -> np.ndarray:
 
 
 def to_uint8(rgb: np.ndarray) -> np.ndarray:
+    """RGB in [0, 1] as 8-bit values (clipped, rounded)."""
     return np.round(np.clip(rgb, 0, 1) * 255).astype(np.uint8)
 
 

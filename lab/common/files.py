@@ -62,6 +62,7 @@ def write_atomic(path: Path, data: bytes) -> None:
 
 
 def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """The arrays as the bytes of an .npz file, no pickles (written atomically by the caller)."""
     buffer = io.BytesIO()
     np.savez(buffer, allow_pickle=False, **arrays)
     return buffer.getvalue()
@@ -123,6 +124,7 @@ def prepare_runs_dir(runs_dir: Path) -> Path:
 
 
 def remove_if_empty(folder: Path) -> None:
+    """Remove the folder if it holds nothing (a run that wrote nothing leaves no folder)."""
     try:
         Path(folder).rmdir()
     except OSError:

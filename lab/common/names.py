@@ -11,6 +11,7 @@ class Registry(dict[str, Any]):
         self.what = what
 
     def add(self, entry, name: str | None = None):
+        """Register an entry under its `name` (or `name`); a name registered twice is refused. Returns the entry."""
         name = entry.name if name is None else name
         if name in self:
             raise ValueError(f"{self.what} {name!r} is registered twice")
@@ -18,4 +19,5 @@ class Registry(dict[str, Any]):
         return entry
 
     def remove(self, name: str) -> None:
+        """Forget an entry (tests and plug-ins); no error if it was not there."""
         self.pop(name, None)

@@ -93,6 +93,7 @@ def clear_unhandled_mark() -> None:
 
 
 def code_of(signum: int) -> int:
+    """The exit code of a process stopped by the signal: 130 for SIGINT, 143 for SIGTERM."""
     return EXIT_CODES[signal.Signals(signum)]
 
 

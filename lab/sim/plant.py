@@ -29,6 +29,7 @@ class MujocoPlant:
             self.model.actuator(act).ctrlrange[:] = (float(np.ravel(low)[i]), float(np.ravel(high)[i]))
 
     def set_state(self, x) -> None:
+        """Put the model in state x (the plant's order mapped onto its joints) and recompute its kinematics."""
         b = self.binding
         x = b.to_joints(np.asarray(x, float).ravel())
         mujoco.mj_resetData(self.model, self.data)
@@ -39,6 +40,7 @@ class MujocoPlant:
         mujoco.mj_forward(self.model, self.data)
 
     def state(self) -> np.ndarray:
+        """The model's state in the plant's order, its angles wrapped to [-π, π)."""
         b = self.binding
         q = [wrap_angle(self.data.joint(j).qpos[0]) if j in b.angles else self.data.joint(j).qpos[0] for j in b.positions]
         v = [self.data.joint(j).qvel[0] for j in b.velocities]
@@ -55,4 +57,5 @@ class MujocoPlant:
 
     @property
     def time(self) -> float:
+        """MuJoCo's simulated time, in s."""
         return float(self.data.time)

@@ -78,6 +78,7 @@ def batch_cost(config, system) -> Estimate:
 
 
 def approximation_cost(config, system) -> Estimate:
+    """The function-approximation lesson: features of every training sample (and the MLP's epochs)."""
     n, _ = _features(config)
     s = config.samples
     epochs = config.approximator.epochs if "mlp" in config.algorithm.compare else 1
@@ -110,6 +111,7 @@ def online_cost(config, system) -> Estimate:
 
 
 def policy_gradient_cost(config, system) -> Estimate:
+    """A policy-gradient learner: `online.batch` episodes per gradient step."""
     max_iter, o = config.algorithm.max_iter, config.online
     steps = math.ceil(o.episode_s / system.dt)
     return Estimate(HISTORY_BYTES * max_iter + 8.0 * o.batch * steps * 4, max_iter * o.batch * steps * 20 / FLOPS,
@@ -130,6 +132,7 @@ def lqr_learner_cost(config, system, actor_steps: int = 0) -> Estimate:
 
 
 def hdp_cost(config, system) -> Estimate:
+    """HDP: a model-free LQR learner with its actor's steps."""
     return lqr_learner_cost(config, system, actor_steps=config.lqr.actor_steps)
 
 

@@ -41,6 +41,7 @@ def one_of(registry, what: str, value: str) -> str:
 
 
 def approximator_types() -> dict:
+    """The names `approximator.type` takes: the linear bases and the nonlinear regressors."""
     return {**BASES, **REGRESSORS}
 
 
@@ -75,6 +76,8 @@ def reads():
 
 
 class AlgorithmConfig(Strict):
+    """`algorithm.*`: which algorithm runs and its stopping rule (tol, max_iter), with the options that several
+    algorithms share."""
     name: str = Field(description="algorithm to run (lab/spec/registry.py)")
     tol: float = Field(1e-5, ge=0, le=1e6, description="stop when the algorithm's delta is at most this")
     max_iter: int = Field(1000, ge=1, le=1_000_000, description="stop after this many iterates")
@@ -103,6 +106,7 @@ class AlgorithmConfig(Strict):
 
 
 class ApproximatorConfig(Strict):
+    """`approximator.*`: the basis of the Q-function (or the regressor of a fit), its grid and its own options."""
     type: str = Field("interpolation", description="basis of the Q-function (or of the fit)")
     grid: list[int] = Field(
         [41, 21], min_length=1, max_length=6,
@@ -132,6 +136,7 @@ class ApproximatorConfig(Strict):
 
 
 class RewardConfig(Strict):
+    """`reward.*`: the plant's named reward and, for the quadratic one, its weights Q = diag(q) and R = r."""
     type: str = Field("quadratic", description="named reward of the plant")
     q: list[Weight] = Field([5.0, 0.1], description="diagonal of the state weight Q (quadratic reward), each in "
                             "[0, 1e6]")
@@ -191,6 +196,8 @@ class SwingUpConfig(Strict):
 
 
 class EvaluationConfig(Strict):
+    """`evaluation.*`: the greedy rollout a run is judged by (its start, its length, the goal box) and whether to
+    compare with the exact Q*."""
     initial_state: list[float] = Field([-3.141592653589793, 0.0], description="start of the greedy rollout")
     duration_s: float = Field(3.0, gt=0, le=600, description="length of the greedy rollout, s")
     goal_center: list[float] = Field([0.0, 0.0], description="center of the goal region")
@@ -317,6 +324,9 @@ class PIDConfig(Strict):
 
 
 class ExperimentConfig(Strict):
+    """A run's whole config, as a lesson's TOML and `--set` give it (the keys are the dotted field paths): the plant,
+    the discount, the actions and the samples, then one section per part. Cross-field checks (the algorithm's
+    needs, the sizes per state) come from the registries."""
     system: str = Field(description="plant (or target function), lab/systems")
     gamma: float = Field(0.98, ge=0, le=1, description="discount factor γ, in [0, 1) (up to 1 for the LQR family)")
     actions: list[float] = Field([-3, -1, 0, 1, 3], min_length=1, max_length=101, description="discrete actions")
@@ -349,10 +359,12 @@ class ExperimentConfig(Strict):
 
     @property
     def is_lqr(self) -> bool:
+        """The algorithm is of the LQR family (γ may be 1)."""
         return self.spec.family.name == "lqr"
 
     @property
     def is_online(self) -> bool:
+        """The algorithm is an online learner (its iterates are episodes)."""
         return self.spec.family.name == "online"
 
     @model_validator(mode="after")
@@ -462,6 +474,8 @@ def _json(value) -> str:
 
 
 def make_config(data: dict, overrides: dict[str, Any] | None = None) -> ExperimentConfig:
+    """The config of a lesson's `data` with `overrides` (dotted keys) applied, validated; a bad value raises
+    ConfigError naming its key and what is allowed."""
     try:
         return ExperimentConfig.model_validate(apply_overrides(data, overrides or {}))
     except ValidationError as err:

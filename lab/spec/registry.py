@@ -115,6 +115,7 @@ class Algorithm:
 
     @property
     def experiment_key(self) -> str:
+        """The experiment class it runs in: its own, else its family's."""
         return self.experiment or self.family.experiment
 
     def validate(self, config, plant) -> None:

@@ -28,6 +28,7 @@ DOT = re.compile(r"\.(?![^\[]*\])")  # a dot between segments, not one inside [d
 
 
 def segments(path: str) -> list[str]:
+    """A source path cut at its dots, the dots inside [...] kept ('iterates[delta<0.1].k' → two segments)."""
     return DOT.split(path)
 
 
@@ -62,6 +63,7 @@ class SourceEntry(BaseModel):
 
 
 class SourcePathError(ValueError):
+    """A `[[source]]` entry's path into summary.json that does not parse (said with the segment and what is allowed)."""
     pass
 
 
@@ -182,6 +184,7 @@ def one_sided(published, lab) -> list[int]:
 
 
 def config_value(config: dict, key: str):
+    """The value of a dotted key in a config as a dict (summary.json's), None if it is not there."""
     node: Any = config
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
