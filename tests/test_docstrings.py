@@ -13,7 +13,7 @@ import lab
 FLOORS = {  # share of the public definitions with a docstring, per package (the top: the entry points)
     "grading": 1.0, "api": 1.0, "__main__": 1.0, "envs": 1.0, "compiled": 1.0, "compute": 1.0, "lessons": 1.0,
     "runs": 1.0, "approximators": 1.0, "charts": 1.0, "common": 1.0, "sim": 1.0, "package": 1.0,
-    "spec": 0.97, "algorithms": 0.85, "systems": 0.76, "experiments": 0.74, "ui": 0.53,
+    "spec": 0.97, "systems": 0.95, "experiments": 0.87, "algorithms": 0.85, "ui": 0.53,
 }
 
 

@@ -29,7 +29,9 @@ class Jobs(Protocol):
     `serial_jobs`) and never starts processes itself: the executor is a layer above it."""
 
     @property
-    def size(self) -> int: ...
+    def size(self) -> int:
+        """The processes the calls are spread over."""
+        ...
 
     def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list: ...
 
@@ -39,6 +41,7 @@ class SerialJobs:
 
     @property
     def size(self) -> int:
+        """One process: this one."""
         return 1
 
     def __call__(self, fn: Callable, arg_tuples: list[tuple], timeout: float | None = None) -> list:
@@ -140,6 +143,7 @@ class Experiment:
 
     @property
     def default_slice(self) -> Slice:
+        """The plane of the maps through `upright` (all of a 2-state plant)."""
         return default_slice(self.system)
 
     def prepare(self, jobs: Jobs = serial_jobs) -> None:
@@ -202,9 +206,12 @@ class Experiment:
 
     # -- what the run records ---------------------------------------------------------------
     def record_iterate(self, rec, it: Iterate) -> None:
+        """What the recording holds of every iterate beyond δ and the diagnostics (the family's matrices, tables);
+        nothing by default."""
         pass
 
     def record_snapshot(self, rec, it: Iterate) -> None:
+        """What the recording holds of a snapshot iterate (the surfaces and maps); nothing by default."""
         pass
 
     def compare_to_reference(self, rec, it: Iterate) -> dict[str, float]:
@@ -216,6 +223,7 @@ class Experiment:
         return {} if rollout is None else self.system.summary_of(rollout.t, rollout.x)
 
     def params(self, it: Iterate | None) -> dict[str, np.ndarray]:
+        """params.npz's arrays for the last iterate (θ and the basis's centres, K and P, a network's weights, …)."""
         return {}
 
     def named_parameters(self, it: Iterate) -> dict[str, list]:

@@ -40,38 +40,47 @@ class Split:
 
 
 def row(*children: "View | Split") -> Split:
+    """Views side by side."""
     return Split(True, children)
 
 
 def column(*children: "View | Split", shares: tuple[float, ...] | None = None) -> Split:
+    """Views one above the other, with their relative heights if given."""
     return Split(False, children, shares)
 
 
 def series(origin: str, name: str) -> View:
+    """A time series on the run's timeline (or sim_time, as its entity is logged)."""
     return View("series", origin, name)
 
 
 def log_series(origin: str, name: str) -> View:
+    """A series recorded as its base-10 log, named 'log₁₀ <name>'."""
     return View("log_series", origin, name)
 
 
 def tensor(origin: str, name: str) -> View:
+    """A matrix (P, K, a Q-table)."""
     return View("tensor", origin, name)
 
 
 def picture(origin: str, name: str) -> View:
+    """A 2-D image with its overlays (maps, eigenvalues in the complex plane)."""
     return View("picture", origin, name)
 
 
 def text(origin: str, name: str) -> View:
+    """A markdown document (a legend, a table of results)."""
     return View("text", origin, name)
 
 
 def plant(name: str) -> View:
+    """The 3-D plant moving along the final rollout, from the camera that suits the plant."""
     return View("plant", "/rollout/plant", name)
 
 
 def rollout(title: str) -> View:
+    """The final rollout's states and inputs, each as a chart against t, and all on sim_time."""
     return View("rollout", "/rollout", title)
 
 

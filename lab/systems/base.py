@@ -79,6 +79,7 @@ class Plant:
 
     @property
     def x_high(self) -> np.ndarray:
+        """The state box's upper corner."""
         raise NotImplementedError
 
     @property
@@ -88,14 +89,17 @@ class Plant:
 
     @property
     def u_high(self) -> np.ndarray | None:
+        """The inputs' upper bounds (with `u_low`); None = unbounded."""
         return None
 
     @property
     def state_units(self) -> tuple[str, ...]:
+        """Each state's unit, in words ('rad' for an angle that wraps; '–' for none)."""
         return ("–",) * len(self.state_names)
 
     @property
     def input_units(self) -> tuple[str, ...]:
+        """Each input's unit ('V', 'N', 'N m', …)."""
         return ("–",) * len(self.input_names)
 
     @property
@@ -109,6 +113,7 @@ class Plant:
         return np.zeros(len(self.input_names))
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """x_{k+1} of each row of x under the input row of u, held for one sample `dt` (batched: (N, n) and (N, m))."""
         raise NotImplementedError
 
     def step_one(self, x, u: float) -> tuple[float, ...]:
@@ -117,6 +122,8 @@ class Plant:
         return tuple(float(v) for v in self.step(np.array([x], float), np.array([[u]], float))[0])
 
     def linearize(self, x0=None, u0=None) -> tuple[np.ndarray, np.ndarray]:
+        """(A, B) at `upright`: the continuous Jacobians of a nonlinear plant (`linearizable`), the discrete matrices
+        of a linear one (`linear`)."""
         raise NotImplementedError(f"{self.name} has no linear model")
 
     def reward(self, kind: str, q=(), r=1.0) -> Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
@@ -149,4 +156,5 @@ class TargetFunction:
         raise NotImplementedError
 
     def validation_grid(self, n: int) -> np.ndarray:
+        """An n-per-axis grid over the box where the fits are judged, (n^d, d)."""
         raise NotImplementedError
