@@ -39,7 +39,10 @@ def test_the_readmes_example_runs_and_says_what_its_comments_say(tmp_path, monke
 def test_the_lessons_package_called_lists_the_lessons_as_lab_lessons_says():
     import lab.lessons
 
-    assert [lesson.id for lesson in lab.lessons()] == [lesson.id for lesson in lab.lessons.all_lessons()]
+    listed = lab.lessons()
+    files = sorted(lab.lessons.LESSONS_DIR.glob("[0-9]*-*.toml"))  # the course's order is the files' numbers
+    assert [lesson.id for lesson in listed] == [f.stem.split("-", 1)[1] for f in files] and len(listed) == 27
+    assert [lesson.number for lesson in listed] == sorted(lesson.number for lesson in listed)
     assert lab.lessons.resolve("pendulum-lspi").id == "pendulum-lspi"  # still the package
 
 
