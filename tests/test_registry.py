@@ -4,19 +4,24 @@ The toy plant and the toy algorithm below touch no file of the lab: they registe
 names them, and the lesson runs headless to a recorded, evaluated result.
 """
 
+import itertools
 import json
+import pickle
+import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from pydantic import Field
 
 from lab import systems
 from lab.algorithms.iterate import Iterate
+from lab.common.settings import Settings
 from lab.experiments import EXPERIMENTS
 from lab.lessons import all_lessons, load, resolve
 from lab.runs.runner import run_lesson
 from lab.spec import registry
-from lab.spec.config import ConfigError, choices, make_config
+from lab.spec.config import ConfigError, choices, field_paths, make_config, reads
 from lab.systems.base import Plant
 
 
@@ -149,3 +154,53 @@ def test_a_lesson_with_an_unknown_view_is_refused_by_name():
     bad = resolve("pendulum-fuzzy-q-iteration").model_copy(update={"view": "holodeck"})
     with pytest.raises(ValueError, match="view 'holodeck' is not a view of the page; allowed: state_space"):
         view_for(None, bad, bad.experiment_config())
+
+
+class ToySettings(Settings):
+    """The toy algorithm's own option: how many sweeps it makes."""
+
+    section = "toy"
+
+    sweeps: int = Field(3, ge=1, le=9, description="sweeps of value iteration")
+
+
+@pytest.fixture
+def toy_with_settings(toy):
+    def sweeps(exp, rng):
+        return itertools.islice(toy_value_iteration(exp.problem, exp.basis), exp.config.toy.sweeps)
+    registry.ALGORITHMS.add(registry.Algorithm("toy_sweeps", registry.DP, sweeps, bases=("tabular",),
+                                               settings=(ToySettings,), doc="a few sweeps (a test's)"))
+    try:
+        yield
+    finally:
+        registry.ALGORITHMS.remove("toy_sweeps")
+
+
+def test_an_algorithm_brings_its_own_settings_section_without_an_edit_of_the_config(toy_with_settings, tmp_path):
+    data = tomllib.loads(LESSON)["config"]
+    data["algorithm"]["name"] = "toy_sweeps"
+    config = make_config(data, {"toy.sweeps": 2})
+    assert config.toy.sweeps == 2 and "toy.sweeps" in field_paths()
+    assert pickle.loads(pickle.dumps(config)) == config  # as a worker receives it
+    with reads() as read:
+        run_lesson("90-toy-sweeps", config, tmp_path / "run", show_progress=False)
+    assert "toy.sweeps" in read
+    assert len(json.loads((tmp_path / "run" / "summary.json").read_text())["history"]) == 2
+    with pytest.raises(ConfigError, match=r"^toy.sweeps: Input should be less than or equal to 9 \(got 10\)$"):
+        make_config(data, {"toy.sweeps": 10})
+    registry.ALGORITHMS.remove("toy_sweeps")
+    with pytest.raises(ConfigError, match="unknown key 'toy.sweeps'"):
+        make_config(tomllib.loads(LESSON)["config"], {"toy.sweeps": 2})
+
+
+def test_two_models_for_one_section_are_refused_by_name(toy_with_settings):
+    class Other(Settings):
+        section = "toy"
+
+    registry.ALGORITHMS.add(registry.Algorithm("toy_other", registry.DP, lambda exp, rng: iter(()),
+                                               settings=(Other,)))
+    try:
+        with pytest.raises(ValueError, match="section 'toy' is claimed by ToySettings and Other"):
+            make_config(tomllib.loads(LESSON)["config"])
+    finally:
+        registry.ALGORITHMS.remove("toy_other")

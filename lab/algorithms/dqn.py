@@ -15,12 +15,36 @@ network and the clipped error).
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.update_rules import dqn_targets
 from lab.approximators.network import Adam, Network, huber_grad
+from lab.common.settings import Settings
+
+
+class NetworkSettings(Settings):
+    """The neural Q-learners: NFQ (lab/algorithms/nfq.py) and DQN."""
+
+    section = "network"
+
+    hidden: list[Annotated[int, Field(ge=1, le=256)]] = Field([64, 64], min_length=1, max_length=4,
+                                                              description="units of each hidden layer")
+    lr: float = Field(1e-3, gt=0, le=1, description="Adam's step size α")
+    batch: int = Field(64, ge=1, le=4096, description="transitions per mini-batch")
+    memory: int = Field(50_000, ge=100, le=1_000_000, description="replay memory, transitions (DQN)")
+    learning_starts: int = Field(1000, ge=0, le=1_000_000, description="steps of acting before the first update "
+                                 "(DQN)")
+    target_every: int = Field(500, ge=1, le=1_000_000, description="steps between copies of the target network "
+                              "(DQN)")
+    epsilon_steps: int = Field(10_000, ge=1, le=10_000_000, description="ε falls linearly from online.epsilon to "
+                               "online.epsilon_min over these steps (DQN)")
+    epochs: int = Field(5, ge=1, le=1000, description="passes over every transition so far in each refit (NFQ)")
+    hints: int = Field(1000, ge=0, le=100_000, description="hint-to-goal patterns in X⁺ with the target 0 (NFQ)")
+
 
 
 @dataclass(frozen=True)

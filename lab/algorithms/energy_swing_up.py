@@ -29,11 +29,30 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms import lqr
 from lab.algorithms.iterate import Iterate
+from lab.common.settings import Settings, Weight
 from lab.systems.integrators import wrap_angle
 from lab.systems.linear import zero_order_hold
+
+
+class SwingUpSettings(Settings):
+    """The acrobot's energy-based swing-up with an LQR catch."""
+
+    section = "swing_up"
+
+    max_torque: float = Field(10.0, gt=0, le=20, description="the baseline's motor: |τ| ≤ this, N m (the learners "
+                              "have 1 N m)")
+    k_p: float = Field(3.0, ge=0, le=200, description="elbow stiffness k_p of θ̈₂ = −k_p θ₂ − k_d θ̇₂, 1/s²")
+    k_d: float = Field(2.0, ge=0, le=200, description="elbow damping k_d of θ̈₂ = −k_p θ₂ − k_d θ̇₂, 1/s")
+    k_e: float = Field(2.0, ge=0, le=200, description="energy gain k_e of τ_e = −k_e (E − E_top) θ̇₂")
+    catch: float = Field(1000.0, gt=0, le=1e6, description="the LQR acts where (x − x_up)ᵀ P (x − x_up) < this")
+    q: list[Weight] = Field([10.0, 10.0, 1.0, 1.0], min_length=4, max_length=4,
+                            description="diagonal of the catching LQR's Q")
+    r: float = Field(1.0, gt=0, le=1e6, description="the catching LQR's R")
+
 
 
 @dataclass(frozen=True)

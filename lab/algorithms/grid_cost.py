@@ -13,14 +13,28 @@ Programming, 1957); Buşoniu et al. (2010), Sec. 3.6 and 4.2.
 import time
 from collections.abc import Iterator
 from itertools import product
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.problem import Problem
 from lab.algorithms.q_iteration import bellman_backup_t, transition_model
 from lab.approximators import Grid, Interpolation
+from lab.common.settings import Settings
+
+
+class StudySettings(Settings):
+    """The curse-of-dimensionality study."""
+
+    section = "study"
+
+    points_per_axis: list[Annotated[int, Field(ge=2, le=401)]] = Field([3, 5, 9, 17, 33], min_length=1, max_length=8,
+                                                                       description="grid points per state axis N")
+    max_points: int = Field(100_000, ge=100, le=500_000, description="a grid of more than this many points N^d is "
+                            "not built (only computed)")
+
 
 sweep = bellman_backup_t.reference  # type: ignore[attr-defined]  # the lab's own sweep (never a plugged-in one)
 ENTRY_BYTES = 12  # a stored weight of Φ': a float64 and its int32 column

@@ -11,10 +11,29 @@ from collections.abc import Iterator
 
 import numpy as np
 import scipy.linalg
+from pydantic import Field
 
 from lab.algorithms.errors import NotStabilizing
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.plugins import pluggable
+from lab.common.settings import Gain, Settings
+
+
+class LQRSettings(Settings):
+    """The LQR family: cost Σ γᵗ (xᵀQx + uᵀRu) with Q = diag(reward.q), R = reward.r · I, u = −Kx."""
+
+    section = "lqr"
+
+    initial_gain: list[Gain] = Field(
+        [], description="K₀ of policy iteration, row-major (inputs × states); empty = the zero gain")
+    gain_scale: float = Field(1.0, ge=0, le=10, description="factor on the gain in the closed loop: u = −s K x")
+    k: float | None = Field(None, ge=-10, le=10, description="a gain k of your own (one state, one input), "
+                            "u = −k x, shown beside the optimal one")
+    noise: float = Field(0.1, ge=0, le=100, description="exploration noise σ of the learners: u = −Kx + σ ε")
+    samples_per_iter: int = Field(100, ge=1, le=100_000, description="measured transitions per learner iteration")
+    state_scale: float = Field(1.0, gt=0, le=100, description="learners draw states uniformly from |x_i| ≤ this")
+    actor_steps: int = Field(50, ge=1, le=10_000, description="HDP actor gradient steps per iteration")
+
 
 
 def _check(A, B, Q, R):

@@ -19,11 +19,32 @@ Math. Prog. Comp. 12, 2020).
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 import scipy.sparse as sp
+from pydantic import Field
 
 from lab.algorithms.iterate import Iterate
+from lab.common.settings import Settings
+
+
+class MPCSettings(Settings):
+    """Linear MPC: the horizon, the terminal ingredient and the constraints."""
+
+    section = "mpc"
+
+    horizon: int = Field(10, ge=1, le=100, description="prediction horizon N, steps")
+    terminal: Literal["none", "lqr", "set"] = Field(
+        "lqr", description="terminal ingredient: none, the LQR cost x_NᵀPx_N, or that cost and the terminal set "
+                           "|x_N|∞ ≤ terminal_box")
+    terminal_box: float = Field(0.1, gt=0, le=100, description="half-width of the box terminal set")
+    lqr_after: int = Field(0, ge=0, le=100, description="N_c: the plan follows u = −Kx after this many free "
+                           "steps (0, or the horizon and more: every input free)")
+    u_max: float = Field(1.0, gt=0, le=100, description="input bound |u| ≤ this")
+    x_max: float = Field(5.0, gt=0, le=1000, description="state bound |x_i| ≤ this")
+    steps: int = Field(30, ge=1, le=1000, description="closed-loop steps simulated")
+
 
 SOLVED = ("solved",)  # OSQP's status strings of a usable solution (not "solved inaccurate", not "infeasible")
 

@@ -21,12 +21,29 @@ Math. Prog. Comp. 11, 2019.
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms import lqr
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.mpc import Solution
+from lab.common.settings import Settings
+
+
+class NMPCSettings(Settings):
+    """Nonlinear MPC: CasADi's multiple shooting, IPOPT at every control period."""
+
+    section = "nmpc"
+
+    horizon: int = Field(10, ge=1, le=100, description="prediction horizon N, control periods")
+    period: float = Field(0.05, ge=0.005, le=0.5, description="control period T_c (the input held), s; a multiple "
+                          "of the plant's sampling time")
+    terminal: Literal["none", "lqr"] = Field("lqr", description="terminal cost: none, or the LQR's x_NᵀPx_N (the "
+                                              "DARE of the discretized model at the top)")
+    duration_s: float = Field(4.0, gt=0, le=30, description="closed-loop time simulated, s")
+
 
 
 @dataclass(eq=False)

@@ -8,8 +8,39 @@ the plant has a compiled step, lets a learner run whole episodes compiled (lab/c
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
+
+from lab.common.settings import Settings
+
+
+class OnlineSettings(Settings):
+    """Online learners: one iterate per episode (algorithm.max_iter = the number of episodes)."""
+
+    section = "online"
+
+    episode_s: float = Field(3.0, gt=0, le=600, description="length of an episode, s")
+    start: Literal["uniform", "fixed"] = Field(
+        "uniform", description="episodes start uniformly over the state box, or at evaluation.initial_state")
+    alpha: float = Field(0.3, gt=0, le=10, description="step size α of the first episode")
+    alpha_decay: float = Field(0.995, gt=0, le=1, description="α_k = α · decay^k")
+    epsilon: float = Field(1.0, ge=0, le=1, description="exploration rate ε of the first episode")
+    epsilon_decay: float = Field(0.99, gt=0, le=1, description="ε_k = max(ε_min, ε · decay^k)")
+    epsilon_min: float = Field(0.05, ge=0, le=1, description="floor of the exploration rate")
+    replay: bool = Field(False, description="experience replay (Q-learning, SARSA): a mini-batch of old transitions "
+                         "per step")
+    replay_batch: int = Field(32, ge=1, le=4096, description="transitions replayed after each step")
+    sigma: float = Field(0.5, gt=0, le=100, description="Gaussian exploration noise σ of the action "
+                         "(actor-critic, REINFORCE)")
+    alpha_critic: float = Field(1.0, gt=0, le=100, description="critic step size α_c (actor-critic)")
+    alpha_actor: float = Field(0.02, gt=0, le=100, description="actor step size α_a (actor-critic)")
+    decision_steps: int = Field(1, ge=1, le=100, description="plant samples each action is held for "
+                                "(the learner's control period is this × Ts)")
+    batch: int = Field(100, ge=2, le=100_000, description="episodes per REINFORCE gradient step")
+    baseline: bool = Field(True, description="subtract the other episodes' mean return (REINFORCE)")
+
 
 
 @dataclass(frozen=True)

@@ -10,9 +10,34 @@ The feedback û(x) then acts in closed loop from any state, also from starts non
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms import pontryagin
 from lab.approximators.mlp import MLP
+from lab.common.settings import Settings, Weight
+
+
+class ComparisonSettings(Settings):
+    """The wheeled pendulum's study: LQR, optSF and NFQ on one cost table (lab/experiments/wheeled.py)."""
+
+    section = "comparison"
+
+    t_f: float = Field(2.0, gt=0, le=20, description="horizon of the cost table's J = x(t_f)ᵀSx(t_f) + ∫ xᵀQx + "
+                       "Ru² dt, s")
+    terminal: list[Weight] = Field([8.7, 8.7, 4.0, 3.0], min_length=4, max_length=4,
+                                   description="diagonal of the terminal weight S")
+    trajectories: int = Field(100, ge=1, le=2000, description="optimal trajectories optSF learns from")
+    trajectory_s: float = Field(3.0, gt=0, le=20, description="horizon of each optimal trajectory, s")
+    hidden: int = Field(20, ge=1, le=200, description="ReLU units of optSF's MLP")
+    curve_seeds: int = Field(0, ge=0, le=20, description="NFQ's learning curve averaged over this many seeds (seed, "
+                             "seed + 1, …), the source's Fig. 6; computed on the workers and kept on disk (0: off)")
+    bvp_input_limit: bool = Field(False, description="optSF's optimal trajectories: u bounded by ±ū inside the "
+                                  "boundary-value problem (Pontryagin's minimum principle); false: the unconstrained "
+                                  "stationarity condition u* = −R⁻¹gᵀλ/2, as the source (the plant still saturates)")
+    feedback_hold_ms: float = Field(0.0, ge=0, le=50, description="LQR's and optSF's feedback in the cost table: 0 "
+                                    "evaluates it continuously (at every RK4 stage, as the source), else recomputed "
+                                    "every this many ms and held (a sampled controller)")
+
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,33 @@ T. Hägglund, Advanced PID Control, ISA 2006, ch. 3.
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
+
+from lab.common.settings import Settings
+
+
+class PIDSettings(Settings):
+    """PID on the pendulum's angle around hanging down or the cart's position: gains, limit
+    handling, the step. Units: the input's (V, N) per the output's (rad, m)."""
+
+    section = "pid"
+
+    kp: float = Field(8.0, ge=0, le=1000, description="proportional gain K_p (input per output)")
+    ki: float = Field(40.0, ge=0, le=10_000, description="integral gain K_i (input per output-second)")
+    kd: float = Field(0.4, ge=0, le=100, description="derivative gain K_d (input per output per second)")
+    derivative_filter: float = Field(0.01, gt=0, le=1, description="time constant τ_f of the derivative's filter, s")
+    anti_windup: Literal["back_calculation", "clamp", "none"] = Field(
+        "back_calculation", description="what the integrator does at the actuator's limit: back-calculation "
+                                        "(T_t = K_p/K_i), clamping, or nothing (windup)")
+    setpoint: float = Field(0.7, ge=-2, le=2, description="the step: the pendulum's angle from hanging down (rad) or "
+                            "the cart's position (m)")
+    disturbance: float = Field(0.0, ge=-10, le=10, description="a constant load added to the input from t = 0 "
+                               "(V, N)")
+    duration_s: float = Field(5.0, gt=0, le=60, description="length of the step response, s")
+
 
 ANTI_WINDUP = ("back_calculation", "clamp", "none")
 

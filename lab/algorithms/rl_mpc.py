@@ -26,16 +26,44 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 
 from lab.algorithms.adp_lqr import quadratic_features, symmetric_from_weights
 from lab.algorithms.iterate import Iterate
+from lab.common.settings import Settings
+
+
+class RLMPCSettings(Settings):
+    """MPC with a learned terminal value on a plant with a model to get wrong."""
+
+    section = "rl_mpc"
+
+    horizon: int = Field(10, ge=1, le=50, description="horizon N of the nominal MPC (the learner's first "
+                         "controller; its terminal cost is the stage cost's xᵀQx, as do-mpc's example)")
+    model_stiffness: float = Field(0.6, gt=0, le=10, description="the MPC's model: spring stiffness, × the true one")
+    model_mass: float = Field(1.4, gt=0, le=10, description="the MPC's model: mass, × the true one")
+    epsilon: float = Field(0.1, gt=0, le=10, description="the sparse reward's box: 0 if ‖x‖∞ ≤ ε, −1 otherwise")
+    iterations: int = Field(10, ge=1, le=100, description="fits of V_θ (policy-iteration steps)")
+    episodes: int = Field(50, ge=1, le=2000, description="closed-loop episodes per fit")
+    episode_steps: int = Field(50, ge=2, le=1000, description="steps per episode")
+    noise: float = Field(0.1, ge=0, le=10, description="exploration: standard deviation added to u")
+    start_width: float = Field(1.0, gt=0, le=4, description="episodes start uniformly in [−w, w] in every state")
+    trials: int = Field(20, ge=1, le=500, description="fixed starts every controller is scored from (mean return)")
+    refit_all: bool = Field(True, description="fit V_θ to every episode so far (off: to the last fit's episodes "
+                            "only, the plain policy iteration)")
+    fidelity_points: int = Field(0, ge=0, le=12, description="the combined picture: RL + MPC and the nominal MPCs "
+                                 "again on this many models from the true one to 1.25 × the lesson's model error (0: "
+                                 "off)")
+    relabel: int = Field(0, ge=0, le=8, description="hindsight relabeling: goals per transition drawn from the states "
+                         "its episode reached later (0: off); V_θ(x, g) is then goal-conditioned, used at g = 0")
+
 
 Policy = Callable[[np.ndarray], np.ndarray]  # rows of states (E, n) → rows of inputs (E, m)
 Step = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 @dataclass(frozen=True)
-class RLMPCSettings:
+class LearningSettings:
     iterations: int = 10
     episodes: int = 50  # closed-loop episodes per fit
     episode_steps: int = 50
@@ -146,7 +174,7 @@ def returns(x: np.ndarray, epsilon: float) -> np.ndarray:
 
 
 def run(step: Step, A_hat: np.ndarray, B_hat: np.ndarray, u_low, u_high, first_policy: Policy,
-        trial_starts: np.ndarray, settings: RLMPCSettings, rng: np.random.Generator) -> Iterator[Iterate]:
+        trial_starts: np.ndarray, settings: LearningSettings, rng: np.random.Generator) -> Iterator[Iterate]:
     """Iterate j: θ_j fitted to the episodes of the controller before it (the nominal MPC's for j = 1), its P_θ,
     the mean training return (with noise) and the mean return of its one-step MPC from `trial_starts`."""
     s, n = settings, A_hat.shape[0]

@@ -1,1 +1,1 @@
-"""What every layer may use and none of the lab: names, bounded text, colours, files and signals."""
+"""What every layer may use and none of the lab: names, bounded text, colours, files, signals and the settings base."""

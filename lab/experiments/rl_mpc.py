@@ -43,9 +43,9 @@ class RLMPCExperiment(Experiment):
         return np.diag(self.config.reward.q), float(self.config.reward.r)
 
     @cached_property
-    def settings(self) -> rl_mpc.RLMPCSettings:
+    def settings(self) -> rl_mpc.LearningSettings:
         c = self.config.rl_mpc
-        return rl_mpc.RLMPCSettings(iterations=c.iterations, episodes=c.episodes, episode_steps=c.episode_steps,
+        return rl_mpc.LearningSettings(iterations=c.iterations, episodes=c.episodes, episode_steps=c.episode_steps,
                                     noise=c.noise, start_width=c.start_width, epsilon=c.epsilon,
                                     gamma=self.config.gamma, R=self.weights[1],
                                     refit_all=c.refit_all, relabel=c.relabel)

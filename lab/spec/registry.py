@@ -7,7 +7,8 @@ the generator of Iterates). The config's allowed names, its "did you mean", the 
 and `lab.experiments.make_experiment` all read these entries.
 
 Adding an algorithm of an existing family: its file in lab/algorithms/ and one `register(...)` line
-below (`register` is `ALGORITHMS.add`). A new family: a Family, and its experiment class in lab/experiments/ (one line in its registry).
+below (`register` is `ALGORITHMS.add`). Its own options are a `Settings` model beside it, named in the entry's
+`settings`: `sections()` collects them and the config (lab/spec/config.py) takes one section per model. A new family: a Family, and its experiment class in lab/experiments/ (one line in its registry).
 """
 
 from collections.abc import Callable, Iterator
@@ -31,6 +32,8 @@ from lab.algorithms import (
     reinforce,
     td_control,
 )
+from lab.algorithms.dqn import NetworkSettings
+from lab.algorithms.energy_swing_up import SwingUpSettings
 from lab.algorithms.errors import (
     AlgorithmError,
     Diverged,
@@ -39,10 +42,18 @@ from lab.algorithms.errors import (
     NotStabilizing,
     Singular,
 )
+from lab.algorithms.grid_cost import StudySettings
 from lab.algorithms.iterate import Iterate
-from lab.algorithms.online import Schedule
+from lab.algorithms.lqr import LQRSettings
+from lab.algorithms.mpc import MPCSettings
+from lab.algorithms.nmpc import NMPCSettings
+from lab.algorithms.online import OnlineSettings, Schedule
+from lab.algorithms.optsf import ComparisonSettings
+from lab.algorithms.pid import PIDSettings
+from lab.algorithms.rl_mpc import RLMPCSettings
 from lab.approximators import BASES
 from lab.common.names import Registry
+from lab.common.settings import Settings
 from lab.spec import budget
 from lab.systems import PLANTS
 
@@ -74,6 +85,10 @@ def _check_quadratic_reward(config, plant) -> None:
                          f"{config.reward.type!r})")
 
 
+def no_check(config, plant) -> None:
+    """No check of the config beyond the ones every entry has (the default of `Family.check`, `Algorithm.check`)."""
+
+
 @dataclass(frozen=True)
 class Family:
     """What the algorithms of one kind share: their experiment class, the range of γ, the checks of the config."""
@@ -81,10 +96,11 @@ class Family:
     name: str
     experiment: str  # key of lab.experiments.EXPERIMENTS
     gamma_below_one: bool  # γ ∈ [0, 1) (discounted Q-functions); else γ ∈ (0, 1] (the LQR family)
-    check: Callable[[Any, Any], None] = lambda config, plant: None
+    check: Callable[[Any, Any], None] = no_check
     cost: Callable[[Any, Any], budget.Estimate] = budget.matrix_cost  # what a run may cost, before it starts
     timeline: str = "iteration"  # the recording's timeline: iteration, or episode for online learners
     controls: bool = True  # the run is judged by a closed-loop rollout (not so: fitting a function)
+    settings: tuple[type[Settings], ...] = ()  # the options its algorithms share, one config section each
 
 
 @dataclass(frozen=True)
@@ -96,7 +112,7 @@ class Algorithm:
     bases: tuple[str, ...] | None = None  # approximator types it takes (None: any)
     needs: tuple[Needs, ...] = ()
     plants: tuple[str, ...] | None = None  # the plants its lessons are set up for (None: any that meets `needs`)
-    check: Callable[[Any, Any], None] = lambda config, plant: None
+    check: Callable[[Any, Any], None] = no_check
     doc: str = ""
     experiment: str | None = None  # another experiment class than its family's
     cost: Callable[[Any, Any], budget.Estimate] | None = None  # another estimate than its family's
@@ -104,6 +120,7 @@ class Algorithm:
     policy: str = "greedy"  # how an iterate acts: greedy in its Q-function, or "actor" (θ = critic and actor)
     plots: tuple[str, ...] = ()  # the page's extra session charts (e.g. "changes": greedy actions changed)
     iterative: bool = True  # False: one iterate, solved directly (no per-iteration charts on the page)
+    settings: tuple[type[Settings], ...] = ()  # its own options beyond its family's, one config section each
 
     def estimate(self, config, plant) -> budget.Estimate:
         """What a run of this config may cost (memory, time), before it starts."""
@@ -150,6 +167,18 @@ def either(names) -> str:
 
 ALGORITHMS = Registry("algorithm")  # algorithm.name → its Algorithm entry
 register = ALGORITHMS.add
+
+
+def sections() -> tuple[tuple[str, type[Settings]], ...]:
+    """(section, model) of every settings model the registered algorithms and their families declare, in the order
+    they were registered, each once. ValueError if two models claim one section."""
+    found: dict[str, type[Settings]] = {}
+    for entry in ALGORITHMS.values():
+        for model in entry.family.settings + entry.settings:
+            if found.setdefault(model.section, model) is not model:
+                raise ValueError(f"settings section {model.section!r} is claimed by {found[model.section].__name__} "
+                                 f"and {model.__name__} ({entry.name})")
+    return tuple(found.items())
 
 
 # -- the families' checks -------------------------------------------------------------------
@@ -224,11 +253,12 @@ def _check_goal_and_reward(config, plant) -> None:
 
 DP = Family("dp", "q", True, _check_grid_actions_reward, budget.dp_cost)
 BATCH = Family("batch", "q", True, _check_grid_actions_reward, budget.batch_cost)
-ONLINE = Family("online", "q", True, _check_grid_actions_reward, budget.online_cost, timeline="episode")
+ONLINE = Family("online", "q", True, _check_grid_actions_reward, budget.online_cost, timeline="episode",
+                settings=(OnlineSettings,))
 APPROXIMATION = Family("approximation", "approximation", True, _check_grid_actions_reward, budget.approximation_cost,
                        controls=False)
-LQR = Family("lqr", "lqr", False, _check_lqr)
-BASELINE = Family("baseline", "swing_up", True, _check_goal_and_reward)
+LQR = Family("lqr", "lqr", False, _check_lqr, settings=(LQRSettings,))
+BASELINE = Family("baseline", "swing_up", True, _check_goal_and_reward, settings=(SwingUpSettings,))
 
 
 def _check_study(config, plant) -> None:
@@ -239,7 +269,7 @@ def _check_study(config, plant) -> None:
         raise ValueError(f"reward.r: the LQR needs R > 0 (got {config.reward.r})")
 
 
-STUDY = Family("study", "study", True, _check_study, budget.study_cost, controls=False)
+STUDY = Family("study", "study", True, _check_study, budget.study_cost, controls=False, settings=(StudySettings,))
 def _check_mpc(config, plant) -> None:
     if len(config.reward.q) != len(plant.state_names):
         raise ValueError(f"reward.q needs {len(plant.state_names)} weights for {config.system}, got {config.reward.q}")
@@ -248,9 +278,12 @@ def _check_mpc(config, plant) -> None:
     _check_state_box(config, plant)
 
 
-MPC_FAMILY = Family("mpc", "mpc", False, _check_mpc, budget.mpc_cost, controls=False)  # its run is the closed loop
-PID_FAMILY = Family("pid", "pid", False, cost=budget.pid_cost, controls=False)  # its run is a step response
-NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode")
+MPC_FAMILY = Family("mpc", "mpc", False, _check_mpc, budget.mpc_cost, controls=False,  # its run is the closed loop
+                    settings=(MPCSettings,))
+PID_FAMILY = Family("pid", "pid", False, cost=budget.pid_cost, controls=False,  # its run is a step response
+                    settings=(PIDSettings,))
+NETWORK = Family("network", "network", True, _check_actions_reward, budget.dqn_cost, timeline="episode",
+                 settings=(NetworkSettings, OnlineSettings))
 
 
 def _td_schedules(exp) -> dict:
@@ -334,7 +367,7 @@ register(Algorithm("hdp", LQR,
                    view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.hdp_cost,
                    remedies=((AlgorithmError, "lqr.noise"),), doc="heuristic dynamic programming"))
 register(Algorithm("reinforce", LQR, _reinforce, view="lqr", needs=(LINEAR_MODEL, LINEAR_PLANT),
-                   cost=budget.policy_gradient_cost, remedies=((Diverged, "online.alpha"),),
+                   cost=budget.policy_gradient_cost, remedies=((Diverged, "online.alpha"),), settings=(OnlineSettings,),
                    doc="REINFORCE on a Gaussian linear policy"))
 register(Algorithm("grid_cost", STUDY, lambda e, rng: e.rows(), view="curse", needs=(LINEAR_MODEL,),
                    doc="the curse of dimensionality: grids measured and computed beside the LQR solution"))
@@ -348,13 +381,13 @@ def _check_nmpc(config, plant) -> None:
 
 
 register(Algorithm("nmpc", MPC_FAMILY, lambda e, rng: e.receding_horizon(), view="nmpc", plants=("pendulum",),
-                   experiment="nmpc", cost=budget.nmpc_cost, check=_check_nmpc,
+                   experiment="nmpc", cost=budget.nmpc_cost, check=_check_nmpc, settings=(NMPCSettings,),
                    doc="nonlinear MPC: multiple shooting in CasADi, IPOPT at every control period"))
 register(Algorithm("pid", PID_FAMILY, lambda e, rng: e.responses(), view="pid", plants=("pendulum", "cart"),
                    doc="P, PI and PID with the actuator's limit and anti-windup: step responses, python-control's "
                        "margins"))
 register(Algorithm("rl_mpc", MPC_FAMILY, lambda e, rng: e.learn(rng), view="rl_mpc", plants=("oscillating_masses",),
-                   experiment="rl_mpc", cost=budget.rl_mpc_cost,
+                   experiment="rl_mpc", cost=budget.rl_mpc_cost, settings=(RLMPCSettings,),
                    doc="MPC with the horizon 1 and a terminal value learned by LSTD from closed-loop data"))
 register(Algorithm("dqn", NETWORK, lambda e, rng: dqn.run(e.system, e.task, e.settings, rng), view="network",
                    plants=("cartpole",), doc="deep Q-network: replay memory, target network, ε-greedy (Mnih 2015)"))
@@ -362,6 +395,7 @@ register(Algorithm("nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.se
                    plants=("wheeled_pendulum",), cost=budget.nfq_cost, doc="neural fitted Q-iteration (Riedmiller 2005)"))
 register(Algorithm("lqr_optsf_nfq", NETWORK, lambda e, rng: nfq.run(e.system, e.task, e.settings, rng),
                    view="wheeled", plants=("wheeled_pendulum",), experiment="wheeled", cost=budget.comparison_cost,
+                   settings=(ComparisonSettings,),
                    doc="the wheeled pendulum's study: LQR, optSF and NFQ on one cost table"))
 register(Algorithm("energy_swing_up", BASELINE, _swing_up, view="acrobot_design", plants=("acrobot",),
                    doc="the acrobot's energy-based swing-up with an LQR catch (Spong)"))
