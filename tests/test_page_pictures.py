@@ -71,7 +71,7 @@ def missing_series(page, chart_id: str, colors: dict[str, str]) -> list[str]:
 
 
 def plots_of(session) -> list[Plot]:
-    found = [session.delta_plot, session.return_plot, session.changes_plot]
+    found = [session.plots.delta, session.plots.returns, session.plots.changes]
     exact = getattr(session.view, "exact", None)  # the exact-reference panel, when the run compares with Q*
     for holder in (session.view, getattr(session.view, "panel", None), exact if exact and exact.folder.visible else None):
         found += [p for v in vars(holder).values() for p in plots_in(v)] if holder is not None else []
@@ -193,7 +193,7 @@ def test_every_lesson_draws_its_charts_keeps_its_panel_order_and_its_captions_ap
     if session.lesson.id != lesson_id:
         choose(page, "lesson", lesson_id)
     wait_until(lambda: session.run is not None and session.run.lesson_id == lesson_id, what=f"{lesson_id} to load")
-    if session.speed is not None:
+    if session.pacing.speed is not None:
         choose(page, "speed (iterations/s)", "max")
     wait_for_pictures(page, session)
     check_panel_order(page, lesson_id)
@@ -270,7 +270,7 @@ def test_a_resized_window_is_framed_again_with_every_caption_on_the_canvas(lab_p
     before = np.array(session.client.camera.position)
     page.set_viewport_size({"width": 1000, "height": 900})  # a narrower canvas: the row must be framed from further
     try:
-        wait_until(lambda: abs(session.client.camera.aspect - session._framed_aspect) < 0.02
+        wait_until(lambda: abs(session.client.camera.aspect - session.framing.aspect) < 0.02
                    and np.linalg.norm(np.array(session.client.camera.position) - before) > 0.1,
                    what="the camera framed again for the narrower canvas")
         check_captions(session)

@@ -52,7 +52,7 @@ def reads() -> Iterator[set[str]]:
         try:
             yield keys
         finally:
-            named = {info.annotation: name + "." for name, info in config_model().model_fields.items()
+            named: dict[Any, str] = {info.annotation: name + "." for name, info in config_model().model_fields.items()
                      if isinstance(info.annotation, type) and issubclass(info.annotation, BaseModel)}
             keys |= {("" if issubclass(cls, ExperimentConfig) else named.get(cls, "?.")) + field for cls, field in read}
 

@@ -30,26 +30,25 @@ from lab.runs.runner import default_out_dir
 from lab.spec.config import ConfigError
 from lab.spec.registry import GRID_BASES, estimate
 from lab.systems import PLANTS
-from lab.ui import scene as sc
 from lab.ui.assignment_work import AssignmentWork
 from lab.ui.classroom import LESSON, Classroom, Preset
+from lab.ui.framing import CameraFraming
 from lab.ui.inputs import Guard
 from lab.ui.limits import Limits
 from lab.ui.narrative import to_html
+from lab.ui.pacing import FRAME_S, Pacing
 from lab.ui.panels import source as source_panel
 from lab.ui.panels.assignment import AssignmentPanel, tasks_of
 from lab.ui.panels.controls import ControlView, labelled
-from lab.ui.plots import PINNED_COLOR, Plot, Redraw, Series, aligned
-from lab.ui.readouts import RunReadouts, run_rows
+from lab.ui.panels.run import RunPanel
+from lab.ui.readouts import run_rows
 from lab.ui.remote_run import RemoteRun
 from lab.ui.retention import RunStore
+from lab.ui.run_plots import RunPlots
 from lab.ui.views import ORDER, View, view_for
 
 DEBOUNCE_S = 0.3
-FRAME_S = 0.05
 MAX_NAME = 40
-RESIZE_REFRAMED = 0.02  # a canvas whose aspect moved by this fraction is framed again
-SPEEDS = ["1", "2", "5", "20", "100", "500", "max"]
 _run_numbers = itertools.count(1)
 
 
@@ -145,12 +144,10 @@ class Session:
         self.overrides: dict = {}
         self.pending: dict = {}
         self.pending_at = 0.0
-        self.playing = True
-        self.speed: float | None = None
-        self.credit = 0.0
+        self.pacing = Pacing()
+        self.framing = CameraFraming(client)
         self.started_at = self.changed_at = 0.0
         self.frames = 0
-        self._charts = Redraw()
         self.failures: set[str] = set()  # failures already logged: a repeated one is not logged again
         self.guard = Guard(lambda text: self.post(lambda: self._refuse_input(text)), f"tab {client.client_id}")
         self.thread = threading.Thread(target=self._loop, name=f"lab-session-{client.client_id}", daemon=True)
@@ -218,10 +215,6 @@ class Session:
         except OSError as err:
             print(f"lab: tab {self.client.client_id}: could not apply the disk budget: {err}", file=sys.stderr)
 
-    def _keep_changed(self, event) -> None:  # viser thread
-        kept = bool(event.target.value)
-        self.post(lambda: self._keep(kept))
-
     def _keep(self, kept: bool) -> None:
         if self.run is not None and self.run.out_dir.exists():
             self.store.keep(self.run.out_dir, kept)
@@ -251,13 +244,12 @@ class Session:
         self.post(lambda: self._refuse_input(text))
 
     def _busy(self) -> bool:
-        return self.starting is not None or (self.run is not None and self.playing and not self.run.stopped)
+        return self.starting is not None or (self.run is not None and self.pacing.playing and not self.run.stopped)
 
     # -- building the page ------------------------------------------------------------------
     def _build(self, lesson_id: str, overrides: dict) -> None:
         gui = self.client.gui
-        self._reframe, self._framed_aspect = False, sc.DEFAULT_ASPECT
-        self.client.camera.on_update(lambda _: self.post(self._camera_reported))
+        self.client.camera.on_update(lambda _: self.post(lambda: self.framing.reported(self.view)))
         ids = list(self.lessons)
         self.picker = gui.add_dropdown("lesson", options=ids, initial_value=lesson_id, hint="pick a lesson")
         self.name_box = gui.add_text("your name", "", hint=f"shown to the teacher; up to {MAX_NAME} letters")
@@ -266,39 +258,19 @@ class Session:
         with self.text_tab:
             self.narrative = gui.add_html("")
             self.source_panel = gui.add_html("")
-        with self.lab_tab, gui.add_folder("Run", order=ORDER["Run"]):
-            self.play_button = gui.add_button("Pause", hint="pause or resume the algorithm")
-            self.step_button = gui.add_button("Step", hint="one iterate (pauses)")
-            self.reset_button = gui.add_button("Reset", hint="start the run again from scratch")
-            self.keep_box = gui.add_checkbox("keep this run", False, hint="exempt this run's recording from the "
-                                             "disk budget (over it, the oldest recordings not kept are deleted)")
-            self.pin_button = gui.add_button("Pin this run", hint="keep this run beside the next ones: its curves "
-                                             "dashed in the plots, its maps to compare with (under View)")
-            self.pinned_text = gui.add_html("")
-            self.speed_box = gui.add_dropdown("speed (iterations/s)", options=SPEEDS, initial_value="max",
-                                              hint="how fast the algorithm runs, so that you can watch it converge")
-            self.readouts = RunReadouts(gui)
-            self.status = gui.add_markdown("")
+        with self.lab_tab:
+            self.panel = RunPanel(gui, self.guard, self.post, {
+                "play": lambda _: self._toggle_play(), "step": lambda _: self._step_once(),
+                "reset": lambda _: self._restart(), "keep": lambda kept: self._keep(bool(kept)),
+                "pin": lambda _: self._toggle_pin(), "speed": self._set_speed})
+        self.speed_box, self.keep_box, self.status = self.panel.speed_box, self.panel.keep_box, self.panel.status
+        self.readouts = self.panel.readouts
         self.params_folder: GuiFolderHandle | None = None  # made again for each lesson (_load)
-        with self.lab_tab, gui.add_folder("Plots", order=ORDER["Plots"]) as self.plots_folder:
-            self.delta_plot = Plot(gui, "delta-chart", "δ per iteration (log axis)", "iteration", "δ",
-                                   [Series("δ", "#3b6fd4", 2.0), Series("pinned run", PINNED_COLOR, 1.6, "6 4")],
-                                   log_y=True, x_integer=True,
-                                   empty_text="no iteration yet (δ = 0 is not drawn on a log axis)")
-            self.return_plot = Plot(gui, "return-chart", "return of the greedy policy", "iteration", "return",
-                                    [Series("return", "#c0392b", 2.0), Series("pinned run", PINNED_COLOR, 1.6, "6 4")],
-                                    x_integer=True, empty_text="no greedy rollout yet")
-            self.changes_plot = Plot(gui, "changes-chart", "greedy actions changed per iteration", "iteration",
-                                     "actions changed", [Series("actions changed", "#8e44ad", 2.0)], x_integer=True)
+        with self.lab_tab:
+            self.plots = RunPlots(gui)
         guard = self.guard
         guard.on_update(self.picker, lambda e: None if self._setting_picker else self.post(lambda: self._pick(e.target.value)))
         guard.on_update(self.name_box, lambda e: self.post(lambda: self._set_name(e.target.value)))
-        guard.on_update(self.play_button, lambda _: self.post(self._toggle_play))
-        guard.on_update(self.step_button, lambda _: self.post(self._step_once))
-        guard.on_update(self.reset_button, lambda _: self.post(self._restart))
-        guard.on_update(self.keep_box, self._keep_changed)
-        guard.on_update(self.pin_button, lambda _: self.post(self._toggle_pin))
-        guard.on_update(self.speed_box, lambda e: self.post(lambda: self._set_speed(e.target.value)))
         self._load(lesson_id, overrides)
 
     def _set_name(self, text: str) -> None:
@@ -355,13 +327,13 @@ class Session:
             self.pinned = None
         elif self.run is not None and self.run.last is not None:
             self.pinned, self.pinned_settings = self.run, dict(self.overrides)
-        self.pin_button.label = "Unpin" if self.pinned is not None else "Pin this run"
-        self.pinned_text.content = "" if self.pinned is None else (
+        self.panel.pin_button.label = "Unpin" if self.pinned is not None else "Pin this run"
+        self.panel.pinned_text.content = "" if self.pinned is None else (
             f'<div id="pinned-run" style="font-size:12px">pinned: '
             f'{html.escape(pinned_label(self.pinned, self.pinned_settings))}</div>')
-        self._charts = Redraw()  # redraw the plots with (or without) the pinned curves
+        self.plots.clear()  # redrawn with (or without) the pinned curves
         self.view.on_pinned(self.pinned)
-        self._plots()
+        self.plots.draw(self.run, self.pinned)
 
     def _load(self, lesson_id: str, overrides: dict | None = None) -> None:
         """Show a lesson: its narrative, its controls, its view; start its run (the default, or with overrides)."""
@@ -404,56 +376,18 @@ class Session:
                     lambda a, t: self.post(lambda: work.check(a, t)), lambda a, t: self.post(lambda: work.submit(a, t)))
         with self.lab_tab:
             self.view = view_for(self, lesson, self.config)
-        self._show_plots(self.config)
-        self._frame_camera()
+        self.plots.show_for(self.config, self.view)
+        self.framing.frame(self.view)
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
-        self.playing = True
+        self.pacing.playing = True
         self._start_run(self.config, dict(self.overrides))
-
-    def _show_plots(self, config) -> None:
-        """The session's charts that mean something for this run: the view's, and its algorithm's own (LSPI's greedy
-        actions changed; not fitted Q-iteration's); none for an algorithm solved in one step (LQR's Riccati
-        solution has no iterations to plot)."""
-        spec = config.spec
-        shown = {*self.view.session_plots, *spec.plots} if spec.iterative else set()
-        self.delta_plot.visible = "delta" in shown
-        self.return_plot.visible = "return" in shown
-        self.changes_plot.visible = "changes" in shown
-        self.plots_folder.visible = bool(shown)
 
     def _clear_readouts(self) -> None:
         """Nothing of the previous lesson's run stays on the page: its readouts, messages and curves."""
         self.readouts.clear()
         self.status.content = ""
-        self._charts = Redraw()
-        for plot in (self.delta_plot, self.return_plot, self.changes_plot):
-            plot.set(np.zeros(0), *[np.zeros(0)] * len(plot.series))
-
-    def _frame_camera(self) -> None:
-        """Frame the view's objects in the canvas the browser has (its aspect); until the browser has reported its
-        camera, frame for a default canvas and again once it has."""
-        camera = self.client.camera
-        fov = sc.FRAMING_FOV
-        try:
-            aspect = camera.aspect
-            camera.fov = fov
-        except AssertionError:  # viser: the client has not sent its camera yet
-            aspect, self._reframe = sc.DEFAULT_ASPECT, True
-        self._framed_aspect = aspect
-        camera.position, camera.look_at = sc.framing(*self.view.framed_box, fov, aspect, self.view.elevation)
-        camera.up_direction = (0.0, 0.0, 1.0)
-
-    def _camera_reported(self) -> None:
-        """The browser moved its camera: the first report, or a canvas resized by more than 2 %, is framed again
-        (an orbit or a zoom by the learner changes no aspect and is left alone). A docked chart panel that comes or
-        goes resizes the canvas in steps; a coarser threshold left the last step unframed (0.895 of the way)."""
-        if self.view is None:
-            return
-        resized = abs(self.client.camera.aspect - self._framed_aspect) > RESIZE_REFRAMED * self._framed_aspect
-        if self._reframe or resized:
-            self._reframe = False
-            self._frame_camera()
+        self.plots.clear()
 
     def _system(self):
         return PLANTS[self.config.system]
@@ -511,9 +445,6 @@ class Session:
         self.status.content = f"⚠ {html.escape(message)}"
 
     # -- runs ------------------------------------------------------------------------------
-    def _mode(self) -> str:
-        return "paused" if not self.playing else "max" if self.speed is None else "paced"
-
     def _start_run(self, config, accepted: dict | None = None, started_by: list[str] | None = None) -> None:
         """Submit a new run. The run on the page goes on until the new one has made its first iterate; if the new
         one cannot start, the page says why and the old one stays. A start not answered yet is superseded."""
@@ -521,7 +452,7 @@ class Session:
             self._drop(self.starting.run)
             self.starting = None
         tag = self.run_tag()
-        mode = self._mode()
+        mode = self.pacing.mode
         request = RunRequest(self.lesson.id, config, default_out_dir(self.lesson.id, self.runs_dir, tag),
                              max_run_s=self.limits.max_run_s, every_iterate=self.view.every_iterate,
                              extras=self.view.extras, source=tuple(self.lesson.source),
@@ -569,7 +500,7 @@ class Session:
         elif isinstance(event, Finished):
             if event.error:
                 self.status.content = f"⚠ {html.escape(event.error)}"
-            self._plots()
+            self.plots.draw(self.run, self.pinned)
             self._readout()
 
     def _swap_in(self, start: Starting, first: Batch) -> None:
@@ -582,14 +513,14 @@ class Session:
         self.overrides, self.started_by = start.accepted, start.started_by
         self.keep_box.value = False  # a new run is not kept until the learner says so
         self.runs_started += 1
-        self.credit = 0.0
+        self.pacing.credit = 0.0
         self.status.content = ""
         self.readouts.waiting.content = ""
-        self._show_plots(run.config)
+        self.plots.show_for(run.config, self.view)
         iterates = run.apply(first)  # as a view always found it: the first iterate (and the extras) in
         self.view.on_run(run)
         self._show(run, iterates)
-        self._plots()
+        self.plots.draw(self.run, self.pinned)
         self._readout()
 
     def _show(self, run: RemoteRun, iterates: list) -> None:
@@ -630,20 +561,7 @@ class Session:
         return reason
 
     def _pace(self) -> None:
-        """Tell the run's worker how far it may compute: freely (max), not at all (paused), or the iterates the
-        chosen speed has earned since the last frame (paced)."""
-        run = self.run
-        if run is None or run.stopped or run.handle is None:
-            return
-        mode = self._mode()
-        if mode != run.mode:
-            run.handle.limit(math.inf if mode == "max" else 0)
-            run.mode, run.granted = mode, run.received
-        if mode == "paced" and self.credit >= 1.0 and run.granted - run.received < max(2.0, 2 * self.speed * FRAME_S):
-            n = int(self.credit)
-            run.handle.grant(n)
-            run.granted += n
-            self.credit -= n
+        self.pacing.pace(self.run)
 
     def _over_time(self, run: RemoteRun, compute_s: float) -> None:
         """The run has computed longer than the server allows: its worker stopped it, its recording is closed."""
@@ -657,29 +575,29 @@ class Session:
         self.status.content = f"⚠ {html.escape(message)}"
 
     def _step_once(self) -> None:
-        self.playing = False
-        self.play_button.label = "Play"
-        run = self.run
-        if run is not None and not run.stopped and run.handle is not None:
-            self._pace()  # the worker is told to pause first, then given one iterate
-            run.handle.grant(1)
-            run.granted += 1
+        self.pacing.step(self.run)
+        self.panel.show_playing(False)
 
     def _toggle_play(self) -> None:
-        self.playing = not self.playing
-        self.play_button.label = "Pause" if self.playing else "Play"
+        self.pacing.playing = not self.pacing.playing
+        self.panel.show_playing(self.pacing.playing)
 
     def _set_speed(self, value: str) -> None:
-        self.speed = None if value == "max" else float(value)
+        self.pacing.set_speed(value)
+
+    @property
+    def playing(self) -> bool:
+        """The run computes (at its speed); False: paused."""
+        return self.pacing.playing
 
     # -- drawing -----------------------------------------------------------------------------
     def _frame(self, dt: float) -> None:
-        if self.speed is not None and self._busy():
-            self.credit = min(self.credit + dt * self.speed, max(2.0, self.speed * FRAME_S * 2))
+        if self._busy():
+            self.pacing.earn(dt)
         self.frames += 1
         with self.client.atomic():
             self.view.frame(dt)
-            self._plots()
+            self.plots.draw(self.run, self.pinned)
             self._readout()
             self.readouts.show_waiting(self.starting)
 
@@ -689,17 +607,6 @@ class Session:
             return "–"
         shared = f", shared with {h.ahead} other run{'s' if h.ahead != 1 else ''}" if h.ahead else ""
         return f"worker {h.worker.index + 1} of {self.executor.size}{shared}"
-
-    def _plots(self) -> None:
-        if self.run is None or not self._charts.due(self.run):
-            return
-        h, pinned = self.run.history, (self.pinned.history if self.pinned is not None else [])
-        self.delta_plot.set(*aligned([(e["k"], e["delta"]) for e in h], [(e["k"], e["delta"]) for e in pinned]))
-        returns = [[(e["k"], e["return"]) for e in hist if e.get("return") is not None] for hist in (h, pinned)]
-        self.return_plot.set(*aligned(*returns))
-        if self.changes_plot.visible:
-            changes = [(e["k"], e["policy_changes"]) for e in h if "policy_changes" in e]
-            self.changes_plot.set(np.array([c[0] for c in changes], float), np.array([c[1] for c in changes], float))
 
     def _readout(self) -> None:
         run = self.run
@@ -716,7 +623,7 @@ class Session:
         if run.interrupted:
             return "stopped (error)", None
         if not run.stopped:
-            return ("running" if self.playing else "paused"), None
+            return ("running" if self.pacing.playing else "paused"), None
         by = (run.summary or {}).get("stopped_by")
         state, why = ((by["state"], by["why"]) if by else run.exp.stop_reason(run.last, ended=run.converged)
                       if run.last is not None else (self.view.finished_word, None))
