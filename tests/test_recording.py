@@ -197,10 +197,10 @@ def test_the_lessons_need_a_handful_of_long_lived_blueprint_streams():
         config = lesson.experiment_config()
         timeline = "episode" if config.is_online else "iteration"
         exp = make_experiment(config)
-        kinds.add(blueprint_kind(exp.layout, config.system, timeline, rollout_signals(exp.system)))
+        kinds.add(blueprint_kind(exp.layout, exp.system.recording_eye, timeline, rollout_signals(exp.system)))
     assert len(kinds) <= 20, [kind[1:] for kind in kinds]  # a layout, and a plant's signals for its rollout charts
     assert len({kind[:3] for kind in kinds}) <= 8
-    assert (Q_LAYOUT, "", "iteration") in {kind[:3] for kind in kinds}  # plants without an eye of their own share one
+    assert (Q_LAYOUT, None, "iteration") in {kind[:3] for kind in kinds}  # plants without an eye of their own share one
     families = {Q_LAYOUT, Q_REFERENCE_LAYOUT, LQR_LAYOUT, StudyExperiment.layout, SwingUpExperiment.layout}
     assert {kind[0] for kind in kinds} <= families and len({kind[0] for kind in kinds}) >= 4  # the families' own
 
@@ -221,3 +221,24 @@ def test_only_a_pages_run_keeps_its_snapshots_and_records_their_theta(tmp_path):
     recorded = read_tensors(run.recording, "/snapshots/theta")
     assert sorted(recorded) == [it.k for it in run.snapshots] and len(recorded) > 5
     assert all(np.array_equal(recorded[it.k], it.theta) for it in run.snapshots)
+
+
+def test_the_cleaning_robot_is_drawn_from_its_own_drawing_moving_along_its_rollout(tmp_path):
+    """The plant's `drawing` (lab/systems/cleaning_robot.py), not a switch in the recorder: six cells, the robot
+    translated to each state of the final rollout, its path above them, the viewer's eye over the row."""
+    run_lesson("cleaning-robot-q-iteration", resolve("cleaning-robot-q-iteration").experiment_config(), tmp_path,
+               show_progress=False)
+    data = read_recording(tmp_path / "run.rrd")
+    half_sizes = data["/rollout/plant/cells"][0].column("Boxes3D:half_sizes").to_pylist()[0]
+    assert len(half_sizes) == 6
+    _, x = scalar_column(data["/rollout/signals/x"], timeline="sim_time")
+    moves = np.array([row[0] for batch in data["/rollout/plant/robot"]
+                      for row in batch.column("Transform3D:translation").to_pylist()])
+    np.testing.assert_array_equal(moves[:, 0], x)  # the robot at each cell the rollout visits
+    assert x[-1] in (0.0, 5.0)  # it ends in a cell with a reward
+    path = np.asarray(data["/rollout/plant/path"][0].column("LineStrips3D:strips").to_pylist()[0][0])
+    np.testing.assert_array_equal(path[:, 0], x)
+    np.testing.assert_array_equal(path[:, 2], 0.5)
+    eyes = [v["EyeControls3D:position"] for v in views_of(read_blueprint(tmp_path / "run.rrd")).values()
+            if "EyeControls3D:position" in v]
+    assert eyes == [pytest.approx([2.5, -5.5, 3.5])]

@@ -39,6 +39,7 @@ CLOSE_TIMEOUT_S = 120.0  # the SDK's flush waits forever by default; a stuck fil
 LOG_DIAGNOSTICS = ("error", "gain_error", "error_pi")  # errors that fall over decades: also recorded as log₁₀
 APPLICATION_ID = "bellman-lab"
 # the rollout charts' colours, a state or input each (Tableau's ten: told apart, and none of them the viewer's grey)
+PATH_COLOR = (231, 76, 60)  # the path a recorded plant leaves
 SIGNAL_COLORS = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
                  (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
 
@@ -51,18 +52,18 @@ _blueprint_streams: dict[tuple, RecordingStream] = {}
 _blueprint_lock = threading.Lock()
 
 
-def blueprint_kind(layout: Split, plant: str, timeline: str, signals: tuple = ()) -> tuple:
-    """What a default blueprint depends on: the family's layout, the plant only where the layout frames it in
-    3-D with an eye of its own, the run's timeline, and the rollout's signals ((name, unit) of each state and
-    input) for its charts."""
-    framed = any(v.kind == "plant" for v in viewer.views(layout)) and plant in PLANT_EYES
-    return layout, (plant if framed else ""), timeline, tuple(signals)
+def blueprint_kind(layout: Split, eye: tuple | None, timeline: str, signals: tuple = ()) -> tuple:
+    """What a default blueprint depends on: the family's layout, the plant's eye (`Plant.recording_eye`) only
+    where the layout has a 3-D plant view, the run's timeline, and the rollout's signals ((name, unit) of each
+    state and input) for its charts."""
+    framed = any(v.kind == "plant" for v in viewer.views(layout))
+    return layout, (eye if framed else None), timeline, tuple(signals)
 
 
-def _blueprint_storage(layout: Split, plant: str = "", timeline: str = "iteration", signals: tuple = ()):
+def _blueprint_storage(layout: Split, eye: tuple | None = None, timeline: str = "iteration", signals: tuple = ()):
     """The layout's default blueprint as in-memory storage, drawn from one long-lived blueprint stream per kind of
     blueprint (`blueprint_kind`). A handful of such streams (2 native threads each) for the life of the process."""
-    kind = blueprint_kind(layout, plant, timeline, signals)
+    kind = blueprint_kind(layout, eye, timeline, signals)
     with _blueprint_lock:
         stream = _blueprint_streams.get(kind)
         if stream is None:
@@ -89,12 +90,6 @@ def flatten(d: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-PLANT_EYES = {  # the 3-D plant view's camera (a layout's `plant` view) (position, look-at), framed on each plant's recorded model
-    "pendulum": ((0.0, -0.16, 0.0), (0.0, 0.0, 0.0)),
-    "cleaning_robot": ((2.5, -5.5, 3.5), (2.5, 0.0, 0.0)),
-}
-
-
 def _rollout_view(title: str, signals: tuple) -> rrb.Tabs:
     """The final rollout, on whatever timeline the viewer shows: each state and input against t (s) as a static
     bar chart of its own (its unit on its own axis; Rerun 0.41 has one timeline for all views, and the run's is
@@ -104,12 +99,11 @@ def _rollout_view(title: str, signals: tuple) -> rrb.Tabs:
     return rrb.Tabs(*charts, rrb.TimeSeriesView(origin="/rollout/signals", name=f"{title} (timeline sim_time)"))
 
 
-def _view(v: viewer.View, plant: str, signals: tuple):
+def _view(v: viewer.View, eye: tuple | None, signals: tuple):
     """One view of a layout as Rerun's (a log-scale series is its base-10 log: Rerun's plots have linear axes)."""
     if v.kind == "rollout":
         return _rollout_view(v.name, signals)
     if v.kind == "plant":
-        eye = PLANT_EYES.get(plant)
         return rrb.Spatial3DView(origin=v.origin, name=v.name, eye_controls=rrb.EyeControls3D(
             position=eye[0], look_target=eye[1], eye_up=(0, 0, 1)) if eye else None)
     name = f"log₁₀ {v.name}" if v.kind == "log_series" else v.name
@@ -118,23 +112,23 @@ def _view(v: viewer.View, plant: str, signals: tuple):
     return kind(origin=v.origin, name=name)
 
 
-def _part(node: "viewer.View | Split", plant: str, signals: tuple):
+def _part(node: "viewer.View | Split", eye: tuple | None, signals: tuple):
     if isinstance(node, viewer.View):
-        return _view(node, plant, signals)
-    parts = [_part(child, plant, signals) for child in node.children]
+        return _view(node, eye, signals)
+    parts = [_part(child, eye, signals) for child in node.children]
     if node.horizontal:
         return rrb.Horizontal(*parts, column_shares=list(node.shares) if node.shares else None)
     return rrb.Vertical(*parts, row_shares=list(node.shares) if node.shares else None)
 
 
-def default_blueprint(layout: Split, plant: str = "", timeline: str = "iteration",
+def default_blueprint(layout: Split, eye: tuple | None = None, timeline: str = "iteration",
                       signals: tuple = ()) -> rrb.Blueprint:
     """The viewer's first layout: the family's views (lab/experiments/viewer.py) above a time panel on the run's
     timeline (`iteration`, `episode` for the online learners), where the convergence plots, the surfaces and the
     matrices live; the final rollout and the plant are on `sim_time` (their view names say so), the rollout also
     as static charts against t that every timeline shows."""
     time_panel = rrb.TimePanel(timeline=timeline, state="expanded", play_state="following")  # shows the whole run
-    return rrb.Blueprint(_part(layout, plant, signals), time_panel, collapse_panels=True)
+    return rrb.Blueprint(_part(layout, eye, signals), time_panel, collapse_panels=True)
 
 
 class RunRecorder:
@@ -142,12 +136,12 @@ class RunRecorder:
     scalars and pictures per iterate, the final rollout; written as run.rrd.part and renamed run.rrd once
     finalized."""
     def __init__(self, path: Path, *, name: str, config: dict, versions: dict[str, str], layout: Split,
-                 timeline: str = "iteration", plant: str = "", signals: tuple = ()):
+                 timeline: str = "iteration", eye: tuple | None = None, signals: tuple = ()):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = RecordingStream(APPLICATION_ID, recording_id=f"{name}-{time.time_ns()}", send_properties=False)
-        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout, plant, timeline, signals),
+        rerun_bindings.save(path=str(self.part), default_blueprint=_blueprint_storage(layout, eye, timeline, signals),
                             recording=self.rec.to_native(), write_footer=True)
         self.rec.send_recording_name(name)
         self.rec.send_recording_start_time_nanos(time.time_ns())
@@ -257,15 +251,16 @@ class RunRecorder:
         self.rec.log(entity, rr.Image(np.ascontiguousarray(rgb, np.uint8)), static=True)
 
     # -- rollouts -------------------------------------------------------------------
-    def log_rollout(self, rollout, state_names, input_names, system_name: str) -> None:
+    def log_rollout(self, rollout, state_names, input_names, drawing=None) -> None:
         """The final rollout: each state, input and the reward on sim_time (the states and inputs also as static charts
-        against t), and the plant moving along it where the recording draws that plant."""
+        against t), and the plant moving along it where it has a `drawing` (lab/systems/base.py: `Plant.drawing`)."""
         for i, name in enumerate(state_names):
             self.log_signal(f"rollout/signals/{name}", rollout.t, rollout.x[:, i], chart=i)
         for i, name in enumerate(input_names):
             self.log_signal(f"rollout/signals/{name}", rollout.t[:-1], rollout.u[:, i], chart=len(state_names) + i)
         self.log_signal("rollout/signals/reward", rollout.t[:-1], rollout.r)
-        self._log_plant(rollout, system_name, [rr.TimeColumn("sim_time", duration=rollout.t)])
+        if drawing is not None:
+            self._log_drawing(drawing, [rr.TimeColumn("sim_time", duration=rollout.t)])
 
     def log_signal(self, name: str, t: np.ndarray, values: np.ndarray, chart: int | None = None) -> None:
         """One more series of a rollout on its sim_time timeline; with `chart` (its colour's index), also as a
@@ -278,23 +273,18 @@ class RunRecorder:
             self.rec.log(name.replace("rollout/signals/", "rollout/chart/", 1),
                          rr.BarChart(values, abscissa=np.asarray(t, float)[:len(values)], color=color), static=True)
 
-    def _log_plant(self, rollout, system_name: str, times) -> None:
-        if system_name == "pendulum":
-            alpha = rollout.x[:, 0]  # rotation about the hinge (y axis), 0 = upright
-            quat = np.stack([np.zeros_like(alpha), np.sin(alpha / 2), np.zeros_like(alpha), np.cos(alpha / 2)], axis=1)
-            self.rec.log("rollout/plant/pendulum/rod", rr.LineStrips3D(np.array([[[0.0, 0.0, 0.0], [0.0, 0.0, 0.042]]]), radii=0.002), static=True)
-            self.rec.log("rollout/plant/pendulum/mass", rr.Points3D([[0, 0, 0.042]], radii=0.006), static=True)
-            self.rec.send_columns("rollout/plant/pendulum", indexes=times, columns=rr.Transform3D.columns(quaternion=quat))
-            tip = 0.042 * np.stack([np.sin(alpha), np.zeros_like(alpha), np.cos(alpha)], axis=1)
-            self.rec.log("rollout/plant/path", rr.LineStrips3D([tip], radii=0.0006, colors=[[231, 76, 60]]), static=True)
-        elif system_name == "cleaning_robot":
-            pos = np.stack([rollout.x[:, 0], np.zeros(len(rollout.t)), np.zeros(len(rollout.t))], axis=1)
-            cells = [[[i - 0.5, -0.5, 0], [i + 0.5, 0.5, 0]] for i in range(6)]
-            self.rec.log("rollout/plant/cells", rr.Boxes3D(mins=[c[0] for c in cells], sizes=[[1, 1, 0.01]] * 6), static=True)
-            self.rec.log("rollout/plant/robot/body", rr.Points3D([[0, 0, 0.2]], radii=0.25), static=True)
-            self.rec.send_columns("rollout/plant/robot", indexes=times, columns=rr.Transform3D.columns(translation=pos))
-            self.rec.log("rollout/plant/path", rr.LineStrips3D([pos + [0, 0, 0.5]], radii=0.03, colors=[[231, 76, 60]]),
-                         static=True)
+    def _log_drawing(self, drawing, times) -> None:
+        """A plant's `Drawing` (lab/systems/base.py): its shapes once, its body's pose on sim_time, its path."""
+        for shape in drawing.shapes:
+            archetype = {"strips": lambda: rr.LineStrips3D(np.asarray(shape.data[0], float), radii=shape.radius),
+                         "points": lambda: rr.Points3D(shape.data[0], radii=shape.radius),
+                         "boxes": lambda: rr.Boxes3D(mins=shape.data[0], sizes=shape.data[1])}[shape.kind]()
+            self.rec.log(f"rollout/plant/{shape.entity}", archetype, static=True)
+        pose = (rr.Transform3D.columns(quaternion=drawing.quaternions) if drawing.quaternions is not None
+                else rr.Transform3D.columns(translation=drawing.translations))
+        self.rec.send_columns(f"rollout/plant/{drawing.body}", indexes=times, columns=pose)
+        self.rec.log("rollout/plant/path", rr.LineStrips3D([drawing.path], radii=drawing.path_radius,
+                                                           colors=[PATH_COLOR]), static=True)
 
     def log_evaluation(self, k: int, rollout) -> None:
         """The greedy policy's discounted return at iterate k."""

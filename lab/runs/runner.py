@@ -127,7 +127,7 @@ class Run:
         self.disk_full = False  # found full: the recording is given little time to finish (lab/runs/recording.py)
         try:
             self.recorder = RunRecorder(self.out_dir / "run.rrd", name=lesson_id, config=config.model_dump(mode="json"),
-                                        versions=versions(), layout=self.exp.layout, plant=config.system,
+                                        versions=versions(), layout=self.exp.layout, eye=self.exp.system.recording_eye,
                                         timeline=config.spec.family.timeline, signals=rollout_signals(self.exp.system))
         except Exception as err:
             remove_if_empty(self.out_dir)
@@ -251,7 +251,7 @@ class Run:
             t0 = time.perf_counter()
             if exp.is_control and last is not None and not interrupted:
                 ro = self.rollout
-                self.recorder.log_rollout(ro, exp.system.state_names, exp.system.input_names, exp.system.name)
+                self.recorder.log_rollout(ro, exp.system.state_names, exp.system.input_names, exp.system.drawing(ro.x))
                 evaluation.update({"return": ro.discounted_return, "success": ro.success,
                                    "time_to_goal_s": ro.time_to_goal_s})
                 t_final = time.perf_counter()

@@ -34,6 +34,31 @@ class Binding:
         return x
 
 
+@dataclass(frozen=True)
+class Shape:
+    """A part of a plant's recorded drawing: line strips, points or boxes, static in its entity's frame."""
+
+    entity: str  # under rollout/plant/; under the drawing's `body`, it moves with the body
+    kind: str  # "strips" (data: the strips), "points" (the positions) or "boxes" (data: mins, sizes)
+    data: tuple
+    radius: float = 0.0
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """The plant moving along a rollout, as its recording draws it in 3-D on `sim_time` (lab/runs/recording.py):
+    static shapes, the body's pose at each sample (a rotation or a translation), the path it leaves and the eye
+    of the viewer's 3-D view (position, look-at)."""
+
+    body: str  # the moving frame's entity, under rollout/plant/
+    shapes: tuple[Shape, ...]
+    eye: tuple[tuple[float, float, float], tuple[float, float, float]]
+    path: np.ndarray  # (T, 3) in the world frame
+    path_radius: float
+    quaternions: np.ndarray | None = None  # (T, 4), x y z w
+    translations: np.ndarray | None = None  # (T, 3)
+
+
 class Plant:
     """A discrete-time plant x_{k+1} = f̄(x_k, u_k) with its sampling time, bounds, names and named rewards.
 
@@ -57,6 +82,12 @@ class Plant:
     scene_follow: str | None = None  # a body the page keeps in view (a cart on its track)
     compiled_step: str | None = None  # the step lab/compiled has for it ("pendulum", "acrobot"): see compiled_params
     rollouts = True  # a rollout of states and inputs against t (a target function has none)
+    recording_eye: tuple | None = None  # the eye of its `drawing` in the viewer (position, look-at); None: none
+
+    def drawing(self, x: np.ndarray) -> Drawing | None:
+        """How a recording draws the plant along the states `x` (T, n) of a rollout; None: it draws none (the page
+        animates the MuJoCo model instead)."""
+        return None
 
     def compiled_params(self) -> tuple[float, ...]:
         """The constants of the compiled step (`compiled_step`), in the order its kernel reads them."""
@@ -151,6 +182,7 @@ class TargetFunction:
     state_units: tuple[str, ...] = ("–", "–")
     rollouts = False  # nothing to roll out: the lesson fits f, it controls nothing
     compiled_step: str | None = None
+    recording_eye: tuple | None = None  # no plant to draw
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError

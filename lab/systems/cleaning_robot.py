@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lab.systems.base import Plant
+from lab.systems.base import Drawing, Plant, Shape
 
 
 @dataclass(frozen=True)
@@ -51,6 +51,15 @@ class CleaningRobot(Plant):
     input_names = ("u",)
     input_units = ("cell",)
     rewards = ("lecture",)
+    recording_eye = ((2.5, -5.5, 3.5), (2.5, 0.0, 0.0))  # above the row of cells, in front
+
+    def drawing(self, x: np.ndarray) -> Drawing:
+        """The row of cells, and the robot moving from cell to cell above them."""
+        pos = np.stack([x[:, 0], np.zeros(len(x)), np.zeros(len(x))], axis=1)
+        mins = [[i - 0.5, -0.5, 0.0] for i in range(self.n_cells)]
+        return Drawing("robot", (Shape("cells", "boxes", (mins, [[1.0, 1.0, 0.01]] * self.n_cells)),
+                                 Shape("robot/body", "points", ([[0.0, 0.0, 0.2]],), 0.25)),
+                       self.recording_eye, pos + [0.0, 0.0, 0.5], 0.03, translations=pos)
 
     @property
     def x_low(self) -> np.ndarray:

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lab.systems.base import Binding, Plant
+from lab.systems.base import Binding, Drawing, Plant, Shape
 from lab.systems.integrators import rk4, wrap_angle
 from lab.systems.rewards import quadratic_reward
 
@@ -70,6 +70,7 @@ class Pendulum(Plant):
     input_units = ("V",)
     rewards = ("quadratic",)
     upright = np.array([0.0, 0.0])
+    recording_eye = ((0.0, -0.16, 0.0), (0.0, 0.0, 0.0))  # in front of the hinge, the rod's length × 4 away
 
     @property
     def x_low(self) -> np.ndarray:
@@ -86,6 +87,16 @@ class Pendulum(Plant):
     @property
     def u_high(self) -> np.ndarray:
         return np.array([self.max_voltage])
+
+    def drawing(self, x: np.ndarray) -> Drawing:
+        """The rod turning about the hinge (the y axis; α = 0 upright) and the path of its tip."""
+        alpha = x[:, 0]
+        zero = np.zeros_like(alpha)
+        tip = self.l * np.stack([np.sin(alpha), zero, np.cos(alpha)], axis=1)
+        return Drawing("pendulum", (Shape("pendulum/rod", "strips", ([[[0.0, 0.0, 0.0], [0.0, 0.0, self.l]]],), 0.002),
+                                    Shape("pendulum/mass", "points", ([[0.0, 0.0, self.l]],), 0.006)),
+                       self.recording_eye, tip, 0.0006,
+                       quaternions=np.stack([zero, np.sin(alpha / 2), zero, np.cos(alpha / 2)], axis=1))
 
     def angular_acceleration(self, alpha, alpha_dot, u, sin=np.sin):
         """J α̈ = m g l sin α − b α̇ − (K²/R) α̇ + (K/R) u, for arrays (sin = np.sin) or floats (sin = math.sin)."""
