@@ -35,6 +35,18 @@ def test_the_temporal_differences_of_q_learning_sarsa_and_td0(form):
     assert rule("td_error")(1.0, R, GAMMA, 3.0) == pytest.approx(2.2)
 
 
+@pytest.mark.parametrize("form", ["readable", "compiled"])
+def test_the_critic_and_the_actor_step_along_the_features_of_x_the_actor_with_its_exploration(form):
+    rule = (lambda name: getattr(rules, name)) if form == "readable" else compiled
+    phi = np.array([0.25, 0.75])  # φ(x): two normalized RBFs
+    # the critic: Δθ = α_c δ φ(x) = 0.1 · 2.2 · [0.25, 0.75]
+    np.testing.assert_allclose([rule("critic_step")(0.1, 2.2, f) for f in phi], [0.055, 0.165])
+    # the actor explored Δu = −0.4 and did better than expected (δ = 2.2): ϑ moves towards lower actions
+    np.testing.assert_allclose([rule("actor_step")(0.5, 2.2, -0.4, f) for f in phi], [-0.11, -0.33])
+    # worse than expected (δ = −1): away from the explored action
+    np.testing.assert_allclose([rule("actor_step")(0.5, -1.0, -0.4, f) for f in phi], [0.05, 0.15])
+
+
 def test_the_q_learning_step_is_alpha_times_its_temporal_difference():
     assert q_learning_step(Q_X, 0, R, Q_NEXT, GAMMA, 0.1) == pytest.approx(0.4)
 

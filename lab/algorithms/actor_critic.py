@@ -17,7 +17,7 @@ import numpy as np
 
 from lab.algorithms.iterate import Iterate
 from lab.algorithms.online import Environment, Schedule
-from lab.algorithms.update_rules import td_error
+from lab.algorithms.update_rules import actor_step, critic_step, td_error
 
 
 def run(env: Environment, basis, gamma: float, alpha_critic: Schedule, alpha_actor: Schedule, sigma: float,
@@ -59,8 +59,8 @@ def _episode(env: Environment, basis, theta: np.ndarray, vartheta: np.ndarray, x
         x_next = env.step(x, u)
         phi_next = basis.features_one(x_next)
         delta = td_error(phi @ theta, r, gamma, phi_next @ theta)
-        theta += a_c * delta * phi
-        vartheta += a_a * delta * du * phi
+        theta += critic_step(a_c, delta, phi)
+        vartheta += actor_step(a_a, delta, du, phi)
         ret += gamma**t * r
         td_abs += abs(delta)
         td_max = max(td_max, abs(delta))

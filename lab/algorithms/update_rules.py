@@ -31,6 +31,22 @@ def td_error(v, r, gamma, v_next):
     return r + gamma * v_next - v
 
 
+def critic_step(alpha_c, delta, phi):
+    """The actor-critic's critic step on its weights θ, a TD(0) step along the features of x (Sutton 1988; Grondman
+    et al. 2012):
+
+        Δθ = α_c δ φ(x)."""
+    return alpha_c * delta * phi
+
+
+def actor_step(alpha_a, delta, du, phi):
+    """The actor's step on ϑ: towards the explored action where it did better than the critic expected (δ > 0),
+    away from it where worse (Grondman et al. 2012), Δu = u − ĥ(x) the exploration applied after saturation:
+
+        Δϑ = α_a δ Δu φ(x)."""
+    return alpha_a * delta * du * phi
+
+
 def dqn_targets(r, gamma, ended, q_target_next):
     """DQN's regression targets for a mini-batch (Mnih et al. 2015), from the target network w⁻; an episode that
     ended at x′ does not bootstrap (one cut at its step limit does: `ended` is False there):

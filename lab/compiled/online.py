@@ -22,6 +22,8 @@ from lab.algorithms import update_rules
 q_learning_td = njit(cache=True)(update_rules.q_learning_td)
 sarsa_td = njit(cache=True)(update_rules.sarsa_td)
 td_error = njit(cache=True)(update_rules.td_error)
+critic_step = njit(cache=True)(update_rules.critic_step)
+actor_step = njit(cache=True)(update_rules.actor_step)
 
 INTERPOLATION, TILES, RBF = 0, 1, 2
 NONE_I = np.zeros((1, 1), np.int64)
@@ -276,8 +278,8 @@ def actor_critic_episode(theta, vartheta, x0, steps, gamma, alpha_c, alpha_a, si
             v_next += phi_next[c] * theta[cols_next[c]]
         delta = td_error(v, r, gamma, v_next)
         for c in range(active):
-            theta[cols[c]] += alpha_c * delta * phi[c]
-            vartheta[cols[c]] += alpha_a * delta * du * phi[c]
+            theta[cols[c]] += critic_step(alpha_c, delta, phi[c])
+            vartheta[cols[c]] += actor_step(alpha_a, delta, du, phi[c])
         ret += gamma ** float(t) * r
         td_abs += abs(delta)
         td_max = max(td_max, abs(delta))
