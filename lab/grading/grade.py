@@ -163,7 +163,7 @@ def check_settings(pool, assignment: Assignment, task: Task, values: dict, folde
         probe = next((i for i in task.rubric if i.check == "fails_below"), None)
         if probe is not None:
             key, step = probe.params["key"], probe.params["step"]
-            value = values.get(key, _get(configs["run"], key))
+            value = values.get(key, configs["run"].value(key))
             configs["probe"] = task_config(assignment, task, {**values, key: round(value - step, 12)})
     except ConfigError as err:
         done(refused(student, task, str(err)))
@@ -403,12 +403,6 @@ def _compare(got: np.ndarray, want: np.ndarray, tol: float) -> tuple[bool, str]:
     allowed = tol * max(1.0, float(np.max(np.abs(want), initial=0.0)))
     return (True, "") if err <= allowed else (False, f"max |error| {err:.3g} > {allowed:.3g}")
 
-
-def _get(config, key: str):
-    obj = config
-    for part in key.split("."):
-        obj = getattr(obj, part)
-    return obj
 
 
 def grade(assignment: Assignment, submissions: Path, out: Path, jobs: int = 2, executor: str | None = None,

@@ -146,12 +146,6 @@ def fails_below(ev: Evidence, key: str, step: float) -> str | None:
     if ev.probe is None:
         return "no probe run"
     ok, _, _ = _goal_reached(ev.probe)
-    return None if not ok else f"{key} = {_value(ev.probe.config, key):g} still reaches the goal: the submitted " \
+    return None if not ok else f"{key} = {ev.probe.config.value(key):g} still reaches the goal: the submitted " \
                                "value is not the smallest"
 
-
-def _value(config, key: str):
-    obj = config
-    for part in key.split("."):
-        obj = getattr(obj, part)
-    return obj

@@ -179,6 +179,13 @@ class ExperimentConfig(Strict):
         def __getattr__(self, section: str) -> Any:
             """An algorithm's settings section (its model is beside the algorithm, e.g. `MPCSettings`)."""
 
+    def value(self, key: str) -> Any:
+        """The value of a dotted key, e.g. `reward.q` (a `--set` key)."""
+        node: Any = self
+        for part in key.split("."):
+            node = getattr(node, part)
+        return node
+
     def __reduce__(self):
         """Pickled as its data (a worker rebuilds it with its own `config_model()`)."""
         return make_config, (self.model_dump(),)

@@ -397,7 +397,7 @@ class Session:
 
     def value_of(self, key: str):
         """The value of a dotted config key in the tab's config."""
-        return _value(self.config, key)
+        return self.config.value(key)
 
     def run_tag(self, kind: str = "") -> str:
         """The tag of a new run's folder of this tab: its client and a number of the server's ('-check-': a task's)."""
@@ -406,7 +406,7 @@ class Session:
     @staticmethod
     def value_in(config, key: str):
         """The value of a dotted config key in `config`."""
-        return _value(config, key)
+        return config.value(key)
 
     # -- controls --------------------------------------------------------------------------
     def _changed(self, key: str, value) -> None:  # viser thread
@@ -640,9 +640,3 @@ class Session:
             "success": evaluation.get("success") if s else (ro.success if ro else None),
         }
 
-
-def _value(config, key: str):
-    node = config
-    for part in key.split("."):
-        node = getattr(node, part)
-    return node
