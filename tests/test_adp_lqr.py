@@ -58,6 +58,31 @@ def test_q_learning_reaches_the_dare_gain_from_measurements_only():
     assert "B" not in inspect.signature(adp_lqr.q_policy_iteration).parameters
 
 
+def test_q_value_iteration_reaches_the_dare_gain_from_zero_without_a_stabilizing_gain_or_the_model():
+    """ADHDP from H₀ = 0 and K₀ = 0 on the aircraft, which is open-loop unstable (|λ| = 1.72): the gain that
+    Q-learning by policy iteration cannot start from (above) is where value iteration starts."""
+    assert np.abs(np.linalg.eigvals(Aircraft().A)).max() > 1.7
+    plant = SealedPlant()
+    it = run_to(adp_lqr.q_value_iteration(plant.measure, 5, 2, gamma=1.0, noise=0.1, samples=100,
+                                          rng=np.random.default_rng(0)), tol=1e-9, max_iter=400)
+    assert it.delta <= 1e-9 and relative_error(it.K) < 1e-6
+    P_star = lqr.dlqr(Aircraft().A, Aircraft().B, Q, R)[1]
+    assert np.linalg.norm(it.P - P_star) / np.linalg.norm(P_star) < 1e-6
+    assert not {"A", "B", "K0"} & set(inspect.signature(adp_lqr.q_value_iteration).parameters)
+
+
+def test_q_value_iteration_is_riccati_value_iteration_learned_from_data():
+    """On noise-free measurements each fitted H_{j+1} is exactly the Riccati VI's: P_j = lqr.value_iteration's."""
+    p = Aircraft()
+    learned = adp_lqr.q_value_iteration(SealedPlant().measure, 5, 2, gamma=0.95, rng=np.random.default_rng(2))
+    for mine, riccati in zip(learned, lqr.value_iteration(p.A, p.B, Q, R, 0.95)):
+        np.testing.assert_allclose(mine.P, riccati.P, rtol=1e-8, atol=1e-8)
+        if mine.k == 15:
+            break
+    with pytest.raises(adp_lqr.NotPersistentlyExciting, match="persistently exciting"):
+        next(adp_lqr.q_value_iteration(SealedPlant().measure, 5, 2, noise=0.0))
+
+
 def test_hdp_reaches_the_dare_gain_with_B_but_never_A():
     plant = SealedPlant()
     it = run_to(adp_lqr.hdp(plant.measure, Aircraft().B, gamma=1.0, noise=0.0, samples=100,

@@ -55,6 +55,13 @@ def show(page, session, lesson_id: str) -> None:
     wait_until(lambda: session.lesson.id == lesson_id, what=f"the lesson {lesson_id}")
 
 
+def pause(page, session) -> None:
+    """Pause the lesson's run, as a learner reading the page would (a run that has stopped already stays so)."""
+    if session.playing and not session.run.stopped:
+        page.get_by_role("button", name="Pause").click()
+        wait_until(lambda: not session.playing, what="the run paused")
+
+
 def labels_of(session) -> list[str]:
     return [h.label for c in session.controls.values() for h in c.handles]
 
@@ -72,6 +79,7 @@ def test_every_lesson_in_turn_shows_all_its_controls_and_nothing_of_the_lesson_b
         if session.run is not None:
             wait_until(lambda: lesson.id in readout(page, "recording"), what=f"{lesson.id}: its readouts")
             before = readout(page, "recording")
+            pause(page, session)  # what the walk checks needs no more iterates; the page's drawing gets the cores
         labels = labels_of(session)
         wait_until(lambda: all(page.get_by_text(label, exact=True).count() for label in labels),
                    what=f"{lesson.id}: its controls on the page")

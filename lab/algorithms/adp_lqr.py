@@ -6,7 +6,8 @@ simulator only through `measure(x, u) -> (r, x_next)` (batched rows, r the RL-si
 the box |x_i| ≤ state_scale (the collocation set Ω of Al-Tamimi et al.), applies
 u_k = −K_j x_k + σ ε_k with ε_k ~ N(0, I), and measures (r_k, x_{k+1}).
 
-- `q_policy_iteration` (Bradtke, Ydstie & Barto) uses neither A nor B.
+- `q_policy_iteration` (Bradtke, Ydstie & Barto) uses neither A nor B, and needs a stabilizing K_0.
+- `q_value_iteration` (Werbos's action-dependent HDP) uses neither A nor B, and no stabilizing K_0.
 - `hdp` (heuristic dynamic programming, value iteration with a critic and an actor;
   Al-Tamimi, Lewis & Abu-Khalaf) may use the input matrix B = g(x), not the drift A.
 """
@@ -124,6 +125,48 @@ def q_policy_iteration(measure: Measure, n: int, m: int, K0, gamma: float = 1.0,
         delta = float(np.linalg.norm(K_next - K))
         K, k = K_next, k + 1
         yield Iterate(k=k, delta=delta, P=P, K=K)
+
+
+def q_value_iteration(measure: Measure, n: int, m: int, gamma: float = 1.0, noise: float = 0.1,
+                      samples: int = 100, state_scale: float = 1.0,
+                      rng: np.random.Generator | None = None) -> Iterator[Iterate]:
+    """Q-function value iteration for LQR from data: action-dependent HDP (Werbos; Lewis & Vrabie 2009).
+
+    From H_0 = 0 and K_0 = 0, each iteration fits the one-step target of the greedy Q-update by least squares,
+
+        zᵀ H_{j+1} z = c(x, u) + γ z'ᵀ H_j z',   z = [x; u],  z' = [x'; −K_j x'],
+
+    linear in the weights w of the quadratic basis φ(z): φ(z)ᵀ w_{j+1} = c + γ z'ᵀ H_j z'. Then
+    K_{j+1} = H_uu⁻¹ H_ux of H_{j+1}. Unlike policy iteration, no stabilizing gain is needed: the target only looks
+    one step ahead, and the states are drawn from Ω. With exact measurements H_{j+1} is the Riccati value
+    iteration's [Q + γAᵀP_jA, γAᵀP_jB; γBᵀP_jA, R + γBᵀP_jB], P_j = H_xx − H_xu H_uu⁻¹ H_ux, learned without A
+    or B. The inputs need probing noise: with σ = 0, u = −K_j x is a linear function of x and φ(z) spans too few
+    directions. Iterate: P = P_{j+1}, K = K_{j+1}, delta = ||H_{j+1} − H_j||_F.
+
+    Source: F. L. Lewis, D. Vrabie, "Reinforcement learning and adaptive dynamic programming for feedback
+    control", IEEE Circuits and Systems Magazine 9(3), 2009; P. J. Werbos, "Approximate dynamic programming for
+    real-time control and neural modeling", 1992.
+    """
+    rng = rng or np.random.default_rng(0)
+    d = n + m
+    H, K = np.zeros((d, d)), np.zeros((m, n))
+    k = 0
+    while True:
+        x, u, r, x_next = explore(measure, K, samples, state_scale, noise, rng)
+        z_next = np.hstack([x_next, -x_next @ K.T])
+        target = -r + gamma * np.einsum("ni,ij,nj->n", z_next, H, z_next)
+        phi = quadratic_features(np.hstack([x, u]))
+        check_excitation(phi, f"Q-function fit {k + 1}")
+        H_next = symmetric_from_weights(least_squares(phi, target, f"Q-function fit {k + 1}"), d)
+        H_xx, H_ux, H_uu = H_next[:n, :n], H_next[n:, :n], H_next[n:, n:]
+        if np.any(np.linalg.eigvalsh(H_uu) <= 0):
+            raise Singular(f"Q-function fit {k + 1}: H_uu is not positive definite (R must be > 0)",
+                           float(np.linalg.eigvalsh(H_uu).min()), 0.0)
+        K = np.linalg.solve(H_uu, H_ux)
+        P = H_xx - H_ux.T @ K
+        delta = float(np.linalg.norm(H_next - H))
+        H, k = H_next, k + 1
+        yield Iterate(k=k, delta=delta, P=P, K=K.copy())
 
 
 def hdp(measure: Measure, B, gamma: float = 1.0, noise: float = 0.0, samples: int = 100,

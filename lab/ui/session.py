@@ -381,6 +381,7 @@ class Session:
         self.speed_box.value = lesson.speed
         self._set_speed(lesson.speed)
         self.pacing.playing = True
+        self.panel.show_playing(True)  # a new lesson plays, whatever the last one was left at
         self._start_run(self.config, dict(self.overrides))
 
     def _clear_readouts(self) -> None:
