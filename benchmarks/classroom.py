@@ -323,22 +323,26 @@ async def classroom(url: str, students: int, seconds: float, period: float, vani
     return report
 
 
-def warm_up(url: str, students: int) -> None:
-    """A short class first (up to 10 students for 15 s, tabs closing mid-run): the server's pools and caches grow to
-    what a class needs, and what it holds after they leave is the baseline the end is compared with."""
-    report = asyncio.run(classroom(url, min(students, 10), 15.0, 3.0, 2, seed=1))
+def warm_up(url: str, students: int, seconds: float = 15.0) -> None:
+    """A short class first (up to 10 students for `seconds`, tabs closing mid-run): the server's pools and caches
+    grow to what a class needs, and what it holds after they leave is the baseline the end is compared with."""
+    report = asyncio.run(classroom(url, min(students, 10), seconds, 3.0, 2, seed=1))
     if report.errors:
         raise RuntimeError(f"the warm-up class could not use the lab: {report.errors}")
 
 
-def settle(pid: int, before: int, timeout: float = 30.0) -> int:
+def settle(pid: int, before: int, timeout: float = 30.0, steady_s: float = 5.0) -> int:
+    """The server's thread count once it is back to `before`, or has not fallen for `steady_s` (what it keeps; the
+    caller judges the margin), or after `timeout`."""
     deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        n = sum(threads(p) for p in processes(pid))
-        if n <= before:
-            return n
+    n, since = sum(threads(p) for p in processes(pid)), time.monotonic()
+    while n > before and time.monotonic() < deadline and time.monotonic() - since < steady_s:
         time.sleep(0.5)
-    return sum(threads(p) for p in processes(pid))
+        now = sum(threads(p) for p in processes(pid))
+        if now < n:
+            since = time.monotonic()
+        n = now
+    return n
 
 
 def main(argv=None) -> dict:
@@ -347,6 +351,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--minutes", type=float, default=10.0)
     ap.add_argument("--period", type=float, default=10.0, help="seconds between a student's changes (±30 %%)")
     ap.add_argument("--vanish", type=int, default=5, help="every N-th change, the tab closes mid-run (0: never)")
+    ap.add_argument("--warm-up", type=float, default=15.0, help="seconds of the warm-up class before the measured one")
     ap.add_argument("--workers", type=int, help="the server's --workers (default: one per core)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, help="write the figures here too")
@@ -357,7 +362,7 @@ def main(argv=None) -> dict:
     server = start_server(port, runs, args.workers, args.students)
     url = f"ws://127.0.0.1:{port}"
     try:
-        warm_up(url, args.students)
+        warm_up(url, args.students, args.warm_up)
         time.sleep(3)
         pids = processes(server.pid)
         workers = len(pids) - 1
