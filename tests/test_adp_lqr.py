@@ -137,7 +137,7 @@ def test_quadratic_basis_round_trips_a_symmetric_matrix(rng):
     np.testing.assert_allclose(adp_lqr.symmetric_from_weights(w, 4), H, atol=1e-10)
 
 
-@pytest.mark.parametrize("lesson", ["aircraft-q-learning", "aircraft-hdp"])
+@pytest.mark.parametrize("lesson", ["aircraft-q-learning", "aircraft-q-value-iteration", "aircraft-hdp"])
 def test_lessons_learn_the_dare_gain_and_same_seed_same_iterates(lesson):
     config = resolve(lesson).experiment_config()
     runs = []
@@ -154,3 +154,21 @@ def test_lessons_learn_the_dare_gain_and_same_seed_same_iterates(lesson):
     np.testing.assert_array_equal(runs[0][-1].K, runs[1][-1].K)
     other = LQRExperiment(resolve(lesson).experiment_config({"seed": 7}))
     assert next(other.iterates()).delta != runs[0][0].delta  # the seed reaches the data
+
+
+def test_the_value_iteration_lesson_draws_policy_iteration_beside_it_and_tells_the_sources_story():
+    """From H₀ = 0 value iteration takes hundreds of iterations; policy iteration from the stabilizing K₀ (dashed
+    on the page) is at P* within ten. Both end at the DARE gain; without K₀ only value iteration is drawn."""
+    exp = LQRExperiment(resolve("aircraft-q-value-iteration").experiment_config())
+    history, first_K = [], None
+    for it in exp.iterates():
+        history.append(it.diagnostics)
+        first_K = it.K if first_K is None else first_K
+        if exp.done(it):
+            break
+    assert history[9]["error_pi"] < 1e-8 < 1.0 < history[9]["error"]
+    assert 150 < len(history) < 400 and history[-1]["gain_error"] < 1e-6 and history[-1]["gain_error_pi"] < 1e-8
+    alone = LQRExperiment(resolve("aircraft-q-value-iteration").experiment_config({"lqr.initial_gain": []}))
+    first = next(alone.iterates())
+    assert "error_pi" not in first.diagnostics
+    np.testing.assert_array_equal(first.K, first_K)  # value iteration's data are the same with or without it

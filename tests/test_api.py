@@ -27,7 +27,7 @@ def test_the_readmes_example_runs_and_says_what_its_comments_say(tmp_path, monke
     assert first.startswith("True 148 -493.48") and r.converged and r.iterations == 148
     assert second.startswith("(231, 5)") and str(r.recording) == "runs/py-demo/run.rrd"
     assert namespace["pendulum"].name == "pendulum"
-    assert lessons == "27 cleaning-robot-q-iteration"
+    assert lessons == "28 cleaning-robot-q-iteration"
     assert sweep.startswith("[1.25, 4.05") and sweep.endswith("runs/py-sweep/sweep.svg")
     assert shapes == "[(6, 2), (6, 2)]"
     s = namespace["s"]
@@ -41,7 +41,7 @@ def test_the_lessons_package_called_lists_the_lessons_as_lab_lessons_says():
 
     listed = lab.lessons()
     files = sorted(lab.lessons.LESSONS_DIR.glob("[0-9]*-*.toml"))  # the course's order is the files' numbers
-    assert [lesson.id for lesson in listed] == [f.stem.split("-", 1)[1] for f in files] and len(listed) == 27
+    assert [lesson.id for lesson in listed] == [f.stem.split("-", 1)[1] for f in files] and len(listed) == 28
     assert [lesson.number for lesson in listed] == sorted(lesson.number for lesson in listed)
     assert lab.lessons.resolve("pendulum-lspi").id == "pendulum-lspi"  # still the package
 

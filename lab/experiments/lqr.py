@@ -12,8 +12,9 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from lab.algorithms import lqr
+from lab.algorithms import adp_lqr, lqr
 from lab.algorithms.adp_lqr import weights_from_symmetric
+from lab.algorithms.errors import AlgorithmError
 from lab.algorithms.evaluation import Rollout, final_states_inside
 from lab.algorithms.iterate import Iterate
 from lab.approximators import Grid
@@ -136,6 +137,30 @@ class LQRExperiment(Experiment):
         for v, p in zip(vi, pi):
             yield Iterate(k=v.k, delta=max(v.delta, p.delta), P=v.P, K=v.K,
                           diagnostics={"error_pi": p.diagnostics["error"], "gain_error_pi": self._gain_error(p.K)})
+
+    def q_value_iteration(self, rng: np.random.Generator) -> Iterator[Iterate]:
+        """Q-function value iteration from H₀ = 0 (lab/algorithms/adp_lqr.py), and beside it, where the lesson gives a
+        stabilizing `lqr.initial_gain`, Q-function policy iteration from it on measurements of its own: its
+        ||P_j − P*|| is the Iterate's `error_pi` (None once it has stopped, its reason in `pi_stopped`)."""
+        c = self.config.lqr
+        learner = dict(gamma=self.config.gamma, noise=c.noise, samples=c.samples_per_iter, state_scale=c.state_scale)
+        pi_rng = np.random.default_rng(rng.integers(2**63))  # drawn first: the VI's draws are the same with or without
+        vi = adp_lqr.q_value_iteration(self.measure, self.n, self.m, rng=rng, **learner)
+        pi = adp_lqr.q_policy_iteration(self.measure, self.n, self.m, self.initial_gain, rng=pi_rng, **learner) \
+            if c.initial_gain else None
+        stopped = None
+        for it in vi:
+            extra: dict = {}
+            if pi is not None and stopped is None:
+                try:
+                    p = next(pi)
+                    extra = {"error_pi": float(np.linalg.norm(p.P - self.optimum[1])),
+                             "gain_error_pi": self._gain_error(p.K)}
+                except AlgorithmError as err:
+                    stopped = str(err)
+            if stopped is not None:
+                extra["pi_stopped"] = stopped
+            yield replace(it, diagnostics={**it.diagnostics, **extra})
 
     def _gain_error(self, K: np.ndarray) -> float:
         K_star = self.optimum[0]

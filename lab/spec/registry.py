@@ -361,6 +361,10 @@ register(Algorithm("lqr_q_learning", LQR,
                    remedies=((NotPersistentlyExciting, "lqr.noise"), (Singular, "lqr.initial_gain"),
                              (NotStabilizing, "lqr.initial_gain")),
                    doc="model-free Q-learning for LQR (Bradtke)"))
+register(Algorithm("lqr_q_value_iteration", LQR, lambda e, rng: e.q_value_iteration(rng), view="lqr",
+                   needs=(LINEAR_MODEL, LINEAR_PLANT), cost=budget.lqr_learner_cost,
+                   remedies=((NotPersistentlyExciting, "lqr.noise"), (Singular, "lqr.noise")),
+                   doc="model-free Q-function value iteration for LQR (action-dependent HDP): no stabilizing gain"))
 register(Algorithm("hdp", LQR,
                    lambda e, rng: adp_lqr.hdp(e.measure, e.B, actor_steps=e.config.lqr.actor_steps,
                                               **_learner(e, rng)),
