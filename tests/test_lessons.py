@@ -17,7 +17,7 @@ def test_lesson_ids_are_unique_and_have_narratives():
 
 @pytest.mark.parametrize("lesson", LESSONS, ids=lambda lesson: lesson.id)
 def test_lesson_runs_a_few_iterates(lesson, tmp_path):
-    config = lesson.experiment_config({"algorithm.max_iter": 3})
+    config = lesson.experiment_config({"algorithm.max_iter": 3, **lesson.fast})
     result = run_lesson(lesson.id, config, tmp_path, show_progress=False)
     assert 1 <= result.summary["iterations"] <= 3
     assert (tmp_path / "run.rrd").exists() and (tmp_path / "summary.json").exists()

@@ -45,6 +45,7 @@ def test_bad_sizes_are_refused():
         TileCoding([0, 0], [1, 1], (4,), tilings=2)
 
 
+@pytest.mark.slow
 def test_lspi_with_tile_coding_swings_the_pendulum_up(tmp_path):
     from lab.lessons import resolve
     from lab.runs.runner import run_lesson

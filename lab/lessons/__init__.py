@@ -120,6 +120,8 @@ class Lesson(BaseModel):
                              "algorithm's (lab/spec/registry.py)")
     source: list[SourceEntry] = Field(default_factory=list, description="the course material's published numbers "
                                       "this lesson reproduces ([[source]] tables: lab/spec/sources.py)")
+    fast: dict[str, Any] = Field(default_factory=dict, description="dotted-key overrides that shorten the lesson's "
+                                 "run where only a few iterates of it are wanted (the test suite's): [fast] in the TOML")
     narrative: str = ""
     path: Path
 
