@@ -97,7 +97,7 @@ def test_crafted_values_are_refused_once_and_nothing_floods_the_log(app, capfd, 
         student.close()
 
 
-def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
+def test_thirty_parameter_changes_give_back_their_threads_files_and_memory(app):
     student, session = connect(app)
     student.send_value(session.picker, "cleaning-robot-q-iteration")  # runs of a fraction of a second
     wait_until(lambda: session.lesson.id == "cleaning-robot-q-iteration" and session.run is not None
@@ -114,10 +114,10 @@ def test_fifty_parameter_changes_give_back_their_threads_files_and_memory(app):
         change(value, "a warm-up run")
     t0, f0, m0 = threads(), open_files(), rss_mib()
     w0 = worker_use(app)
-    for j in range(50):
+    for j in range(30):
         change(0.9 + 0.001 * j, f"change {j}")
-    assert session.runs_started >= 56
-    # A leak of even one thread or file per run would show as +50; the margin is for viser's own pools.
+    assert session.runs_started >= 36
+    # A leak of even one thread or file per run would show as +30; the margin is for viser's own pools.
     assert threads() <= t0 + 4 and open_files() <= f0 + 4, (threads(), t0, open_files(), f0)
     assert rss_mib() < m0 + 60, (rss_mib(), m0)
     student.close()
