@@ -63,7 +63,8 @@ def test_brief_tabs_leave_no_ghost_sessions_and_the_class_gets_in(app):
     _brief_round(app)
     before = threads()  # viser's callback pool has grown to what such a burst takes (at most 32 threads)
     _brief_round(app)
-    assert threads() <= before + 2, "a second burst takes no more threads"
+    # a second burst takes no more threads (on a loaded machine its last ones may take some seconds to end)
+    wait_until(lambda: threads() <= before + 2, timeout=30, what=f"the second burst's threads back to {before} + 2")
     cpu = _cpu_s()
     time.sleep(2.0)
     assert _cpu_s() - cpu < 0.5, "nobody is connected: the server is idle (no ghost animating its plant)"
