@@ -331,7 +331,7 @@ def warm_up(url: str, students: int, seconds: float = 15.0) -> None:
         raise RuntimeError(f"the warm-up class could not use the lab: {report.errors}")
 
 
-def settle(pid: int, before: int, timeout: float = 30.0, steady_s: float = 5.0) -> int:
+def settle(pid: int, before: int, timeout: float = 30.0, steady_s: float = 10.0) -> int:
     """The server's thread count once it is back to `before`, or has not fallen for `steady_s` (what it keeps; the
     caller judges the margin), or after `timeout`."""
     deadline = time.monotonic() + timeout

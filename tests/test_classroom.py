@@ -13,7 +13,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_ten_students_for_20_seconds(tmp_path):
-    f = classroom.main(["--students", "10", "--minutes", "0.33", "--period", "2", "--vanish", "3", "--warm-up", "8",
+    f = classroom.main(["--students", "10", "--minutes", "0.33", "--period", "3", "--vanish", "3",
                         "--json", str(tmp_path / "classroom.json")])
     assert f["errors"] == []
     assert f["vanished"] >= 3, "tabs that just closed mid-run are part of the test"
