@@ -108,11 +108,10 @@ def test_nmpc_page_draws_the_swing_up_its_plan_and_the_solver(own_tab):
     page, session = own_tab
     choose(page, "lesson", NMPC_LESSON)
     wait_until(lambda: getattr(session.run, "lesson_id", None) == NMPC_LESSON, what="the lesson's run")
-    choose(page, "speed (iterations/s)", "1")  # slower than the lesson's 5 a second: the pause lands mid-swing
-    wait_until(lambda: session.run.last is not None, timeout=120, what="the first NMPC period")
-    if session.playing:  # (a test before may have left the tab paused)
+    if session.playing:  # paused at once, the swing-up (13 periods at 5 a second) is still under way on any machine
         page.get_by_role("button", name="Pause").click()
         wait_until(lambda: not session.playing, what="pause")
+    wait_until(lambda: session.run.last is not None, timeout=120, what="the first NMPC period")
     k = session.run.last.k
     page.get_by_role("button", name="Step").click()
     wait_until(lambda: session.run.last.k == k + 1, what="one more NMPC period")
